@@ -1,0 +1,51 @@
+//! # drifter
+//!
+//! The steerable-drifter model, its `Λ(s)` filters and the normalized-gradient parameter
+//! estimator of *Adaptive Parameter Estimation of a Steerable Drifter*, as a library for
+//! reproducing and extending that paper's simulations.
+//!
+//! The library does no I/O: it knows nothing of files, tables or plots. The `analysis` crate of
+//! this workspace builds the figures and tables on top of it.
+//!
+//! ## Where each equation lives
+//!
+//! | paper | what | here |
+//! |---|---|---|
+//! | (1) | rotation `R_1^0(θ)` | [`model::rotation`] |
+//! | (2) | rudder relative velocity, flow at the rudder centre | [`model::Drifter::rudder_kinematics`] |
+//! | (2), (6) | the printed `J` and the rigid-body `S` | [`model::Convention`] |
+//! | (5), (9), (10) | translational dynamics | [`model::Drifter::accelerations`] |
+//! | (6) | rotational dynamics | [`model::Drifter::accelerations_from_columns`] |
+//! | (7) | `β_i` from Table 1 | [`model::Drifter::beta`] |
+//! | (8) | angle of attack | [`model::RudderKinematics::angle_of_attack`] |
+//! | (11), (25) | `Λ(s)` | [`filter::Lambda`] |
+//! | (12)–(15) | `y`, `Φ` as state-space filters | [`filter::FilterState`], [`simulate::Signals`] |
+//! | (14), (21) | `Θ*` | [`model::Drifter::theta_star`] |
+//! | (16)–(20), (24) | normalized gradient | [`estimator::NormalizedGradient`] |
+//! | (22)–(23) | grid of initial estimates | (sweep engines) |
+//! | (26), (28) | rudder inputs | [`input::Constant`], [`input::Sinusoidal`] |
+//! | (27) | convergence time, 30-s rule | [`simulate::convergence_time`], [`simulate::first_entry_time`] |
+//! | Table 1, Section 4 | parameters of the four cases | [`scenario::Scenario::paper`] |
+//! | Fig 2 | parabolic and uniform flows | [`flow::Parabolic`], [`flow::Uniform`] |
+//!
+//! ## A first run
+//!
+//! ```
+//! use drifter::scenario::{Case, Scenario};
+//! use drifter::simulate::convergence_time;
+//!
+//! let mut scenario = Scenario::paper(Case::ParabolicConstant);
+//! scenario.convergence.horizon_s = 2.0; // keep the doctest short
+//! let (outcome, stats) = convergence_time(&scenario, &scenario.initial_estimate()).unwrap();
+//! println!("{outcome} after {} right-hand-side evaluations", stats.rhs_evaluations);
+//! ```
+
+#![warn(missing_docs)]
+
+pub mod estimator;
+pub mod filter;
+pub mod flow;
+pub mod input;
+pub mod model;
+pub mod scenario;
+pub mod simulate;

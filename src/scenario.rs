@@ -1,0 +1,501 @@
+//! Scenarios: every parameter of one simulation case, as data (serde, TOML).
+//!
+//! [`Scenario::paper`] gives the paper's four cases ([`Case`]). Values the paper states carry
+//! their equation or table number; values it does not state are named fields whose doc comments
+//! say so and why the chosen value is used. [`Scenario::from_toml_str`] rejects unknown keys,
+//! and [`Scenario::validate`] rejects values outside their domain with an error naming the field.
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::estimator::NormalizedGradient;
+use crate::filter::Lambda;
+use crate::flow::{FlowConfig, OutsideBanks, Parabolic, Uniform};
+use crate::input::{Constant, InputConfig, Sinusoidal};
+use crate::model::{Convention, Drifter, Physical, Rudder, V2};
+
+/// What went wrong with a scenario.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ScenarioError {
+    /// The TOML text could not be read into a scenario (syntax, unknown key, wrong type).
+    #[error("scenario TOML: {0}")]
+    Parse(String),
+    /// A field holds a value outside its domain.
+    #[error("scenario field `{field}`: {message}")]
+    Invalid {
+        /// Dotted path of the field, e.g. `physical.added_mass_kg`.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// An unknown case name.
+    #[error("unknown case `{0}`; expected one of parabolic-constant, parabolic-sinusoidal, uniform-constant, uniform-sinusoidal")]
+    UnknownCase(String),
+}
+
+/// Position, velocity, heading and turn rate at `t = 0`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialState {
+    /// `p⁰(0)`, m. Section 4: `[0, 0]`.
+    pub position_m: [f64; 2],
+    /// `ṗ⁰(0)`, m/s. Section 4: `[0, 0]`.
+    pub velocity_m_s: [f64; 2],
+    /// `θ(0)`, rad. The paper does not state it. `0` aligns the body's second axis with the
+    /// river, so that the rudder angles of eq (26) (`π/2 ∓ 0.1` from the first body axis) meet
+    /// the oncoming relative flow at the small angle of attack (0.1 rad) that Section 4
+    /// describes.
+    pub heading_rad: f64,
+    /// `ω(0)`, rad/s. Section 4: `0`.
+    pub angular_velocity_rad_s: f64,
+}
+
+/// The adaptation law and its gains.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "law", rename_all = "kebab-case")]
+pub enum EstimatorConfig {
+    /// Eqs (16)–(20), see [`NormalizedGradient`].
+    NormalizedGradient(NormalizedGradient),
+}
+
+impl EstimatorConfig {
+    /// Name of the law.
+    pub fn name(&self) -> &'static str {
+        match self {
+            EstimatorConfig::NormalizedGradient(_) => "normalized-gradient",
+        }
+    }
+}
+
+/// The convergence test of eq (27) and the failure rule of Section 4.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConvergenceCriterion {
+    /// Radius of the ball around `Θ*` in the Euclidean norm (eq (27): 0.01).
+    pub threshold: f64,
+    /// Time by which the estimate must have entered the ball, s (Section 4: 30).
+    pub horizon_s: f64,
+}
+
+/// Explicit Runge–Kutta methods with error control and dense output (from `ode_solvers`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Dormand–Prince 8(5,3) with 7th-order dense output.
+    Dop853,
+    /// Dormand–Prince 5(4) with 4th-order dense output.
+    Dopri5,
+}
+
+/// Integrator settings (the paper gives none).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorConfig {
+    /// Runge–Kutta pair.
+    pub method: Method,
+    /// Relative tolerance per component.
+    pub rtol: f64,
+    /// Absolute tolerance per component.
+    pub atol: f64,
+    /// Spacing of the dense-output samples, s. Convergence times are located between samples
+    /// by Hermite interpolation, so this sets the record's resolution, not the accuracy of `t₁`.
+    pub output_interval_s: f64,
+    /// Largest number of steps before the run is reported as failed.
+    pub max_steps: u32,
+}
+
+/// One of the paper's four flow × input cases (Figs 3–6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Case {
+    /// Fig 3: parabolic flow, eq (26).
+    ParabolicConstant,
+    /// Fig 4: parabolic flow, eq (28).
+    ParabolicSinusoidal,
+    /// Fig 5: uniform flow, eq (26).
+    UniformConstant,
+    /// Fig 6: uniform flow, eq (28).
+    UniformSinusoidal,
+}
+
+impl Case {
+    /// All four, in the paper's figure order.
+    pub const ALL: [Case; 4] = [
+        Case::ParabolicConstant,
+        Case::ParabolicSinusoidal,
+        Case::UniformConstant,
+        Case::UniformSinusoidal,
+    ];
+
+    /// Kebab-case name, e.g. `parabolic-constant`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Case::ParabolicConstant => "parabolic-constant",
+            Case::ParabolicSinusoidal => "parabolic-sinusoidal",
+            Case::UniformConstant => "uniform-constant",
+            Case::UniformSinusoidal => "uniform-sinusoidal",
+        }
+    }
+
+    /// The paper figure that shows this case's convergence map.
+    pub fn paper_figure(self) -> u32 {
+        match self {
+            Case::ParabolicConstant => 3,
+            Case::ParabolicSinusoidal => 4,
+            Case::UniformConstant => 5,
+            Case::UniformSinusoidal => 6,
+        }
+    }
+}
+
+impl fmt::Display for Case {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Case {
+    type Err = ScenarioError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Case::ALL
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| ScenarioError::UnknownCase(s.to_string()))
+    }
+}
+
+/// Everything one simulation needs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name used in provenance, e.g. `paper/parabolic-constant`.
+    pub name: String,
+    /// Table 1 constants.
+    pub physical: Physical,
+    /// The rudders: areas from Table 1; centres not given by the paper.
+    ///
+    /// The paper's `paper` preset places the two rudder centres side by side across the body,
+    /// on the first body axis at ∓0.25 m (0.5 m apart, symmetric about the centre of mass). The
+    /// paper's text gives no positions; a lateral pair is the arrangement that lets the two
+    /// rudders sample different water speeds in a sheared (parabolic) flow, which is how the
+    /// drifter of Gaskell and Tan (2020) steers, and 0.5 m is a plausible size for a hand-built
+    /// drifter with 0.1 m² rudders. The reproduction study scans this choice.
+    pub rudders: Vec<Rudder>,
+    /// Matrix used for `J` in eqs (2) and (6). The `paper` preset uses
+    /// [`Convention::RigidBody`], for two reasons. It is the only form in which `v_{i,c}` is the
+    /// velocity of the rudder centre (the printed `J` flips the sign of the rotational term, see
+    /// [`crate::model`]). And with the printed form and the preset's geometry the drifter keeps
+    /// its initial heading under parabolic flow, so both rudders see the same relative flow, the
+    /// regressor stays rank one and most initial estimates never converge, which contradicts the
+    /// paper's own report that no parabolic-flow estimate fails (Section 4.1). Set
+    /// `convention = "as-printed"` to simulate the equations exactly as printed.
+    pub convention: Convention,
+    /// River flow.
+    pub flow: FlowConfig,
+    /// Rudder angles.
+    pub input: InputConfig,
+    /// State at `t = 0`.
+    pub initial: InitialState,
+    /// `Λ(s)` of eq (11).
+    pub filter: Lambda,
+    /// Adaptation law.
+    pub estimator: EstimatorConfig,
+    /// `Θ0` for a single simulation (sweeps replace it). The paper does not show single runs;
+    /// the default is the grid corner `(−4.7, −4.3)` of eqs (22)–(23), the farthest point from
+    /// `Θ*` on the grid's diagonal.
+    pub initial_estimate: [f64; 2],
+    /// Eq (27) and the 30-s rule.
+    pub convergence: ConvergenceCriterion,
+    /// Numerical integration.
+    pub integrator: IntegratorConfig,
+}
+
+impl Scenario {
+    /// The paper's scenario for one of its four cases.
+    pub fn paper(case: Case) -> Scenario {
+        let flow = match case {
+            Case::ParabolicConstant | Case::ParabolicSinusoidal => {
+                FlowConfig::Parabolic(Parabolic {
+                    peak_speed_m_s: 0.68,
+                    width_m: 4.0,
+                    centreline_x_m: 0.0,
+                    outside_banks: OutsideBanks::Still,
+                })
+            }
+            Case::UniformConstant | Case::UniformSinusoidal => {
+                FlowConfig::Uniform(Uniform { speed_m_s: 0.34 })
+            }
+        };
+        let input = match case {
+            Case::ParabolicConstant | Case::UniformConstant => {
+                InputConfig::Constant(Constant::eq26())
+            }
+            Case::ParabolicSinusoidal | Case::UniformSinusoidal => {
+                InputConfig::Sinusoidal(Sinusoidal::eq28())
+            }
+        };
+        Scenario {
+            name: format!("paper/{}", case.name()),
+            physical: Physical::table1(),
+            rudders: vec![
+                Rudder { area_m2: 0.105, centre_body_m: [-0.25, 0.0] },
+                Rudder { area_m2: 0.095, centre_body_m: [0.25, 0.0] },
+            ],
+            convention: Convention::RigidBody,
+            flow,
+            input,
+            initial: InitialState {
+                position_m: [0.0, 0.0],
+                velocity_m_s: [0.0, 0.0],
+                heading_rad: 0.0,
+                angular_velocity_rad_s: 0.0,
+            },
+            filter: Lambda::eq25(),
+            estimator: EstimatorConfig::NormalizedGradient(NormalizedGradient::eq24()),
+            initial_estimate: [-4.7, -4.3],
+            convergence: ConvergenceCriterion { threshold: 0.01, horizon_s: 30.0 },
+            integrator: IntegratorConfig {
+                method: Method::Dop853,
+                rtol: 1e-10,
+                atol: 1e-12,
+                output_interval_s: 1e-3,
+                max_steps: 1_000_000,
+            },
+        }
+    }
+
+    /// Reads a scenario from TOML and validates it.
+    pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The scenario as TOML, every field written out.
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("a scenario always serialises")
+    }
+
+    /// The drifter model of this scenario.
+    pub fn drifter(&self) -> Drifter {
+        Drifter {
+            physical: self.physical,
+            rudders: self.rudders.clone(),
+            convention: self.convention,
+        }
+    }
+
+    /// `Θ*` of eq (14), derived from the physical parameters (eq (7)).
+    pub fn theta_star(&self) -> V2 {
+        self.drifter().theta_star()
+    }
+
+    /// `Θ0` as a vector.
+    pub fn initial_estimate(&self) -> V2 {
+        V2::new(self.initial_estimate[0], self.initial_estimate[1])
+    }
+
+    /// Checks every field's domain; the error names the first offending field.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let p = &self.physical;
+        positive("physical.drag_coefficient", p.drag_coefficient)?;
+        positive("physical.water_density_kg_m3", p.water_density_kg_m3)?;
+        positive("physical.added_mass_kg", p.added_mass_kg)?;
+        positive("physical.added_inertia_kg_m2", p.added_inertia_kg_m2)?;
+        if self.rudders.len() != 2 {
+            return invalid(
+                "rudders",
+                format!(
+                    "the estimator of eqs (13)–(20) has one parameter per rudder and is built for two rudders, got {}",
+                    self.rudders.len()
+                ),
+            );
+        }
+        for (i, r) in self.rudders.iter().enumerate() {
+            positive(&format!("rudders[{i}].area_m2"), r.area_m2)?;
+            for (k, c) in r.centre_body_m.iter().enumerate() {
+                finite(&format!("rudders[{i}].centre_body_m[{k}]"), *c)?;
+            }
+        }
+        match &self.flow {
+            FlowConfig::Parabolic(f) => {
+                non_negative("flow.peak_speed_m_s", f.peak_speed_m_s)?;
+                positive("flow.width_m", f.width_m)?;
+                finite("flow.centreline_x_m", f.centreline_x_m)?;
+            }
+            FlowConfig::Uniform(f) => finite("flow.speed_m_s", f.speed_m_s)?,
+        }
+        let n = self.rudders.len();
+        match &self.input {
+            InputConfig::Constant(c) => {
+                same_len("input.angles_rad", c.angles_rad.len(), n)?;
+                all_finite("input.angles_rad", &c.angles_rad)?;
+            }
+            InputConfig::Sinusoidal(s) => {
+                same_len("input.mean_rad", s.mean_rad.len(), n)?;
+                same_len("input.amplitude_rad", s.amplitude_rad.len(), n)?;
+                same_len("input.angular_frequency_rad_s", s.angular_frequency_rad_s.len(), n)?;
+                all_finite("input.mean_rad", &s.mean_rad)?;
+                all_finite("input.amplitude_rad", &s.amplitude_rad)?;
+                all_finite("input.angular_frequency_rad_s", &s.angular_frequency_rad_s)?;
+            }
+        }
+        let i = &self.initial;
+        all_finite("initial.position_m", &i.position_m)?;
+        all_finite("initial.velocity_m_s", &i.velocity_m_s)?;
+        finite("initial.heading_rad", i.heading_rad)?;
+        finite("initial.angular_velocity_rad_s", i.angular_velocity_rad_s)?;
+        finite("filter.lambda1", self.filter.lambda1)?;
+        finite("filter.lambda2", self.filter.lambda2)?;
+        if !self.filter.is_hurwitz() {
+            return invalid(
+                "filter",
+                format!(
+                    "Λ(s) = s² + {} s + {} has a root with non-negative real part; λ1 and λ2 must both be positive (eq (11))",
+                    self.filter.lambda1, self.filter.lambda2
+                ),
+            );
+        }
+        match &self.estimator {
+            EstimatorConfig::NormalizedGradient(ng) => {
+                positive("estimator.gain_diagonal[0]", ng.gain_diagonal[0])?;
+                positive("estimator.gain_diagonal[1]", ng.gain_diagonal[1])?;
+            }
+        }
+        all_finite("initial_estimate", &self.initial_estimate)?;
+        positive("convergence.threshold", self.convergence.threshold)?;
+        positive("convergence.horizon_s", self.convergence.horizon_s)?;
+        let g = &self.integrator;
+        positive("integrator.rtol", g.rtol)?;
+        positive("integrator.atol", g.atol)?;
+        positive("integrator.output_interval_s", g.output_interval_s)?;
+        if g.output_interval_s > self.convergence.horizon_s {
+            return invalid(
+                "integrator.output_interval_s",
+                format!("must not exceed the horizon ({} s)", self.convergence.horizon_s),
+            );
+        }
+        if g.max_steps == 0 {
+            return invalid("integrator.max_steps", "must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+fn invalid(field: &str, message: String) -> Result<(), ScenarioError> {
+    Err(ScenarioError::Invalid { field: field.to_string(), message })
+}
+
+fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        invalid(field, format!("must be a finite number, got {v}"))
+    }
+}
+
+fn all_finite(field: &str, v: &[f64]) -> Result<(), ScenarioError> {
+    v.iter().enumerate().try_for_each(|(k, x)| finite(&format!("{field}[{k}]"), *x))
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
+    finite(field, v)?;
+    if v > 0.0 {
+        Ok(())
+    } else {
+        invalid(field, format!("must be positive, got {v}"))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Result<(), ScenarioError> {
+    finite(field, v)?;
+    if v >= 0.0 {
+        Ok(())
+    } else {
+        invalid(field, format!("must not be negative, got {v}"))
+    }
+}
+
+fn same_len(field: &str, got: usize, want: usize) -> Result<(), ScenarioError> {
+    if got == want {
+        Ok(())
+    } else {
+        invalid(field, format!("needs one entry per rudder ({want}), got {got}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field_of(e: ScenarioError) -> String {
+        match e {
+            ScenarioError::Invalid { field, .. } => field,
+            other => panic!("expected Invalid, got {other}"),
+        }
+    }
+
+    #[test]
+    fn paper_presets_validate_and_round_trip_through_toml() {
+        for case in Case::ALL {
+            let s = Scenario::paper(case);
+            s.validate().unwrap();
+            let back = Scenario::from_toml_str(&s.to_toml_string()).unwrap();
+            assert_eq!(back, s, "{case}");
+        }
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected_with_their_name() {
+        let mut text = Scenario::paper(Case::ParabolicConstant).to_toml_string();
+        text = text.replace("[physical]\n", "[physical]\nadded_mas_kg = 3.0\n");
+        let err = Scenario::from_toml_str(&text).unwrap_err();
+        assert!(matches!(err, ScenarioError::Parse(_)));
+        assert!(err.to_string().contains("added_mas_kg"), "{err}");
+    }
+
+    #[test]
+    fn invalid_values_name_their_field() {
+        let base = Scenario::paper(Case::UniformSinusoidal);
+        type Mutation = Box<dyn Fn(&mut Scenario)>;
+        let cases: Vec<(Mutation, &str)> = vec![
+            (Box::new(|s| s.physical.added_mass_kg = -15.0), "physical.added_mass_kg"),
+            (Box::new(|s| s.rudders[1].area_m2 = 0.0), "rudders[1].area_m2"),
+            (Box::new(|s| s.physical.drag_coefficient = f64::NAN), "physical.drag_coefficient"),
+            (Box::new(|s| s.filter.lambda1 = -1.0), "filter"),
+            (Box::new(|s| s.convergence.horizon_s = 0.0), "convergence.horizon_s"),
+            (Box::new(|s| s.initial.heading_rad = f64::INFINITY), "initial.heading_rad"),
+            (
+                Box::new(|s| {
+                    s.estimator = EstimatorConfig::NormalizedGradient(NormalizedGradient {
+                        gain_diagonal: [5e5, 0.0],
+                        norm: Default::default(),
+                    })
+                }),
+                "estimator.gain_diagonal[1]",
+            ),
+            (Box::new(|s| s.rudders.truncate(1)), "rudders"),
+        ];
+        for (mutate, field) in cases {
+            let mut s = base.clone();
+            mutate(&mut s);
+            assert_eq!(field_of(s.validate().unwrap_err()), field);
+        }
+        let mut s = Scenario::paper(Case::ParabolicConstant);
+        if let FlowConfig::Parabolic(f) = &mut s.flow {
+            f.width_m = 0.0;
+        }
+        assert_eq!(field_of(s.validate().unwrap_err()), "flow.width_m");
+    }
+
+    #[test]
+    fn case_names_parse_back() {
+        for c in Case::ALL {
+            assert_eq!(c.name().parse::<Case>().unwrap(), c);
+        }
+        assert!(matches!("parabolic".parse::<Case>(), Err(ScenarioError::UnknownCase(_))));
+    }
+}

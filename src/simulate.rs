@@ -1,0 +1,765 @@
+//! The closed loop, plant (eqs (1)–(9)) + `Λ(s)` filters (eqs (11)–(15)) + estimator
+//! (eqs (16)–(20)), integrated as one ODE, and the convergence time of eq (27).
+//!
+//! # State layout
+//!
+//! [`Signals`] is the part that does not depend on the estimate (18 numbers): the plant
+//! `(p, ṗ, θ, ω)`, two `1/Λ` blocks driven by the displacement `p − p(0)` (for `y`), and four
+//! blocks driven by the regressor entries (for `Φ`). The estimator's own state follows; for the
+//! normalized gradient it is `Θ`, so the paper's closed loop has 20 states.
+//!
+//! The position filter is driven by the displacement from the start point rather than by the
+//! coordinate itself, so that the result does not depend on where the origin of Σ0 lies; with
+//! the paper's `p⁰(0) = 0` the two are the same.
+//!
+//! # Integration
+//!
+//! `ode_solvers`' Dormand–Prince pairs (DOP853 by default) with per-component error control and
+//! dense output at a fixed sampling interval. `Γ = 5·10⁵ I` makes the estimator block moderately
+//! stiff: its fastest rate `λ_max(Γ Φ Φᵀ / k²)` reaches a few hundred 1/s while the plant and
+//! filters evolve on a scale of seconds. An explicit method then takes steps bounded by its
+//! stability region (about 5 ms for DOP853 at 400 1/s) rather than by accuracy; at 20 states
+//! and tolerances of 1e-10 these steps cost less than an implicit method's Jacobian
+//! factorizations would, so no stiff solver is used. The stiffness detector of `ode_solvers`
+//! is switched off because it would report exactly this regime as an error.
+//!
+//! `ode_solvers` 0.6.2 evaluates stage 12 of DOP853 at the wrong time (its nodes `c₁₂`, `c₁₃`
+//! are 0 instead of 1; upstream pull request srenevey/ode-solvers#42), which corrupts any
+//! right-hand side that depends on `t` explicitly, as the sinusoidal input of eq (28) does. The
+//! integrated system is therefore made autonomous: time is carried as one extra state `τ` with
+//! `τ̇ = 1` at the end of the vector, and the right-hand side reads `τ` instead of the
+//! integrator's `t`. Stage values of `τ` come from the tableau's rows, which are correct, so this
+//! makes every stage time exact for both methods. The test
+//! `sinusoidal_input_is_integrated_as_accurately_as_a_constant_one` guards it.
+//!
+//! The same crate adds an extra dense sample when the next sample time falls within rounding
+//! of the end point, and computes that sample wrongly (seen: `Θ = (15.5, 482)` one sample after
+//! `Θ = (−4.2, −3.8)`). [`integrate`] therefore integrates half a sampling interval past the
+//! horizon and keeps only the samples up to the horizon, all of which come from the regular
+//! dense-output path. The test `last_sample_is_as_accurate_as_the_others` guards it.
+//!
+//! A non-finite derivative or state stops the run with [`SimError::NonFinite`], naming the time
+//! and the state.
+
+use std::cell::Cell;
+use std::fmt;
+
+use nalgebra::{Matrix2, SVector};
+use ode_solvers::{Dop853, Dopri5, OutputType, System};
+use thiserror::Error;
+
+use crate::estimator::{Estimator, NormalizedGradient};
+use crate::filter::{FilterState, Lambda};
+use crate::flow::Flow;
+use crate::input::RudderInput;
+use crate::model::{Drifter, PlantState, V2};
+use crate::scenario::{
+    ConvergenceCriterion, EstimatorConfig, IntegratorConfig, Method, Scenario, ScenarioError,
+};
+
+/// Number of states in [`Signals`].
+pub const SIGNALS_DIM: usize = 18;
+
+/// Closed-loop dimension with the paper's normalized gradient.
+pub const PAPER_STATE_DIM: usize = SIGNALS_DIM + NormalizedGradient::STATE_DIM;
+
+/// Dimension of the integrated vector for a closed loop of dimension `n`: the closed loop plus
+/// the clock state `τ` (see the module documentation).
+pub const fn integrated_dim(closed_loop_dim: usize) -> usize {
+    closed_loop_dim + 1
+}
+
+/// Everything in the closed loop that does not depend on the estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Signals {
+    /// `(p, ṗ, θ, ω)`.
+    pub plant: PlantState,
+    /// `1/Λ` blocks driven by `p_j − p_j(0)`, `j = 1, 2`; `y_j` is read from them.
+    pub position_filter: [FilterState; 2],
+    /// `1/Λ` blocks driven by the regressor entries; `[i][j]` gives `Φ_ij` (rudder `i`,
+    /// position component `j`).
+    pub regressor_filter: [[FilterState; 2]; 2],
+}
+
+impl Signals {
+    /// Signals at rest with zero filter states.
+    pub fn at_start(plant: PlantState) -> Signals {
+        Signals {
+            plant,
+            position_filter: [FilterState::default(); 2],
+            regressor_filter: [[FilterState::default(); 2]; 2],
+        }
+    }
+
+    /// Reads the first [`SIGNALS_DIM`] entries of `x`.
+    pub fn unpack(x: &[f64]) -> Signals {
+        let f = |k: usize| FilterState { z1: x[k], z2: x[k + 1] };
+        Signals {
+            plant: PlantState {
+                position: V2::new(x[0], x[1]),
+                velocity: V2::new(x[2], x[3]),
+                heading: x[4],
+                angular_velocity: x[5],
+            },
+            position_filter: [f(6), f(8)],
+            regressor_filter: [[f(10), f(12)], [f(14), f(16)]],
+        }
+    }
+
+    /// Writes the first [`SIGNALS_DIM`] entries of `x`.
+    pub fn pack(&self, x: &mut [f64]) {
+        let p = &self.plant;
+        x[..6].copy_from_slice(&[
+            p.position.x,
+            p.position.y,
+            p.velocity.x,
+            p.velocity.y,
+            p.heading,
+            p.angular_velocity,
+        ]);
+        let blocks = [
+            self.position_filter[0],
+            self.position_filter[1],
+            self.regressor_filter[0][0],
+            self.regressor_filter[0][1],
+            self.regressor_filter[1][0],
+            self.regressor_filter[1][1],
+        ];
+        for (k, b) in blocks.iter().enumerate() {
+            x[6 + 2 * k] = b.z1;
+            x[7 + 2 * k] = b.z2;
+        }
+    }
+
+    /// `Φ` of eq (13), row `i` for `β_i`.
+    pub fn phi(&self) -> Matrix2<f64> {
+        let r = &self.regressor_filter;
+        Matrix2::new(r[0][0].z1, r[0][1].z1, r[1][0].z1, r[1][1].z1)
+    }
+
+    /// `y = s²/Λ(s) (p − p(0))` of eq (13), from the position alone.
+    pub fn y(&self, lambda: &Lambda, origin: &V2) -> V2 {
+        let d = self.plant.position - origin;
+        V2::new(
+            self.position_filter[0].second_derivative_output(lambda, d.x),
+            self.position_filter[1].second_derivative_output(lambda, d.y),
+        )
+    }
+}
+
+/// The closed loop as a right-hand side.
+#[derive(Debug, Clone, Copy)]
+pub struct ClosedLoop<'a, F, U, E> {
+    /// The plant.
+    pub drifter: &'a Drifter,
+    /// The river.
+    pub flow: &'a F,
+    /// The rudder schedule.
+    pub input: &'a U,
+    /// `Λ(s)`.
+    pub filter: Lambda,
+    /// The adaptation law.
+    pub estimator: &'a E,
+    /// `p(0)`, the reference of the position filter.
+    pub origin: V2,
+}
+
+impl<F: Flow, U: RudderInput, E: Estimator> ClosedLoop<'_, F, U, E> {
+    /// Rudder angles at `t`.
+    #[inline]
+    pub fn rudder_angles(&self, t: f64) -> [f64; 2] {
+        [self.input.angle(0, t), self.input.angle(1, t)]
+    }
+
+    /// `ẋ = f(t, x)` for the whole closed loop.
+    pub fn derivative(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        let s = Signals::unpack(x);
+        let phi_in = self.rudder_angles(t);
+        // Plant, eqs (2), (6), (9): kinematics of both rudders once, then forces and torques.
+        let (p_ddot, theta_ddot, g) =
+            self.drifter.two_rudder_dynamics(&s.plant, self.flow, &phi_in);
+        let lambda = &self.filter;
+        let d = s.plant.position - self.origin;
+        let ds = Signals {
+            plant: PlantState {
+                position: s.plant.velocity,
+                velocity: p_ddot,
+                heading: s.plant.angular_velocity,
+                angular_velocity: theta_ddot,
+            },
+            // y = s²/Λ p, eq (13).
+            position_filter: [
+                s.position_filter[0].derivative(lambda, d.x),
+                s.position_filter[1].derivative(lambda, d.y),
+            ],
+            // Φ = 1/Λ [regressor], eq (13).
+            regressor_filter: [
+                [
+                    s.regressor_filter[0][0].derivative(lambda, g[(0, 0)]),
+                    s.regressor_filter[0][1].derivative(lambda, g[(0, 1)]),
+                ],
+                [
+                    s.regressor_filter[1][0].derivative(lambda, g[(1, 0)]),
+                    s.regressor_filter[1][1].derivative(lambda, g[(1, 1)]),
+                ],
+            ],
+        };
+        ds.pack(dx);
+        // Estimator, eqs (16)–(20).
+        let y = s.y(lambda, &self.origin);
+        let n = SIGNALS_DIM + E::STATE_DIM;
+        self.estimator.derivative(&s.phi(), &y, &x[SIGNALS_DIM..n], &mut dx[SIGNALS_DIM..n]);
+    }
+
+    /// `(Θ, Θ̇)` at state `x`.
+    pub fn estimate_and_rate(&self, x: &[f64]) -> (V2, V2) {
+        let s = Signals::unpack(x);
+        let est = estimator_part::<E>(x);
+        let mut rate = [0.0; 64];
+        let rate = &mut rate[..E::STATE_DIM];
+        self.estimator.derivative(&s.phi(), &s.y(&self.filter, &self.origin), est, rate);
+        (self.estimator.estimate(est), self.estimator.estimate(rate))
+    }
+
+    /// A readable description of state `x`, for error messages.
+    pub fn describe(&self, x: &[f64]) -> String {
+        let s = Signals::unpack(x);
+        let p = &s.plant;
+        let theta = self.estimator.estimate(estimator_part::<E>(x));
+        format!(
+            "p = ({:.6e}, {:.6e}) m, ṗ = ({:.6e}, {:.6e}) m/s, θ = {:.6e} rad, ω = {:.6e} rad/s, Θ = ({:.6e}, {:.6e})",
+            p.position.x, p.position.y, p.velocity.x, p.velocity.y, p.heading, p.angular_velocity,
+            theta.x, theta.y
+        )
+    }
+}
+
+/// The estimator's block of a closed-loop (or integrated) state vector.
+#[inline]
+pub fn estimator_part<E: Estimator>(x: &[f64]) -> &[f64] {
+    &x[SIGNALS_DIM..SIGNALS_DIM + E::STATE_DIM]
+}
+
+/// Why a simulation could not be completed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SimError {
+    /// The right-hand side or the state became NaN or infinite.
+    #[error("non-finite value at t = {time_s} s; state: {state}")]
+    NonFinite {
+        /// Time of the first non-finite value, s.
+        time_s: f64,
+        /// The state at that time.
+        state: String,
+    },
+    /// The integrator gave up (step-size underflow, too many steps).
+    #[error("integrator stopped at t = {time_s} s: {reason}; last recorded state: {state}")]
+    Integrator {
+        /// Time at which it stopped, s.
+        time_s: f64,
+        /// The integrator's message.
+        reason: String,
+        /// The last recorded state.
+        state: String,
+    },
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+}
+
+/// Work done by the integrator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct IntegratorStats {
+    /// Right-hand-side evaluations.
+    pub rhs_evaluations: u64,
+    /// Accepted steps.
+    pub accepted_steps: u64,
+    /// Rejected steps.
+    pub rejected_steps: u64,
+}
+
+/// The outcome of one run against eq (27).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// `‖Θ* − Θ‖` fell below the threshold at `time_s`.
+    Converged {
+        /// Convergence time `t₁` of eq (27), s.
+        time_s: f64,
+    },
+    /// Still outside the ball at the horizon.
+    NotConverged {
+        /// `‖Θ* − Θ‖` at the horizon.
+        final_error: f64,
+    },
+    /// The integration failed.
+    Failed {
+        /// When, s.
+        time_s: f64,
+        /// Why.
+        reason: String,
+    },
+}
+
+impl Outcome {
+    /// `Some(t₁)` if converged.
+    pub fn time_s(&self) -> Option<f64> {
+        match self {
+            Outcome::Converged { time_s } => Some(*time_s),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for Outcome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Outcome::Converged { time_s } => write!(f, "converged at t = {time_s:.6} s"),
+            Outcome::NotConverged { final_error } => {
+                write!(f, "not converged within the horizon (final error {final_error:.3e})")
+            }
+            Outcome::Failed { time_s, reason } => write!(f, "failed at t = {time_s} s: {reason}"),
+        }
+    }
+}
+
+/// One recorded instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time, s.
+    pub t: f64,
+    /// Plant state.
+    pub plant: PlantState,
+    /// `φ(t)`, rad.
+    pub rudder_angles: [f64; 2],
+    /// `y` of eq (13).
+    pub y: V2,
+    /// `Φ` of eq (13).
+    pub phi: Matrix2<f64>,
+    /// `Θ`.
+    pub theta: V2,
+    /// `Θ̇`.
+    pub theta_rate: V2,
+    /// `ε = Φᵀ Θ − y`, eq (17).
+    pub epsilon: V2,
+}
+
+/// A recorded simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// Samples at the scenario's output interval.
+    pub samples: Vec<Sample>,
+    /// `Θ*` of the scenario.
+    pub theta_star: V2,
+    /// Integrator work.
+    pub stats: IntegratorStats,
+}
+
+impl Trajectory {
+    /// Eq (27) on the record.
+    pub fn convergence(&self, criterion: &ConvergenceCriterion) -> Outcome {
+        let s = &self.samples;
+        match first_entry_time(
+            s.len(),
+            |k| s[k].t,
+            |k| (s[k].theta, s[k].theta_rate),
+            &self.theta_star,
+            criterion.threshold,
+        ) {
+            Some(t) if t <= criterion.horizon_s => Outcome::Converged { time_s: t },
+            _ => Outcome::NotConverged {
+                final_error: s.last().map_or(f64::NAN, |x| (x.theta - self.theta_star).norm()),
+            },
+        }
+    }
+}
+
+/// First time the estimate enters the open ball `‖Θ − target‖ < radius`, located between
+/// samples `k−1` and `k` by bisection on the cubic Hermite interpolant of `(Θ, Θ̇)`.
+///
+/// `at(k)` gives `(Θ, Θ̇)` at sample `k`, `time(k)` its time. Returns `None` if no sample lies
+/// inside the ball.
+pub fn first_entry_time(
+    n: usize,
+    time: impl Fn(usize) -> f64,
+    at: impl Fn(usize) -> (V2, V2),
+    target: &V2,
+    radius: f64,
+) -> Option<f64> {
+    let inside = |theta: &V2| (theta - target).norm() < radius;
+    let k = (0..n).find(|&k| inside(&at(k).0))?;
+    if k == 0 {
+        return Some(time(0));
+    }
+    let (t0, t1) = (time(k - 1), time(k));
+    let ((y0, m0), (y1, m1)) = (at(k - 1), at(k));
+    Some(crossing_in_interval(t0, t1, &y0, &m0, &y1, &m1, target, radius))
+}
+
+/// Bisection for `‖H(t) − target‖ = radius` on `[t0, t1]`, where `H` is the cubic Hermite
+/// interpolant with values `y0, y1` and slopes `m0, m1`; `y0` is outside the ball, `y1` inside.
+#[allow(clippy::too_many_arguments)]
+pub fn crossing_in_interval(
+    t0: f64,
+    t1: f64,
+    y0: &V2,
+    m0: &V2,
+    y1: &V2,
+    m1: &V2,
+    target: &V2,
+    radius: f64,
+) -> f64 {
+    let h = t1 - t0;
+    let hermite = |s: f64| {
+        let s2 = s * s;
+        let s3 = s2 * s;
+        y0 * (2.0 * s3 - 3.0 * s2 + 1.0)
+            + m0 * (h * (s3 - 2.0 * s2 + s))
+            + y1 * (-2.0 * s3 + 3.0 * s2)
+            + m1 * (h * (s3 - s2))
+    };
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    // 60 halvings take a 1-ms interval far below f64 resolution of t.
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if (hermite(mid) - target).norm() < radius {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    t0 + hi * h
+}
+
+/// When to stop before the horizon.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StopRule {
+    /// Integrate to the horizon.
+    AtHorizon,
+    /// Stop at the first recorded sample inside `‖Θ − target‖ < radius`.
+    OnEntry {
+        /// `Θ*`.
+        target: V2,
+        /// The threshold of eq (27).
+        radius: f64,
+    },
+}
+
+struct Integrand<'c, 'a, F, U, E, const D: usize> {
+    cl: &'c ClosedLoop<'a, F, U, E>,
+    stop: StopRule,
+    first_non_finite: &'c Cell<Option<(f64, SVector<f64, D>)>>,
+}
+
+impl<F: Flow, U: RudderInput, E: Estimator, const D: usize> System<f64, SVector<f64, D>>
+    for Integrand<'_, '_, F, U, E, D>
+{
+    fn system(&self, _t: f64, x: &SVector<f64, D>, dx: &mut SVector<f64, D>) {
+        // The clock τ stands in for the integrator's t (see the module documentation).
+        let tau = x[D - 1];
+        self.cl.derivative(tau, &x.as_slice()[..D - 1], &mut dx.as_mut_slice()[..D - 1]);
+        dx[D - 1] = 1.0;
+        if self.first_non_finite.get().is_none() && !dx.iter().all(|v| v.is_finite()) {
+            self.first_non_finite.set(Some((tau, *x)));
+        }
+    }
+
+    fn solout(&mut self, t: f64, x: &SVector<f64, D>, _dx: &SVector<f64, D>) -> bool {
+        if self.first_non_finite.get().is_some() {
+            return true;
+        }
+        if !x.iter().all(|v| v.is_finite()) {
+            self.first_non_finite.set(Some((t, *x)));
+            return true;
+        }
+        match self.stop {
+            StopRule::AtHorizon => false,
+            StopRule::OnEntry { target, radius } => {
+                let est = estimator_part::<E>(x.as_slice());
+                (self.cl.estimator.estimate(est) - target).norm() < radius
+            }
+        }
+    }
+}
+
+/// Integrates the closed loop from `x0` over `[0, horizon]` and hands the dense samples to
+/// `consume` (times, states). `D` is [`integrated_dim`] of the closed loop: `x0` ends with the
+/// clock `τ(0) = 0`. Errors name the time and state.
+pub fn integrate<F, U, E, R, const D: usize>(
+    cl: &ClosedLoop<'_, F, U, E>,
+    x0: SVector<f64, D>,
+    config: &IntegratorConfig,
+    horizon_s: f64,
+    stop: StopRule,
+    consume: impl FnOnce(&[f64], &[SVector<f64, D>]) -> R,
+) -> Result<(R, IntegratorStats), SimError>
+where
+    F: Flow,
+    U: RudderInput,
+    E: Estimator,
+{
+    const { assert!(D > SIGNALS_DIM) };
+    assert_eq!(
+        D,
+        integrated_dim(SIGNALS_DIM + E::STATE_DIM),
+        "state dimension must match the estimator"
+    );
+    let bad = Cell::new(None);
+    let f = Integrand { cl, stop, first_non_finite: &bad };
+    let dx = config.output_interval_s;
+    // Half a sample past the horizon, so that no sample comes from the crate's faulty end-point
+    // branch (see the module documentation); samples beyond the horizon are dropped below.
+    let x_end = horizon_s + 0.5 * dx;
+    let last_kept = horizon_s + 1e-6 * dx;
+    // Positional arguments of ode_solvers' `from_param`, named here once:
+    let (x_start, h_max, h_initial, n_stiff_off) = (0.0, x_end, 0.0, u32::MAX);
+    macro_rules! run {
+        ($stepper:expr) => {{
+            let mut s = $stepper;
+            let result = s.integrate();
+            let keep = s.x_out().partition_point(|&t| t <= last_kept);
+            let (times, states) = (&s.x_out()[..keep], &s.y_out()[..keep]);
+            if let Some((t, x)) = bad.get() {
+                return Err(SimError::NonFinite { time_s: t, state: cl.describe(x.as_slice()) });
+            }
+            let stats = match result {
+                Ok(st) => IntegratorStats {
+                    rhs_evaluations: st.num_eval as u64,
+                    accepted_steps: st.accepted_steps as u64,
+                    rejected_steps: st.rejected_steps as u64,
+                },
+                Err(e) => {
+                    let last = states.last().copied().unwrap_or(x0);
+                    return Err(SimError::Integrator {
+                        time_s: times.last().copied().unwrap_or(0.0),
+                        reason: e.to_string(),
+                        state: cl.describe(last.as_slice()),
+                    });
+                }
+            };
+            (consume(times, states), stats)
+        }};
+    }
+    Ok(match config.method {
+        Method::Dop853 => run!(Dop853::from_param(
+            f,
+            x_start,
+            x_end,
+            dx,
+            x0,
+            config.rtol,
+            config.atol,
+            0.9,
+            0.0,
+            0.333,
+            6.0, // safety, β, fac_min, fac_max: the crate's DOP853 defaults
+            h_max,
+            h_initial,
+            config.max_steps,
+            n_stiff_off,
+            OutputType::Dense,
+        )),
+        Method::Dopri5 => run!(Dopri5::from_param(
+            f,
+            x_start,
+            x_end,
+            dx,
+            x0,
+            config.rtol,
+            config.atol,
+            0.9,
+            0.04,
+            0.2,
+            10.0, // safety, β, fac_min, fac_max: the crate's DOPRI5 defaults
+            h_max,
+            h_initial,
+            config.max_steps,
+            n_stiff_off,
+            OutputType::Dense,
+        )),
+    })
+}
+
+/// The initial integrated state for `Θ0` (closed loop, then the clock at 0).
+pub fn initial_state<E: Estimator, const D: usize>(
+    scenario: &Scenario,
+    estimator: &E,
+    theta0: &V2,
+) -> SVector<f64, D> {
+    let i = &scenario.initial;
+    let plant = PlantState {
+        position: V2::new(i.position_m[0], i.position_m[1]),
+        velocity: V2::new(i.velocity_m_s[0], i.velocity_m_s[1]),
+        heading: i.heading_rad,
+        angular_velocity: i.angular_velocity_rad_s,
+    };
+    let mut x = SVector::<f64, D>::zeros();
+    Signals::at_start(plant).pack(x.as_mut_slice());
+    estimator.initial_state(theta0, &mut x.as_mut_slice()[SIGNALS_DIM..SIGNALS_DIM + E::STATE_DIM]);
+    x
+}
+
+fn closed_loop<'a, E>(
+    scenario: &'a Scenario,
+    drifter: &'a Drifter,
+    estimator: &'a E,
+) -> ClosedLoop<'a, crate::flow::FlowConfig, crate::input::InputConfig, E> {
+    ClosedLoop {
+        drifter,
+        flow: &scenario.flow,
+        input: &scenario.input,
+        filter: scenario.filter,
+        estimator,
+        origin: V2::new(scenario.initial.position_m[0], scenario.initial.position_m[1]),
+    }
+}
+
+/// Simulates the scenario from its own `initial_estimate` to the horizon and records every
+/// output sample.
+pub fn simulate(scenario: &Scenario) -> Result<Trajectory, SimError> {
+    simulate_from(scenario, &scenario.initial_estimate())
+}
+
+/// Simulates the scenario from `Θ0 = theta0` to the horizon and records every output sample.
+pub fn simulate_from(scenario: &Scenario, theta0: &V2) -> Result<Trajectory, SimError> {
+    scenario.validate()?;
+    let drifter = scenario.drifter();
+    match &scenario.estimator {
+        EstimatorConfig::NormalizedGradient(ng) => {
+            record::<_, { integrated_dim(PAPER_STATE_DIM) }>(
+                scenario,
+                &closed_loop(scenario, &drifter, ng),
+                theta0,
+            )
+        }
+    }
+}
+
+fn record<E: Estimator, const D: usize>(
+    scenario: &Scenario,
+    cl: &ClosedLoop<'_, crate::flow::FlowConfig, crate::input::InputConfig, E>,
+    theta0: &V2,
+) -> Result<Trajectory, SimError> {
+    let x0 = initial_state::<E, D>(scenario, cl.estimator, theta0);
+    let horizon = scenario.convergence.horizon_s;
+    let (samples, stats) =
+        integrate(cl, x0, &scenario.integrator, horizon, StopRule::AtHorizon, |ts, xs| {
+            ts.iter()
+                .zip(xs)
+                .map(|(&t, x)| {
+                    let s = Signals::unpack(x.as_slice());
+                    let y = s.y(&cl.filter, &cl.origin);
+                    let phi = s.phi();
+                    let (theta, theta_rate) = cl.estimate_and_rate(x.as_slice());
+                    Sample {
+                        t,
+                        plant: s.plant,
+                        rudder_angles: cl.rudder_angles(t),
+                        y,
+                        phi,
+                        theta,
+                        theta_rate,
+                        epsilon: phi.transpose() * theta - y,
+                    }
+                })
+                .collect()
+        })?;
+    Ok(Trajectory { samples, theta_star: cl.drifter.theta_star(), stats })
+}
+
+/// Convergence time of eq (27) from `Θ0 = theta0`, stopping the integration as soon as the
+/// outcome is decided. Integration failures become [`Outcome::Failed`].
+pub fn convergence_time(
+    scenario: &Scenario,
+    theta0: &V2,
+) -> Result<(Outcome, IntegratorStats), ScenarioError> {
+    scenario.validate()?;
+    let drifter = scenario.drifter();
+    Ok(match &scenario.estimator {
+        EstimatorConfig::NormalizedGradient(ng) => {
+            decide::<_, { integrated_dim(PAPER_STATE_DIM) }>(
+                scenario,
+                &closed_loop(scenario, &drifter, ng),
+                theta0,
+            )
+        }
+    })
+}
+
+fn decide<E: Estimator, const D: usize>(
+    scenario: &Scenario,
+    cl: &ClosedLoop<'_, crate::flow::FlowConfig, crate::input::InputConfig, E>,
+    theta0: &V2,
+) -> (Outcome, IntegratorStats) {
+    let x0 = initial_state::<E, D>(scenario, cl.estimator, theta0);
+    let c = &scenario.convergence;
+    let target = cl.drifter.theta_star();
+    let stop = StopRule::OnEntry { target, radius: c.threshold };
+    let run = integrate(cl, x0, &scenario.integrator, c.horizon_s, stop, |ts, xs| {
+        let at = |k: usize| cl.estimate_and_rate(xs[k].as_slice());
+        match first_entry_time(ts.len(), |k| ts[k], at, &target, c.threshold) {
+            Some(t) if t <= c.horizon_s => Outcome::Converged { time_s: t },
+            _ => Outcome::NotConverged {
+                final_error: xs.last().map_or(f64::NAN, |x| {
+                    (cl.estimator.estimate(estimator_part::<E>(x.as_slice())) - target).norm()
+                }),
+            },
+        }
+    });
+    match run {
+        Ok(r) => r,
+        Err(SimError::NonFinite { time_s, state }) => (
+            Outcome::Failed { time_s, reason: format!("non-finite value; state: {state}") },
+            IntegratorStats::default(),
+        ),
+        Err(SimError::Integrator { time_s, reason, .. }) => {
+            (Outcome::Failed { time_s, reason }, IntegratorStats::default())
+        }
+        Err(SimError::Scenario(e)) => unreachable!("validated above: {e}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn signals_pack_unpack_round_trip() {
+        let x: Vec<f64> = (0..SIGNALS_DIM).map(|k| k as f64 * 0.5 - 3.0).collect();
+        let s = Signals::unpack(&x);
+        let mut back = vec![0.0; SIGNALS_DIM];
+        s.pack(&mut back);
+        assert_eq!(back, x);
+        assert_eq!(s.phi()[(1, 0)], x[14]);
+        assert_eq!(s.plant.angular_velocity, x[5]);
+    }
+
+    #[test]
+    fn hermite_crossing_of_a_straight_line_is_exact() {
+        // Θ(t) = (1 − t, 0) on [0, 1], target 0, radius 0.25: enters at t = 0.75.
+        let t = crossing_in_interval(
+            0.0,
+            1.0,
+            &V2::new(1.0, 0.0),
+            &V2::new(-1.0, 0.0),
+            &V2::new(0.0, 0.0),
+            &V2::new(-1.0, 0.0),
+            &V2::zeros(),
+            0.25,
+        );
+        approx::assert_relative_eq!(t, 0.75, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn entry_is_located_between_samples_not_rounded_up() {
+        // Θ(t) = e^{−t} on samples every 0.1 s; radius 0.5 is entered at ln 2 ≈ 0.6931.
+        let ts: Vec<f64> = (0..20).map(|k| k as f64 * 0.1).collect();
+        let t = first_entry_time(
+            ts.len(),
+            |k| ts[k],
+            |k| (V2::new((-ts[k]).exp(), 0.0), V2::new(-(-ts[k]).exp(), 0.0)),
+            &V2::zeros(),
+            0.5,
+        )
+        .unwrap();
+        approx::assert_relative_eq!(t, 2f64.ln(), epsilon = 1e-5);
+    }
+}
