@@ -1,1 +1,62 @@
-fn main() {}
+//! Cost of the core: one right-hand-side evaluation, one recorded 30-s paper simulation, and one
+//! convergence-time run that stops once the outcome is decided. All inputs are the library's
+//! own `paper` presets.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
+use drifter::scenario::{Case, EstimatorConfig, Scenario};
+use drifter::simulate::{
+    convergence_time, initial_state, integrated_dim, simulate, ClosedLoop, PAPER_STATE_DIM,
+};
+
+fn rhs(c: &mut Criterion) {
+    let s = Scenario::paper(Case::ParabolicSinusoidal);
+    let d = s.drifter();
+    let EstimatorConfig::NormalizedGradient(est) = s.estimator;
+    let cl = ClosedLoop {
+        drifter: &d,
+        flow: &s.flow,
+        input: &s.input,
+        filter: s.filter,
+        estimator: &est,
+        origin: Default::default(),
+    };
+    let x =
+        initial_state::<_, { integrated_dim(PAPER_STATE_DIM) }>(&s, &est, &s.initial_estimate());
+    let mut dx = [0.0; PAPER_STATE_DIM];
+    c.bench_function("rhs/closed-loop (20 states)", |b| {
+        b.iter(|| {
+            cl.derivative(black_box(0.3), black_box(&x.as_slice()[..PAPER_STATE_DIM]), &mut dx)
+        })
+    });
+}
+
+fn trajectory(c: &mut Criterion) {
+    let mut g = c.benchmark_group("simulate/30 s recorded at 1 kHz");
+    g.sampling_mode(SamplingMode::Flat).sample_size(20).measurement_time(Duration::from_secs(4));
+    for case in Case::ALL {
+        let s = Scenario::paper(case);
+        g.bench_with_input(BenchmarkId::from_parameter(case.name()), &s, |b, s| {
+            b.iter(|| simulate(black_box(s)).unwrap())
+        });
+    }
+    g.finish();
+}
+
+fn convergence(c: &mut Criterion) {
+    let mut g = c.benchmark_group("convergence_time/stop when decided");
+    g.sampling_mode(SamplingMode::Flat).sample_size(20).measurement_time(Duration::from_secs(4));
+    for case in Case::ALL {
+        let s = Scenario::paper(case);
+        let theta0 = s.initial_estimate();
+        g.bench_with_input(BenchmarkId::from_parameter(case.name()), &s, |b, s| {
+            b.iter(|| convergence_time(black_box(s), &theta0).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, rhs, trajectory, convergence);
+criterion_main!(benches);
