@@ -53,6 +53,13 @@ pub trait Estimator {
     /// depend on `y` (`ż = −A(Φ) z + b(Φ, y)` with `b(Φ, 0) = 0`). Sweep engines that reuse one
     /// integration for every initial estimate rely on this.
     fn is_affine_in_initial_estimate(&self) -> bool;
+
+    /// True if, whenever `y = Φᵀ Θ*` exactly, `‖Θ − Θ*‖` (Euclidean) can never increase.
+    /// Sweep engines may then find the first entry into the ball of eq (27) by bisection over
+    /// the samples instead of a scan. The default is the safe `false`.
+    fn euclidean_error_is_nonincreasing(&self) -> bool {
+        false
+    }
 }
 
 /// Which matrix norm `‖Φ‖` eq (19) uses.
@@ -145,6 +152,11 @@ impl Estimator for NormalizedGradient {
 
     fn is_affine_in_initial_estimate(&self) -> bool {
         true
+    }
+
+    /// With `Γ = γ I`, `‖Θ̃‖² = γ V` and `V̇ ≤ 0` (module documentation).
+    fn euclidean_error_is_nonincreasing(&self) -> bool {
+        self.gain_diagonal[0] == self.gain_diagonal[1]
     }
 }
 

@@ -22,7 +22,8 @@
 //! | (12)–(15) | `y`, `Φ` as state-space filters | [`filter::FilterState`], [`simulate::Signals`] |
 //! | (14), (21) | `Θ*` | [`model::Drifter::theta_star`] |
 //! | (16)–(20), (24) | normalized gradient | [`estimator::NormalizedGradient`] |
-//! | (22)–(23) | grid of initial estimates | (sweep engines) |
+//! | (22)–(23) | grid of initial estimates | [`sweep::Grid::paper`] |
+//! | Figs 3–6 | convergence maps, literal and superposition engines | [`sweep::sweep`] |
 //! | (26), (28) | rudder inputs | [`input::Constant`], [`input::Sinusoidal`] |
 //! | (27) | convergence time, 30-s rule | [`simulate::convergence_time`], [`simulate::first_entry_time`] |
 //! | Table 1, Section 4 | parameters of the four cases | [`scenario::Scenario::paper`] |
@@ -49,3 +50,4 @@ pub mod input;
 pub mod model;
 pub mod scenario;
 pub mod simulate;
+pub mod sweep;

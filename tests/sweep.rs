@@ -1,0 +1,191 @@
+//! The two sweep engines give one result.
+
+use drifter::estimator::Estimator;
+use drifter::model::V2;
+use drifter::scenario::{Case, Scenario};
+use drifter::simulate::{convergence_time, integrated_dim, simulate_from, Outcome, SIGNALS_DIM};
+use drifter::sweep::{basis_for, superposition_basis, sweep, Engine, Grid, SweepError};
+use nalgebra::Matrix2;
+
+/// Agreement demanded between engines, s.
+const AGREEMENT_S: f64 = 1e-3;
+/// Random grid points per case for the agreement test.
+const AGREEMENT_POINTS: usize = 200;
+
+/// SplitMix64: a tiny seeded generator, so the chosen points are the same on every run.
+struct SplitMix(u64);
+impl SplitMix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+}
+
+fn class(o: &Outcome) -> &'static str {
+    match o {
+        Outcome::Converged { .. } => "converged",
+        Outcome::NotConverged { .. } => "not converged",
+        Outcome::Failed { .. } => "failed",
+    }
+}
+
+#[test]
+fn superposition_and_literal_engines_agree_on_random_grid_points() {
+    let grid = Grid::paper(101);
+    let mut rng = SplitMix(20_261_213);
+    for case in Case::ALL {
+        let s = Scenario::paper(case);
+        let basis = superposition_basis(&s).unwrap();
+        let target = s.theta_star();
+        let (mut worst, mut converged) = (0.0f64, 0);
+        for _ in 0..AGREEMENT_POINTS {
+            let k = (rng.next() % grid.len() as u64) as usize;
+            let theta0 = grid.point(k).2;
+            let lit = convergence_time(&s, &theta0).unwrap().0;
+            let sup = basis.outcome(&theta0, &target, &s.convergence);
+            assert_eq!(
+                class(&lit),
+                class(&sup),
+                "{case} at {theta0:?}: literal {lit}, superposition {sup}"
+            );
+            if let (Some(a), Some(b)) = (lit.time_s(), sup.time_s()) {
+                worst = worst.max((a - b).abs());
+                converged += 1;
+                assert!((a - b).abs() <= AGREEMENT_S, "{case} at {theta0:?}: {a} vs {b}");
+            }
+        }
+        eprintln!(
+            "{case}: {converged}/{AGREEMENT_POINTS} converged, largest difference {worst:.2e} s"
+        );
+    }
+}
+
+#[test]
+fn superposed_estimate_equals_the_simulated_one_at_every_sample() {
+    let s = Scenario::paper(Case::ParabolicSinusoidal);
+    let basis = superposition_basis(&s).unwrap();
+    let theta0 = V2::new(-3.9, -4.1);
+    let traj = simulate_from(&s, &theta0).unwrap();
+    assert_eq!(traj.samples.len(), basis.samples.len());
+    let worst = traj
+        .samples
+        .iter()
+        .zip(&basis.samples)
+        .map(|(x, b)| (x.theta - b.at(&theta0).0).norm())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-7, "largest |Θ − (MΘ0 + c)| = {worst}");
+}
+
+#[test]
+fn bisection_and_block_skipping_never_change_an_outcome() {
+    let grid = Grid::paper(41);
+    for case in Case::ALL {
+        let s = Scenario::paper(case);
+        let bisect = superposition_basis(&s).unwrap();
+        assert!(bisect.monotone, "{case}: the paper's Γ = γI basis should be monotone");
+        let mut scan = bisect.clone();
+        scan.monotone = false;
+        let target = s.theta_star();
+        for k in 0..grid.len() {
+            let theta0 = grid.point(k).2;
+            let slow = bisect.outcome_exhaustive(&theta0, &target, &s.convergence);
+            assert_eq!(
+                bisect.outcome(&theta0, &target, &s.convergence),
+                slow,
+                "{case} at {theta0:?}"
+            );
+            assert_eq!(
+                scan.outcome(&theta0, &target, &s.convergence),
+                slow,
+                "{case} at {theta0:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_moving_start_breaks_homogeneity_and_falls_back_to_scanning() {
+    // With ṗ(0) ≠ 0, y carries a filter transient and is not Φᵀ Θ*: no monotonicity claim.
+    let mut s = Scenario::paper(Case::ParabolicConstant);
+    s.initial.velocity_m_s = [0.0, 0.3];
+    assert!(!superposition_basis(&s).unwrap().monotone);
+}
+
+#[test]
+fn sweeps_are_identical_across_runs_and_thread_counts() {
+    let grid = Grid::paper(31);
+    let s = Scenario::paper(Case::UniformSinusoidal);
+    let run = |threads: usize, engine: Engine| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let sw = pool.install(|| sweep(&s, &grid, engine, &|_| {}).unwrap());
+        format!("{:?}", sw.points)
+    };
+    let one = run(1, Engine::Superposition);
+    assert_eq!(one, run(2, Engine::Superposition));
+    assert_eq!(one, run(2, Engine::Superposition));
+    let small = Grid::paper(7);
+    let lit = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        format!(
+            "{:?}",
+            pool.install(|| sweep(&s, &small, Engine::Literal, &|_| {}).unwrap().points)
+        )
+    };
+    assert_eq!(lit(1), lit(2));
+}
+
+#[test]
+fn mean_convergence_time_is_converged_in_tolerance_and_sampling() {
+    // Tightening rtol/atol and the sampling interval 10× moves each case's mean by < 5 ms.
+    let grid = Grid::paper(41);
+    for case in Case::ALL {
+        let s = Scenario::paper(case);
+        let mut fine = s.clone();
+        fine.integrator.rtol /= 10.0;
+        fine.integrator.atol /= 10.0;
+        fine.integrator.output_interval_s /= 10.0;
+        let a = sweep(&s, &grid, Engine::Superposition, &|_| {}).unwrap().summary();
+        let b = sweep(&fine, &grid, Engine::Superposition, &|_| {}).unwrap().summary();
+        assert_eq!(a.converged, b.converged, "{case}");
+        if let (Some(ma), Some(mb)) = (a.mean_s, b.mean_s) {
+            assert!((ma - mb).abs() < 0.005, "{case}: mean {ma} vs {mb}");
+        }
+    }
+}
+
+/// A law with a dead zone: Θ̇ = 0 while ‖ε‖ < 0.1, not affine in Θ0.
+#[derive(Debug, Clone, Copy)]
+struct DeadZone;
+impl Estimator for DeadZone {
+    const STATE_DIM: usize = 2;
+    fn name(&self) -> &'static str {
+        "dead-zone"
+    }
+    fn initial_state(&self, theta0: &V2, state: &mut [f64]) {
+        state.copy_from_slice(theta0.as_slice());
+    }
+    fn estimate(&self, state: &[f64]) -> V2 {
+        V2::new(state[0], state[1])
+    }
+    fn derivative(&self, phi: &Matrix2<f64>, y: &V2, state: &[f64], dstate: &mut [f64]) {
+        let eps = phi.transpose() * self.estimate(state) - y;
+        let rate = if eps.norm() < 0.1 { V2::zeros() } else { -phi * eps };
+        dstate.copy_from_slice(rate.as_slice());
+    }
+    fn is_affine_in_initial_estimate(&self) -> bool {
+        false
+    }
+}
+
+#[test]
+fn superposition_refuses_an_estimator_that_is_not_affine() {
+    let s = Scenario::paper(Case::ParabolicConstant);
+    let err =
+        basis_for::<_, { integrated_dim(SIGNALS_DIM + 3 * DeadZone::STATE_DIM) }>(&s, &DeadZone)
+            .unwrap_err();
+    assert_eq!(err, SweepError::NotAffine("dead-zone"));
+    assert!(err.to_string().contains("literal engine"));
+}
