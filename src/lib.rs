@@ -51,3 +51,6 @@ pub mod model;
 pub mod scenario;
 pub mod simulate;
 pub mod sweep;
+
+/// Version of the core library, for provenance records.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -1,0 +1,124 @@
+//! Tables of sweeps and trajectories as polars data frames, written as CSV with provenance.
+
+use std::fs;
+use std::io::Write;
+use std::path::Path;
+
+use drifter::scenario::Scenario;
+use drifter::simulate::{Outcome, Trajectory};
+use drifter::sweep::Sweep;
+use polars::prelude::*;
+
+/// Outcome labels used in the `outcome` column.
+pub fn outcome_label(o: &Outcome) -> &'static str {
+    match o {
+        Outcome::Converged { .. } => "converged",
+        Outcome::NotConverged { .. } => "not-converged",
+        Outcome::Failed { .. } => "failed",
+    }
+}
+
+/// One row per grid point: indices, `Θ0`, outcome, convergence time (converged points only),
+/// error at the horizon (not-converged points only), failure reason (failed points only).
+pub fn sweep_frame(sweep: &Sweep) -> PolarsResult<DataFrame> {
+    let p = &sweep.points;
+    let col_f = |name: &str, f: &dyn Fn(&drifter::sweep::SweepPoint) -> f64| {
+        Column::new(name.into(), p.iter().map(f).collect::<Vec<f64>>())
+    };
+    let opt_f = |name: &str, f: &dyn Fn(&Outcome) -> Option<f64>| {
+        Column::new(name.into(), p.iter().map(|x| f(&x.outcome)).collect::<Vec<Option<f64>>>())
+    };
+    DataFrame::new_infer_height(vec![
+        Column::new("i".into(), p.iter().map(|x| x.i as u32).collect::<Vec<u32>>()),
+        Column::new("j".into(), p.iter().map(|x| x.j as u32).collect::<Vec<u32>>()),
+        col_f("beta1_0", &|x| x.theta0.x),
+        col_f("beta2_0", &|x| x.theta0.y),
+        Column::new(
+            "outcome".into(),
+            p.iter().map(|x| outcome_label(&x.outcome)).collect::<Vec<&str>>(),
+        ),
+        opt_f("convergence_time_s", &|o| o.time_s()),
+        opt_f("final_error", &|o| match o {
+            Outcome::NotConverged { final_error } => Some(*final_error),
+            _ => None,
+        }),
+        Column::new(
+            "failure".into(),
+            p.iter()
+                .map(|x| match &x.outcome {
+                    Outcome::Failed { time_s, reason } => Some(format!("t = {time_s} s: {reason}")),
+                    _ => None,
+                })
+                .collect::<Vec<Option<String>>>(),
+        ),
+    ])
+}
+
+/// One row per recorded sample: time, plant state, rudder angles, `y`, `Φ`, `Θ`, `ε`, and
+/// `‖Θ − Θ*‖`.
+pub fn trajectory_frame(traj: &Trajectory) -> PolarsResult<DataFrame> {
+    let s = &traj.samples;
+    let col = |name: &str, f: &dyn Fn(&drifter::simulate::Sample) -> f64| {
+        Column::new(name.into(), s.iter().map(f).collect::<Vec<f64>>())
+    };
+    let star = traj.theta_star;
+    DataFrame::new_infer_height(vec![
+        col("t_s", &|x| x.t),
+        col("p1_m", &|x| x.plant.position.x),
+        col("p2_m", &|x| x.plant.position.y),
+        col("v1_m_s", &|x| x.plant.velocity.x),
+        col("v2_m_s", &|x| x.plant.velocity.y),
+        col("heading_rad", &|x| x.plant.heading),
+        col("angular_velocity_rad_s", &|x| x.plant.angular_velocity),
+        col("phi1_rad", &|x| x.rudder_angles[0]),
+        col("phi2_rad", &|x| x.rudder_angles[1]),
+        col("y1", &|x| x.y.x),
+        col("y2", &|x| x.y.y),
+        col("Phi11", &|x| x.phi[(0, 0)]),
+        col("Phi12", &|x| x.phi[(0, 1)]),
+        col("Phi21", &|x| x.phi[(1, 0)]),
+        col("Phi22", &|x| x.phi[(1, 1)]),
+        col("theta1", &|x| x.theta.x),
+        col("theta2", &|x| x.theta.y),
+        col("eps1", &|x| x.epsilon.x),
+        col("eps2", &|x| x.epsilon.y),
+        col("error_norm", &|x| (x.theta - star).norm()),
+    ])
+}
+
+/// Provenance lines (without the leading `# `) for a table computed from `scenario`.
+pub fn provenance(scenario: &Scenario, extra: &[(&str, String)]) -> Vec<String> {
+    let mut lines = vec![
+        format!("drifter-analysis {} (core {})", env!("CARGO_PKG_VERSION"), drifter::VERSION),
+        format!("scenario: {}", scenario.name),
+    ];
+    lines.extend(extra.iter().map(|(k, v)| format!("{k}: {v}")));
+    lines.push("scenario TOML follows".into());
+    lines.extend(scenario.to_toml_string().lines().map(|l| format!("  {l}")));
+    lines
+}
+
+/// CSV text: provenance as `# ` comment lines, then the frame with a header row.
+pub fn csv_with_provenance(frame: &mut DataFrame, provenance: &[String]) -> PolarsResult<Vec<u8>> {
+    let mut out = Vec::new();
+    for line in provenance {
+        writeln!(out, "# {line}").expect("writing to memory");
+    }
+    CsvWriter::new(&mut out).include_header(true).finish(frame)?;
+    Ok(out)
+}
+
+/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename), or to
+/// standard output if `path` is `-`.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if path.as_os_str() == "-" {
+        return std::io::stdout().write_all(bytes);
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        fs::create_dir_all(dir)?;
+    }
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    fs::write(&tmp, bytes)?;
+    fs::rename(&tmp, path)
+}

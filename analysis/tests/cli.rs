@@ -1,0 +1,126 @@
+//! The `drifter` command line: outputs, determinism, errors.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn drifter(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_drifter"));
+    c.args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("the drifter binary runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("drifter-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn sweep_csv_is_byte_identical_across_runs_thread_counts_and_engines_classes() {
+    for engine in ["superposition", "literal"] {
+        let mut outputs = Vec::new();
+        for threads in ["1", "2", "2"] {
+            let out = tmp(&format!("sweep-{engine}-{threads}-{}.csv", outputs.len()));
+            let o = drifter(
+                &[
+                    "sweep",
+                    "--case",
+                    "uniform-sinusoidal",
+                    "--grid",
+                    "9",
+                    "--engine",
+                    engine,
+                    "--out",
+                    out.to_str().unwrap(),
+                ],
+                &[("RAYON_NUM_THREADS", threads)],
+            );
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            outputs.push(std::fs::read(&out).unwrap());
+        }
+        assert!(outputs.windows(2).all(|w| w[0] == w[1]), "{engine}: outputs differ");
+        let text = String::from_utf8(outputs.pop().unwrap()).unwrap();
+        assert!(text.starts_with("# drifter-analysis"));
+        assert!(text.contains(&format!("# engine: {engine}")));
+        let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
+        assert_eq!(rows[0], "i,j,beta1_0,beta2_0,outcome,convergence_time_s,final_error,failure");
+        assert_eq!(rows.len(), 1 + 81);
+        assert!(rows[1..]
+            .iter()
+            .all(|r| r.contains(",converged,") || r.contains(",not-converged,")));
+    }
+}
+
+#[test]
+fn errors_are_one_line_and_non_zero() {
+    let out = tmp("never-written.csv");
+    let out = out.to_str().unwrap();
+    let cases: &[&[&str]] = &[
+        &["sweep", "--case", "parabolic", "--out", out],
+        &["sweep", "--grid", "0", "--out", out],
+        &["sweep", "--grid", "abc", "--out", out],
+        &["sweep", "--engine", "fast", "--out", out],
+        &["sweep", "--scenario", "/nonexistent/scenario.toml", "--out", out],
+        &["simulate", "--theta0", "1", "--out", out],
+        &["frobnicate"],
+    ];
+    for args in cases {
+        let o = drifter(args, &[]);
+        let err = String::from_utf8(o.stderr).unwrap();
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("drifter: "), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    assert!(!std::path::Path::new(out).exists());
+}
+
+#[test]
+fn an_invalid_scenario_file_names_the_field() {
+    let text = String::from_utf8(drifter(&["scenario", "--case", "uniform-constant"], &[]).stdout)
+        .unwrap();
+    let bad = tmp("bad.toml");
+    std::fs::write(&bad, text.replace("added_mass_kg = 15.0", "added_mass_kg = -15.0")).unwrap();
+    let o = drifter(&["sweep", "--scenario", bad.to_str().unwrap(), "--out", "-"], &[]);
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(!o.status.success());
+    assert!(err.contains("physical.added_mass_kg"), "{err}");
+}
+
+#[test]
+fn printed_scenario_reads_back_unchanged() {
+    for case in ["parabolic-constant", "uniform-sinusoidal"] {
+        let text = drifter(&["scenario", "--case", case, "--convention", "as-printed"], &[]).stdout;
+        let file = tmp(&format!("{case}.toml"));
+        std::fs::write(&file, &text).unwrap();
+        let again = drifter(&["scenario", "--scenario", file.to_str().unwrap()], &[]).stdout;
+        assert_eq!(text, again);
+        assert!(String::from_utf8(text).unwrap().contains("convention = \"as-printed\""));
+    }
+}
+
+#[test]
+fn simulate_writes_every_sample_with_units_in_the_header() {
+    let out = tmp("traj.csv");
+    let o = drifter(
+        &[
+            "simulate",
+            "--case",
+            "parabolic-sinusoidal",
+            "--theta0",
+            "-4.5,-3.5",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("# theta0: -4.5, -3.5"));
+    let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
+    assert!(rows[0].starts_with("t_s,p1_m,p2_m,v1_m_s,v2_m_s,heading_rad"));
+    assert_eq!(rows.len(), 1 + 30_001);
+}
