@@ -4,4 +4,5 @@
 //! provenance as leading `#` comment lines: the tool version, the engine and grid where they
 //! apply, and the complete scenario as TOML, so any row can be recomputed from the file alone.
 
+pub mod studies;
 pub mod tables;
