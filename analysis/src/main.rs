@@ -134,7 +134,7 @@ fn convention(c: ConventionArg) -> Convention {
 }
 
 fn write_markdown(
-    out: &PathBuf,
+    out: &std::path::Path,
     title: &str,
     header: &[String],
     table: &str,
