@@ -7,7 +7,7 @@
 
 CARGO ?= cargo
 
-.PHONY: all test figures bench lint ci
+.PHONY: all test figures bench lint ci check-engines
 
 all: test
 
@@ -27,5 +27,14 @@ figures:
 	$(CARGO) build --release -p drifter-analysis
 	@echo "make figures: the drifter CLI is built (target/release/drifter); the sweep and"
 	@echo "plot stages that write figures/ and results/ are not implemented yet."
+
+# Full-resolution cross-checks of the sweep engines (about a minute).
+DRIFTER := target/release/drifter
+$(DRIFTER): $(shell find src analysis/src -name '*.rs') Cargo.toml analysis/Cargo.toml
+	$(CARGO) build --release -p drifter-analysis
+
+check-engines: $(DRIFTER)
+	$(DRIFTER) check-engines --grid 101 --out results/engine-agreement.md
+	$(DRIFTER) refine --grid 101 --factor 10 --out results/numerical-convergence.md
 
 ci: lint test
