@@ -1,13 +1,43 @@
 # drifter: build, test, benchmark and regenerate the paper's results.
 #
-#   make test      core library and analysis crate tests (what CI runs)
-#   make figures   regenerate every figure and table of the paper
-#   make bench     criterion benchmarks
-#   make lint      rustfmt and clippy, as CI checks them
+#   make test           core library and analysis crate tests (what CI runs)
+#   make figures        regenerate every figure and table of the paper (101 x 101 grids)
+#   make figures-quick  the same at 21 x 21 into results/quick/ (for review; not committed)
+#   make bench          criterion benchmarks
+#   make check-engines  both sweep engines on every grid point, and the tolerance study
+#   make lint           rustfmt and clippy, as CI checks them
+#
+# Stages: the compute stage (`drifter sweep|simulate|flow-profile`) writes data tables into
+# $(DATA) from the scenario presets; the draw stage (`drifter figure ID`) writes one SVG from
+# data only; `drifter summary` writes results/summary.{csv,md} and the README's summary section.
+# Touching the core or the compute commands re-runs the compute stage; touching a figure module
+# re-draws only its figures. The figure rules follow the registry in analysis/src/figures/mod.rs
+# (`drifter registry`); a test checks that they agree.
 
 CARGO ?= cargo
+GRID ?= 101
+DATA ?= results/data
+FIG ?= figures
+SUMMARY ?= results
+EMBED ?= --embed-into README.md
 
-.PHONY: all test figures bench lint ci check-engines
+# The pipeline binary shares the test build (workspace code optimised), so CI compiles once.
+DRIFTER := target/debug/drifter
+
+CASES := parabolic-constant parabolic-sinusoidal uniform-constant uniform-sinusoidal
+CORE_SRC := $(wildcard src/*.rs) Cargo.toml
+COMPUTE_SRC := analysis/src/main.rs analysis/src/tables.rs analysis/Cargo.toml
+DRAW_COMMON := analysis/src/figures/mod.rs analysis/src/figures/common.rs analysis/src/data.rs
+SWEEPS := $(CASES:%=$(DATA)/sweep-%.csv)
+TRAJECTORIES := $(CASES:%=$(DATA)/trajectory-%.csv)
+
+FIGURES := $(FIG)/fig2-flow-profile.svg \
+	$(FIG)/fig3-parabolic-constant.svg $(FIG)/fig4-parabolic-sinusoidal.svg \
+	$(FIG)/fig5-uniform-constant.svg $(FIG)/fig6-uniform-sinusoidal.svg \
+	$(FIG)/fig7-spectra-phi22.svg $(FIG)/fig7-spectra-all.svg \
+	$(CASES:%=$(FIG)/extra-trajectory-%.svg)
+
+.PHONY: all test figures figures-quick bench lint ci check-engines build
 
 all: test
 
@@ -21,19 +51,55 @@ lint:
 bench:
 	$(CARGO) bench --workspace
 
-# The sweep and plotting stages are not part of the pipeline yet: this target builds the CLI
-# and says so, rather than writing anything into figures/ or results/.
-figures:
-	$(CARGO) build --release -p drifter-analysis
-	@echo "make figures: the drifter CLI is built (target/release/drifter); the sweep and"
-	@echo "plot stages that write figures/ and results/ are not implemented yet."
+build:
+	$(CARGO) build --profile test -p drifter-analysis
 
-# Full-resolution cross-checks of the sweep engines (about a minute).
-DRIFTER := target/release/drifter
-$(DRIFTER): $(shell find src analysis/src -name '*.rs') Cargo.toml analysis/Cargo.toml
-	$(CARGO) build --release -p drifter-analysis
+figures: $(FIGURES) $(SUMMARY)/summary.csv
 
-check-engines: $(DRIFTER)
+figures-quick:
+	$(MAKE) figures GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED=
+
+# ---- compute stage: data tables from the scenario presets
+$(DATA)/sweep-%.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
+	$(DRIFTER) sweep --case $* --grid $(GRID) --engine superposition --out $@
+
+$(DATA)/trajectory-%.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
+	$(DRIFTER) simulate --case $* --sample-interval 0.01 --out $@
+
+$(DATA)/flow-profile.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
+	$(DRIFTER) flow-profile --out $@
+
+# ---- draw stage: one rule per registry entry
+$(FIG)/fig2-flow-profile.svg: $(DATA)/flow-profile.csv analysis/src/figures/flow_profile.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure fig2 --data $(DATA) --out $@
+
+$(FIG)/fig3-parabolic-constant.svg: $(DATA)/sweep-parabolic-constant.csv analysis/src/figures/convergence_map.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure fig3 --data $(DATA) --out $@
+
+$(FIG)/fig4-parabolic-sinusoidal.svg: $(DATA)/sweep-parabolic-sinusoidal.csv analysis/src/figures/convergence_map.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure fig4 --data $(DATA) --out $@
+
+$(FIG)/fig5-uniform-constant.svg: $(DATA)/sweep-uniform-constant.csv analysis/src/figures/convergence_map.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure fig5 --data $(DATA) --out $@
+
+$(FIG)/fig6-uniform-sinusoidal.svg: $(DATA)/sweep-uniform-sinusoidal.csv analysis/src/figures/convergence_map.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure fig6 --data $(DATA) --out $@
+
+$(FIG)/fig7-spectra-phi22.svg: $(TRAJECTORIES) analysis/src/figures/spectra_fig.rs analysis/src/spectra.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure fig7 --data $(DATA) --out $@
+
+$(FIG)/fig7-spectra-all.svg: $(TRAJECTORIES) analysis/src/figures/spectra_fig.rs analysis/src/spectra.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure fig7-all --data $(DATA) --out $@
+
+$(FIG)/extra-trajectory-%.svg: $(DATA)/trajectory-%.csv analysis/src/figures/trajectory_fig.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure trajectory-$* --data $(DATA) --out $@
+
+# ---- numbers
+$(SUMMARY)/summary.csv: $(SWEEPS) analysis/src/summary.rs | build
+	$(DRIFTER) summary --data $(DATA) --out $(SUMMARY)/summary.csv --markdown $(SUMMARY)/summary.md $(EMBED)
+
+# ---- full-resolution cross-checks of the sweep engines (about a minute)
+check-engines: build
 	$(DRIFTER) check-engines --grid 101 --out results/engine-agreement.md
 	$(DRIFTER) refine --grid 101 --factor 10 --out results/numerical-convergence.md
 

@@ -4,5 +4,9 @@
 //! provenance as leading `#` comment lines: the tool version, the engine and grid where they
 //! apply, and the complete scenario as TOML, so any row can be recomputed from the file alone.
 
+pub mod data;
+pub mod figures;
+pub mod spectra;
 pub mod studies;
+pub mod summary;
 pub mod tables;

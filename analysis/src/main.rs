@@ -76,6 +76,9 @@ enum Command {
         /// Initial estimate β1,β2 (default: the scenario's `initial_estimate`).
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         theta0: Option<Vec<f64>>,
+        /// Record every this many seconds instead of the scenario's output interval.
+        #[arg(long)]
+        sample_interval: Option<f64>,
         /// Output CSV file (`-` for standard output).
         #[arg(long)]
         out: PathBuf,
@@ -93,6 +96,41 @@ enum Command {
         /// Output CSV file (`-` for standard output).
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Write the parabolic and uniform flow speeds across the river (data of Fig 2).
+    FlowProfile {
+        /// Output CSV file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Draw one figure of the registry from the data folder.
+    Figure {
+        /// Figure id (see `drifter registry`).
+        id: String,
+        /// Folder with the data tables.
+        #[arg(long, default_value = "results/data")]
+        data: PathBuf,
+        /// Output SVG file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// List the figure registry: id, paper figure, inputs, output, drawing module.
+    Registry,
+    /// Summarise the four sweeps beside the paper's values (CSV and Markdown).
+    Summary {
+        /// Folder with the sweep tables.
+        #[arg(long, default_value = "results/data")]
+        data: PathBuf,
+        /// Output CSV file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Output Markdown file.
+        #[arg(long)]
+        markdown: PathBuf,
+        /// Also replace the summary section of this Markdown file (between
+        /// `<!-- begin summary -->` and `<!-- end summary -->`).
+        #[arg(long)]
+        embed_into: Option<PathBuf>,
     },
     /// Run both engines on every grid point of the four paper cases and report agreement.
     CheckEngines {
@@ -209,15 +247,19 @@ fn run(cli: Cli) -> Result<(), String> {
             print!("{}", load(&scenario)?.to_toml_string());
             Ok(())
         }
-        Command::Simulate { scenario, theta0, out } => {
-            let s = load(&scenario)?;
+        Command::Simulate { scenario, theta0, sample_interval, out } => {
+            let mut s = load(&scenario)?;
+            if let Some(dt) = sample_interval {
+                s.integrator.output_interval_s = dt;
+                s.validate().map_err(|e| format!("--sample-interval: {e}"))?;
+            }
             let theta0 = match theta0.as_deref() {
                 None => s.initial_estimate(),
                 Some([b1, b2]) if b1.is_finite() && b2.is_finite() => V2::new(*b1, *b2),
                 Some(_) => return Err("--theta0 takes two finite numbers, e.g. -4.5,-3.5".into()),
             };
             let traj = simulate_from(&s, &theta0).map_err(|e| e.to_string())?;
-            let mut frame = tables::trajectory_frame(&traj).map_err(|e| e.to_string())?;
+            let mut frame = tables::trajectory_frame(&traj, &s.flow).map_err(|e| e.to_string())?;
             let outcome = traj.convergence(&s.convergence);
             let prov = tables::provenance(
                 &s,
@@ -289,6 +331,63 @@ fn run(cli: Cli) -> Result<(), String> {
                     engine.name(),
                     elapsed.as_secs_f64()
                 );
+            }
+            Ok(())
+        }
+        Command::FlowProfile { out } => {
+            let para = Scenario::paper(Case::ParabolicConstant);
+            let uni = Scenario::paper(Case::UniformConstant);
+            let frame = tables::flow_profile_frame(&para.flow, &uni.flow, 2.5, 201)
+                .map_err(|e| e.to_string())?;
+            let mut frame = frame;
+            let prov = tables::provenance(&para, &[("uniform flow", format!("{:?}", uni.flow))]);
+            let bytes =
+                tables::csv_with_provenance(&mut frame, &prov).map_err(|e| e.to_string())?;
+            tables::write_atomically(&out, &bytes)
+                .map_err(|e| format!("cannot write {}: {e}", out.display()))
+        }
+        Command::Figure { id, data, out } => drifter_analysis::figures::draw(&id, &data, &out),
+        Command::Registry => {
+            println!("id\tpaper_figure\tinputs\toutput\tmodule");
+            for f in drifter_analysis::figures::registry() {
+                println!(
+                    "{}\t{}\t{}\t{}\t{}",
+                    f.id,
+                    f.paper_figure.unwrap_or("-"),
+                    f.inputs.join(" "),
+                    f.output,
+                    f.module
+                );
+            }
+            Ok(())
+        }
+        Command::Summary { data, out, markdown, embed_into } => {
+            use drifter_analysis::summary;
+            let rows = summary::summarise(&data)?;
+            let mut frame = summary::frame(&rows).map_err(|e| e.to_string())?;
+            let csv = tables::csv_with_provenance(&mut frame, &[]).map_err(|e| e.to_string())?;
+            tables::write_atomically(&out, &csv)
+                .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+            let speedup = summary::sinusoid_speedup_s(&rows)
+                .map_or("not defined (a parabolic case has no converged point)".to_string(), |d| {
+                    format!("{d:.2} s")
+                });
+            let md = format!(
+                "{}\nSpeed-up of the sinusoidal input under parabolic flow (mean constant − mean sinusoidal): \
+                 ours {speedup}, paper {:.2} s.\n",
+                studies::markdown(&frame, 3),
+                summary::PAPER_SINUSOID_SPEEDUP_S
+            );
+            let md_file = format!("<!-- generated by `drifter summary`; do not edit -->\n\n{md}");
+            tables::write_atomically(&markdown, md_file.as_bytes())
+                .map_err(|e| format!("cannot write {}: {e}", markdown.display()))?;
+            if let Some(doc) = embed_into {
+                let text = std::fs::read_to_string(&doc)
+                    .map_err(|e| format!("cannot read {}: {e}", doc.display()))?;
+                let new = summary::embed(&text, "summary", &md)
+                    .map_err(|e| format!("{}: {e}", doc.display()))?;
+                tables::write_atomically(&doc, new.as_bytes())
+                    .map_err(|e| format!("cannot write {}: {e}", doc.display()))?;
             }
             Ok(())
         }

@@ -4,6 +4,7 @@ use std::fs;
 use std::io::Write;
 use std::path::Path;
 
+use drifter::flow::Flow;
 use drifter::scenario::Scenario;
 use drifter::simulate::{Outcome, Trajectory};
 use drifter::sweep::Sweep;
@@ -54,9 +55,9 @@ pub fn sweep_frame(sweep: &Sweep) -> PolarsResult<DataFrame> {
     ])
 }
 
-/// One row per recorded sample: time, plant state, rudder angles, `y`, `Φ`, `Θ`, `ε`, and
-/// `‖Θ − Θ*‖`.
-pub fn trajectory_frame(traj: &Trajectory) -> PolarsResult<DataFrame> {
+/// One row per recorded sample: time, plant state, rudder angles, `y`, `Φ`, `Θ`, `ε`,
+/// `‖Θ − Θ*‖`, and the water speed at the centre of mass.
+pub fn trajectory_frame(traj: &Trajectory, flow: &dyn Flow) -> PolarsResult<DataFrame> {
     let s = &traj.samples;
     let col = |name: &str, f: &dyn Fn(&drifter::simulate::Sample) -> f64| {
         Column::new(name.into(), s.iter().map(f).collect::<Vec<f64>>())
@@ -83,6 +84,27 @@ pub fn trajectory_frame(traj: &Trajectory) -> PolarsResult<DataFrame> {
         col("eps1", &|x| x.epsilon.x),
         col("eps2", &|x| x.epsilon.y),
         col("error_norm", &|x| (x.theta - star).norm()),
+        col("flow_speed_m_s", &|x| flow.velocity(&x.plant.position).norm()),
+    ])
+}
+
+/// Longitudinal flow speed across the river for two flows, at `n` lateral positions from
+/// `−half_span_m` to `half_span_m` (relative to the centreline of the first flow).
+pub fn flow_profile_frame(
+    parabolic: &dyn Flow,
+    uniform: &dyn Flow,
+    half_span_m: f64,
+    n: usize,
+) -> PolarsResult<DataFrame> {
+    let x: Vec<f64> =
+        (0..n).map(|k| -half_span_m + 2.0 * half_span_m * k as f64 / (n - 1) as f64).collect();
+    let speed = |f: &dyn Flow| -> Vec<f64> {
+        x.iter().map(|&x| f.velocity(&drifter::model::V2::new(x, 0.0)).y).collect()
+    };
+    DataFrame::new_infer_height(vec![
+        Column::new("lateral_position_m".into(), x.clone()),
+        Column::new("parabolic_speed_m_s".into(), speed(parabolic)),
+        Column::new("uniform_speed_m_s".into(), speed(uniform)),
     ])
 }
 

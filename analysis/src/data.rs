@@ -1,0 +1,78 @@
+//! Reading the pipeline's own CSV tables back, with the scenario recorded in their provenance.
+
+use std::path::Path;
+
+use drifter::scenario::Scenario;
+use polars::prelude::*;
+
+/// A table written by the `drifter` CLI and the scenario its provenance records.
+pub struct Table {
+    /// The rows.
+    pub frame: DataFrame,
+    /// The scenario that produced them.
+    pub scenario: Scenario,
+    /// `key: value` provenance lines other than the scenario TOML.
+    pub provenance: Vec<(String, String)>,
+}
+
+/// Reads a CSV table with `#` provenance lines (see [`crate::tables::provenance`]).
+pub fn read_table(path: &Path) -> Result<Table, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e} (run the sweep stage first)", path.display()))?;
+    let mut toml = String::new();
+    let mut provenance = Vec::new();
+    let mut in_toml = false;
+    for line in text.lines().take_while(|l| l.starts_with('#')) {
+        let body = line.trim_start_matches('#');
+        let body = body.strip_prefix(' ').unwrap_or(body);
+        if in_toml {
+            toml.push_str(body.strip_prefix("  ").unwrap_or(body));
+            toml.push('\n');
+        } else if body == "scenario TOML follows" {
+            in_toml = true;
+        } else if let Some((k, v)) = body.split_once(": ") {
+            provenance.push((k.to_string(), v.to_string()));
+        }
+    }
+    let scenario = Scenario::from_toml_str(&toml)
+        .map_err(|e| format!("{}: provenance scenario: {e}", path.display()))?;
+    let frame = CsvReadOptions::default()
+        .with_has_header(true)
+        .map_parse_options(|p| p.with_comment_prefix(Some("#")))
+        .try_into_reader_with_file_path(Some(path.to_path_buf()))
+        .and_then(|r| r.finish())
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(Table { frame, scenario, provenance })
+}
+
+impl Table {
+    /// A float column; nulls become `None`.
+    pub fn f64s(&self, name: &str) -> Result<Vec<Option<f64>>, String> {
+        let c = self.frame.column(name).map_err(|e| e.to_string())?;
+        let c = c.cast(&DataType::Float64).map_err(|e| e.to_string())?;
+        Ok(c.f64().map_err(|e| e.to_string())?.iter().collect())
+    }
+
+    /// A float column without nulls.
+    pub fn f64s_dense(&self, name: &str) -> Result<Vec<f64>, String> {
+        self.f64s(name)?
+            .into_iter()
+            .map(|v| v.ok_or_else(|| format!("column {name} has missing values")))
+            .collect()
+    }
+
+    /// A string column.
+    pub fn strings(&self, name: &str) -> Result<Vec<String>, String> {
+        let c = self.frame.column(name).map_err(|e| e.to_string())?;
+        Ok(c.str()
+            .map_err(|e| e.to_string())?
+            .iter()
+            .map(|s| s.unwrap_or_default().to_string())
+            .collect())
+    }
+
+    /// A provenance value.
+    pub fn meta(&self, key: &str) -> Option<&str> {
+        self.provenance.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+    }
+}

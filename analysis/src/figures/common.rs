@@ -1,0 +1,116 @@
+//! Shared plotting pieces: fonts, colour scale, colour bar, case titles.
+
+use std::sync::Once;
+
+use drifter::scenario::Case;
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::register_font;
+
+/// Font family used everywhere. Text is laid out with DejaVu Sans metrics, embedded in the
+/// binary, so the SVG bytes do not depend on the fonts a machine has installed.
+pub const FONT: &str = "sans-serif";
+
+static FONTS: Once = Once::new();
+
+/// Registers the embedded DejaVu Sans for [`FONT`].
+pub fn register_fonts() {
+    FONTS.call_once(|| {
+        let _ = register_font(FONT, FontStyle::Normal, dejavu::sans::regular());
+        let _ = register_font(FONT, FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+/// Error text of a plotting failure.
+pub fn plot_err<E: std::fmt::Debug>(e: E) -> String {
+    format!("plotting: {e:?}")
+}
+
+/// Viridis colour of `x ∈ [0, 1]` (perceptually uniform and monotone in lightness, so it reads
+/// in greyscale too).
+pub fn viridis(x: f64) -> RGBColor {
+    let c = ViridisRGB::get_color(x.clamp(0.0, 1.0));
+    RGBColor(c.0, c.1, c.2)
+}
+
+/// Human-readable description of a case.
+pub fn case_title(case: Case) -> &'static str {
+    match case {
+        Case::ParabolicConstant => "parabolic flow, constant rudders (eq 26)",
+        Case::ParabolicSinusoidal => "parabolic flow, sinusoidal rudders (eq 28)",
+        Case::UniformConstant => "uniform flow, constant rudders (eq 26)",
+        Case::UniformSinusoidal => "uniform flow, sinusoidal rudders (eq 28)",
+    }
+}
+
+/// Draws a vertical colour bar for values `0..=vmax` with `label` along it.
+pub fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    vmax: f64,
+    label: &str,
+) -> Result<(), String> {
+    let mut chart = ChartBuilder::on(area)
+        .margin_top(40)
+        .margin_bottom(60)
+        .margin_right(10)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, 0.0..vmax)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .disable_y_mesh()
+        .disable_x_axis()
+        .y_desc(label)
+        .y_label_style((FONT, 14))
+        .axis_desc_style((FONT, 15))
+        .draw()
+        .map_err(plot_err)?;
+    let steps = 256;
+    draw_cells(&mut chart, (0.0, 1.0), (0.0, vmax), (1, steps), |_, iy, _, _| {
+        viridis((iy as f64 + 0.5) / steps as f64)
+    })
+}
+
+/// `x` rounded up to a "nice" number for a colour-bar maximum.
+pub fn nice_ceiling(x: f64) -> f64 {
+    if x <= 0.0 || !x.is_finite() {
+        return 1.0;
+    }
+    let p = 10f64.powf(x.log10().floor());
+    for m in [1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0] {
+        if m * p >= x {
+            return m * p;
+        }
+    }
+    10.0 * p
+}
+
+/// Fills the plotting area of `chart`, spanning `x` and `y` in data coordinates, with an
+/// `nx × ny` grid of cells coloured by `colour(ix, iy, u, v)` (cell indices, then pixel
+/// coordinates for patterns). The cells are drawn as one embedded PNG with one pixel per
+/// screen pixel, not as thousands of SVG rectangles.
+pub fn draw_cells<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    x: (f64, f64),
+    y: (f64, f64),
+    (nx, ny): (usize, usize),
+    colour: impl Fn(usize, usize, u32, u32) -> RGBColor,
+) -> Result<(), String> {
+    let (px0, py0) = chart.backend_coord(&(x.0, y.1));
+    let (px1, py1) = chart.backend_coord(&(x.1, y.0));
+    let (w, h) = ((px1 - px0).max(1) as u32, (py1 - py0).max(1) as u32);
+    let mut buf = Vec::with_capacity((w * h * 3) as usize);
+    for v in 0..h {
+        let iy = ny - 1 - ((((v as f64 + 0.5) / h as f64) * ny as f64) as usize).min(ny - 1);
+        for u in 0..w {
+            let ix = ((((u as f64 + 0.5) / w as f64) * nx as f64) as usize).min(nx - 1);
+            let c = colour(ix, iy, u, v);
+            buf.extend_from_slice(&[c.0, c.1, c.2]);
+        }
+    }
+    let image = BitMapElement::with_owned_buffer((x.0, y.1), (w, h), buf)
+        .ok_or("heat-map buffer of the wrong size")?;
+    chart.plotting_area().draw(&image).map_err(plot_err)
+}

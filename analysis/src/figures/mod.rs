@@ -1,0 +1,128 @@
+//! The figure registry: every figure the pipeline draws, listed once.
+//!
+//! Each entry names the paper figure it reproduces (if any), the data files it reads (relative
+//! to the data folder, all written by the CLI's compute stages), the SVG it writes, and the
+//! module that draws it. The Makefile's figure rules follow this list; a test checks that they
+//! agree. Drawing code reads data only: it never integrates anything.
+
+mod common;
+mod convergence_map;
+mod flow_profile;
+mod spectra_fig;
+mod trajectory_fig;
+
+use std::path::Path;
+
+use drifter::scenario::Case;
+
+pub use common::register_fonts;
+
+/// How a figure is drawn: from the data folder to the output file.
+pub type Draw = fn(&FigureSpec, &Path, &Path) -> Result<(), String>;
+
+/// One figure of the pipeline.
+#[derive(Clone)]
+pub struct FigureSpec {
+    /// Identifier used on the command line (`drifter figure ID`).
+    pub id: String,
+    /// The paper's figure it reproduces, if any.
+    pub paper_figure: Option<&'static str>,
+    /// Data files read, relative to the data folder.
+    pub inputs: Vec<String>,
+    /// SVG file written, relative to the figures folder.
+    pub output: String,
+    /// Source file of the drawing module, relative to the repository root.
+    pub module: &'static str,
+    /// The paper case, for per-case figures.
+    pub case: Option<Case>,
+    /// Drawing function.
+    pub draw: Draw,
+}
+
+/// Data file of a case's sweep.
+pub fn sweep_file(case: Case) -> String {
+    format!("sweep-{}.csv", case.name())
+}
+
+/// Data file of a case's recorded trajectory.
+pub fn trajectory_file(case: Case) -> String {
+    format!("trajectory-{}.csv", case.name())
+}
+
+/// Data file of the flow profiles.
+pub const FLOW_PROFILE_FILE: &str = "flow-profile.csv";
+
+/// All figures, in the paper's order, then the extras.
+pub fn registry() -> Vec<FigureSpec> {
+    let mut figs = vec![FigureSpec {
+        id: "fig2".into(),
+        paper_figure: Some("2"),
+        inputs: vec![FLOW_PROFILE_FILE.into()],
+        output: "fig2-flow-profile.svg".into(),
+        module: "analysis/src/figures/flow_profile.rs",
+        case: None,
+        draw: flow_profile::draw,
+    }];
+    for case in Case::ALL {
+        figs.push(FigureSpec {
+            id: format!("fig{}", case.paper_figure()),
+            paper_figure: Some(["3", "4", "5", "6"][case.paper_figure() as usize - 3]),
+            inputs: vec![sweep_file(case)],
+            output: format!("fig{}-{}.svg", case.paper_figure(), case.name()),
+            module: "analysis/src/figures/convergence_map.rs",
+            case: Some(case),
+            draw: convergence_map::draw,
+        });
+    }
+    let trajectories: Vec<String> = Case::ALL.iter().map(|&c| trajectory_file(c)).collect();
+    figs.push(FigureSpec {
+        id: "fig7".into(),
+        paper_figure: Some("7"),
+        inputs: trajectories.clone(),
+        output: "fig7-spectra-phi22.svg".into(),
+        module: "analysis/src/figures/spectra_fig.rs",
+        case: None,
+        draw: spectra_fig::draw_phi22,
+    });
+    figs.push(FigureSpec {
+        id: "fig7-all".into(),
+        paper_figure: Some("7 (all elements)"),
+        inputs: trajectories,
+        output: "fig7-spectra-all.svg".into(),
+        module: "analysis/src/figures/spectra_fig.rs",
+        case: None,
+        draw: spectra_fig::draw_all,
+    });
+    for case in Case::ALL {
+        figs.push(FigureSpec {
+            id: format!("trajectory-{}", case.name()),
+            paper_figure: None,
+            inputs: vec![trajectory_file(case)],
+            output: format!("extra-trajectory-{}.svg", case.name()),
+            module: "analysis/src/figures/trajectory_fig.rs",
+            case: Some(case),
+            draw: trajectory_fig::draw,
+        });
+    }
+    figs
+}
+
+/// Draws figure `id` from `data_dir` into `out`.
+pub fn draw(id: &str, data_dir: &Path, out: &Path) -> Result<(), String> {
+    let spec = registry().into_iter().find(|f| f.id == id).ok_or_else(|| {
+        let ids: Vec<String> = registry().into_iter().map(|f| f.id).collect();
+        format!("unknown figure `{id}`; the registry has {}", ids.join(", "))
+    })?;
+    for input in &spec.inputs {
+        let p = data_dir.join(input);
+        if !p.exists() {
+            return Err(format!("figure {id} needs {} (run its data stage first)", p.display()));
+        }
+    }
+    register_fonts();
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    (spec.draw)(&spec, data_dir, out)
+}

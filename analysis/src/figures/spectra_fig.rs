@@ -1,0 +1,120 @@
+//! Fig 7: sliding-window amplitude spectra of the regressor entries against time.
+
+use std::path::Path;
+
+use drifter::scenario::Case;
+use plotters::prelude::*;
+
+use super::common::{case_title, colour_bar, draw_cells, nice_ceiling, plot_err, viridis, FONT};
+use super::FigureSpec;
+use crate::data::read_table;
+use crate::spectra::{spectrogram, Spectrogram, SpectrogramConfig};
+
+/// Regressor entries, as (column in the trajectory table, label).
+const ELEMENTS: [(&str, &str); 4] =
+    [("Phi11", "Φ₁₁"), ("Phi12", "Φ₁₂"), ("Phi21", "Φ₂₁"), ("Phi22", "Φ₂₂")];
+
+fn spectra_of(
+    data: &Path,
+    spec: &FigureSpec,
+    column: &str,
+) -> Result<Vec<(Case, Spectrogram)>, String> {
+    let cfg = SpectrogramConfig::default();
+    Case::ALL
+        .iter()
+        .zip(&spec.inputs)
+        .map(|(&case, input)| {
+            let t = read_table(&data.join(input))?;
+            let s = spectrogram(&t.f64s_dense("t_s")?, &t.f64s_dense(column)?, &cfg)?;
+            Ok((case, s))
+        })
+        .collect()
+}
+
+fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    s: &Spectrogram,
+    vmax: f64,
+    title: &str,
+    font: u32,
+) -> Result<(), String> {
+    let (t0, t1) = (s.times_s[0], s.times_s[s.times_s.len() - 1]);
+    let f1 = s.frequencies_hz[s.frequencies_hz.len() - 1];
+    let dt = if s.times_s.len() > 1 { s.times_s[1] - s.times_s[0] } else { 1.0 };
+    let df = s.frequencies_hz[1] - s.frequencies_hz[0];
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, font + 2))
+        .margin(8)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d(t0 - dt / 2.0..t1 + dt / 2.0, -df / 2.0..f1 + df / 2.0)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("window centre time (s)")
+        .y_desc("frequency (Hz)")
+        .label_style((FONT, font))
+        .axis_desc_style((FONT, font + 1))
+        .draw()
+        .map_err(plot_err)?;
+    draw_cells(
+        &mut chart,
+        (t0 - dt / 2.0, t1 + dt / 2.0),
+        (-df / 2.0, f1 + df / 2.0),
+        (s.times_s.len(), s.frequencies_hz.len()),
+        |w, k, _, _| viridis(s.amplitude[w][k] / vmax),
+    )
+}
+
+/// `Φ₂₂` for the four cases, 2 × 2, one colour scale.
+pub fn draw_phi22(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
+    let spectra = spectra_of(data, spec, "Phi22")?;
+    let vmax = nice_ceiling(spectra.iter().map(|(_, s)| s.max()).fold(0.0, f64::max));
+    let root = SVGBackend::new(out, (1200, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let (title, body) = root.split_vertically(50);
+    title
+        .draw(&Text::new(
+            "Fig 7 · amplitude spectrum of Φ₂₂ in sliding 10-s windows",
+            (20, 12),
+            (FONT, 20).into_font().style(FontStyle::Bold),
+        ))
+        .map_err(plot_err)?;
+    let (grid, bar) = body.split_horizontally(1080);
+    for ((case, s), area) in spectra.iter().zip(grid.split_evenly((2, 2))) {
+        panel(&area, s, vmax, case_title(*case), 14)?;
+    }
+    colour_bar(&bar, vmax, "amplitude of Φ₂₂ (m²/s²)")?;
+    root.present().map_err(plot_err)
+}
+
+/// All four entries of `Φ` for the four cases (rows: cases, columns: entries), one colour
+/// scale, so the sizes of the entries can be compared.
+pub fn draw_all(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
+    let mut rows = Vec::new();
+    for (col, _) in ELEMENTS {
+        rows.push(spectra_of(data, spec, col)?);
+    }
+    let vmax = nice_ceiling(rows.iter().flatten().map(|(_, s)| s.max()).fold(0.0, f64::max));
+    let root = SVGBackend::new(out, (1600, 1300)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let (title, body) = root.split_vertically(50);
+    title
+        .draw(&Text::new(
+            "Fig 7, all entries · amplitude spectra of Φᵢⱼ in sliding 10-s windows (rows: cases; columns: entries)",
+            (20, 12),
+            (FONT, 20).into_font().style(FontStyle::Bold),
+        ))
+        .map_err(plot_err)?;
+    let (grid, bar) = body.split_horizontally(1480);
+    let areas = grid.split_evenly((4, 4));
+    for (c, case) in Case::ALL.iter().enumerate() {
+        for (e, (_, label)) in ELEMENTS.iter().enumerate() {
+            let s = &rows[e][c].1;
+            panel(&areas[c * 4 + e], s, vmax, &format!("{label} · {}", case.name()), 12)?;
+        }
+    }
+    colour_bar(&bar, vmax, "amplitude (m²/s²)")?;
+    root.present().map_err(plot_err)
+}

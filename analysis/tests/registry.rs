@@ -1,0 +1,57 @@
+//! The Makefile follows the figure registry: every registered figure has a rule that draws it
+//! with its own id, and `make figures` builds exactly the registered outputs.
+
+use std::path::Path;
+use std::process::Command;
+
+fn make(args: &[&str]) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let out = Command::new("make").current_dir(&root).args(args).output().expect("make runs");
+    assert!(out.status.success(), "make {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn every_registered_figure_has_a_make_rule_that_draws_it() {
+    for spec in drifter_analysis::figures::registry() {
+        let target = format!("/nonexistent-fig/{}", spec.output);
+        let plan = make(&["-n", "-B", "FIG=/nonexistent-fig", "DATA=/nonexistent-data", &target]);
+        let draw = format!("figure {} --data /nonexistent-data --out {target}", spec.id);
+        assert!(plan.contains(&draw), "no rule draws {} as `{draw}`:\n{plan}", spec.output);
+        for input in &spec.inputs {
+            assert!(
+                plan.contains(&format!("/nonexistent-data/{input}")),
+                "{}: input {input} not made",
+                spec.id
+            );
+        }
+        assert!(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(spec.module).exists(),
+            "{}",
+            spec.module
+        );
+    }
+}
+
+#[test]
+fn make_figures_builds_exactly_the_registry() {
+    let plan = make(&[
+        "-n",
+        "-B",
+        "FIG=/nonexistent-fig",
+        "DATA=/nonexistent-data",
+        "SUMMARY=/nonexistent-sum",
+        "EMBED=",
+        "figures",
+    ]);
+    let mut planned: Vec<&str> = plan
+        .lines()
+        .filter(|l| l.contains(" figure "))
+        .filter_map(|l| l.split("--out /nonexistent-fig/").nth(1))
+        .collect();
+    planned.sort();
+    let mut registered: Vec<String> =
+        drifter_analysis::figures::registry().into_iter().map(|f| f.output).collect();
+    registered.sort();
+    assert_eq!(planned, registered);
+}
