@@ -194,13 +194,11 @@ impl Summary {
     }
 }
 
-impl Sweep {
-    /// Summary statistics over the converged points.
-    pub fn summary(&self) -> Summary {
-        let mut times: Vec<f64> = self.points.iter().filter_map(|p| p.outcome.time_s()).collect();
+impl Summary {
+    /// Statistics of `times` (the convergence times of the converged points) out of `points`
+    /// grid points, `failed` of which failed to integrate.
+    pub fn from_times(points: usize, failed: usize, mut times: Vec<f64>) -> Summary {
         times.sort_by(f64::total_cmp);
-        let failed =
-            self.points.iter().filter(|p| matches!(p.outcome, Outcome::Failed { .. })).count();
         let n = times.len();
         let median = match n {
             0 => None,
@@ -208,15 +206,25 @@ impl Sweep {
             _ => Some(0.5 * (times[n / 2 - 1] + times[n / 2])),
         };
         Summary {
-            points: self.points.len(),
+            points,
             converged: n,
-            not_converged: self.points.len() - n - failed,
+            not_converged: points - n - failed,
             failed,
             mean_s: (n > 0).then(|| times.iter().sum::<f64>() / n as f64),
             median_s: median,
             min_s: times.first().copied(),
             max_s: times.last().copied(),
         }
+    }
+}
+
+impl Sweep {
+    /// Summary statistics over the converged points.
+    pub fn summary(&self) -> Summary {
+        let times = self.points.iter().filter_map(|p| p.outcome.time_s()).collect();
+        let failed =
+            self.points.iter().filter(|p| matches!(p.outcome, Outcome::Failed { .. })).count();
+        Summary::from_times(self.points.len(), failed, times)
     }
 }
 

@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use drifter::scenario::Case;
+use drifter::sweep::Summary;
 use polars::prelude::*;
 
 use crate::data::read_table;
@@ -34,18 +35,8 @@ pub struct CaseSummary {
     pub case: Case,
     /// Points per axis.
     pub grid: usize,
-    /// Points.
-    pub points: usize,
-    /// Converged within the horizon.
-    pub converged: usize,
-    /// Mean convergence time of the converged points, s.
-    pub mean_s: Option<f64>,
-    /// Median, s.
-    pub median_s: Option<f64>,
-    /// Minimum, s.
-    pub min_s: Option<f64>,
-    /// Maximum, s.
-    pub max_s: Option<f64>,
+    /// Counts and convergence-time statistics.
+    pub stats: Summary,
 }
 
 /// Reads the four sweep files and summarises each.
@@ -54,25 +45,11 @@ pub fn summarise(data: &Path) -> Result<Vec<CaseSummary>, String> {
         .iter()
         .map(|&case| {
             let t = read_table(&data.join(sweep_file(case)))?;
-            let mut times: Vec<f64> = t.f64s("convergence_time_s")?.into_iter().flatten().collect();
-            times.sort_by(f64::total_cmp);
+            let times: Vec<f64> = t.f64s("convergence_time_s")?.into_iter().flatten().collect();
+            let failed = t.strings("outcome")?.iter().filter(|o| *o == "failed").count();
             let points = t.frame.height();
-            let n = times.len();
             let grid = (points as f64).sqrt().round() as usize;
-            Ok(CaseSummary {
-                case,
-                grid,
-                points,
-                converged: n,
-                mean_s: (n > 0).then(|| times.iter().sum::<f64>() / n as f64),
-                median_s: match n {
-                    0 => None,
-                    _ if n % 2 == 1 => Some(times[n / 2]),
-                    _ => Some(0.5 * (times[n / 2 - 1] + times[n / 2])),
-                },
-                min_s: times.first().copied(),
-                max_s: times.last().copied(),
-            })
+            Ok(CaseSummary { case, grid, stats: Summary::from_times(points, failed, times) })
         })
         .collect()
 }
@@ -89,23 +66,26 @@ pub fn frame(rows: &[CaseSummary]) -> PolarsResult<DataFrame> {
             rows.iter().map(|r| r.case.paper_figure()).collect::<Vec<_>>(),
         ),
         Column::new("grid".into(), rows.iter().map(|r| r.grid as u32).collect::<Vec<_>>()),
-        Column::new("points".into(), rows.iter().map(|r| r.points as u32).collect::<Vec<_>>()),
+        Column::new(
+            "points".into(),
+            rows.iter().map(|r| r.stats.points as u32).collect::<Vec<_>>(),
+        ),
         Column::new(
             "converged".into(),
-            rows.iter().map(|r| r.converged as u32).collect::<Vec<_>>(),
+            rows.iter().map(|r| r.stats.converged as u32).collect::<Vec<_>>(),
         ),
-        col_f("converged_fraction", &|r| Some(r.converged as f64 / r.points as f64)),
-        col_f("mean_s", &|r| r.mean_s),
-        col_f("median_s", &|r| r.median_s),
-        col_f("min_s", &|r| r.min_s),
-        col_f("max_s", &|r| r.max_s),
+        col_f("converged_fraction", &|r| Some(r.stats.converged_fraction())),
+        col_f("mean_s", &|r| r.stats.mean_s),
+        col_f("median_s", &|r| r.stats.median_s),
+        col_f("min_s", &|r| r.stats.min_s),
+        col_f("max_s", &|r| r.stats.max_s),
         col_f("paper_mean_s", &|r| paper_mean_s(r.case)),
     ])
 }
 
 /// Our sinusoid speed-up under parabolic flow: mean(constant) − mean(sinusoidal), s.
 pub fn sinusoid_speedup_s(rows: &[CaseSummary]) -> Option<f64> {
-    let mean = |c: Case| rows.iter().find(|r| r.case == c).and_then(|r| r.mean_s);
+    let mean = |c: Case| rows.iter().find(|r| r.case == c).and_then(|r| r.stats.mean_s);
     Some(mean(Case::ParabolicConstant)? - mean(Case::ParabolicSinusoidal)?)
 }
 
