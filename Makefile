@@ -20,6 +20,7 @@ DATA ?= results/data
 FIG ?= figures
 SUMMARY ?= results
 EMBED ?= --embed-into README.md
+REPORT ?= analysis/REPRODUCTION.md
 
 # The pipeline binary shares the test build (workspace code optimised), so CI compiles once.
 DRIFTER := target/debug/drifter
@@ -35,7 +36,8 @@ FIGURES := $(FIG)/fig2-flow-profile.svg \
 	$(FIG)/fig3-parabolic-constant.svg $(FIG)/fig4-parabolic-sinusoidal.svg \
 	$(FIG)/fig5-uniform-constant.svg $(FIG)/fig6-uniform-sinusoidal.svg \
 	$(FIG)/fig7-spectra-phi22.svg $(FIG)/fig7-spectra-all.svg \
-	$(CASES:%=$(FIG)/extra-trajectory-%.svg)
+	$(CASES:%=$(FIG)/extra-trajectory-%.svg) \
+	$(FIG)/repro-sensitivity.svg $(CASES:%=$(FIG)/repro-trench-%.svg)
 
 .PHONY: all test figures figures-quick bench lint ci check-engines build
 
@@ -54,10 +56,10 @@ bench:
 build:
 	$(CARGO) build --profile test -p drifter-analysis
 
-figures: $(FIGURES) $(SUMMARY)/summary.csv
+figures: $(FIGURES) $(SUMMARY)/summary.csv $(REPORT)
 
 figures-quick:
-	$(MAKE) figures GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED=
+	$(MAKE) figures GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED= REPORT=results/quick/REPRODUCTION.md
 
 # ---- compute stage: data tables from the scenario presets
 $(DATA)/sweep-%.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
@@ -68,6 +70,10 @@ $(DATA)/trajectory-%.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
 
 $(DATA)/flow-profile.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
 	$(DRIFTER) flow-profile --out $@
+
+# The reproduction study (about 35 s at 101 x 101): sensitivity scan, calibration, claims.
+$(DATA)/repro-sensitivity.csv $(REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) analysis/src/reproduction.rs analysis/src/spectra.rs | build
+	$(DRIFTER) reproduce --grid $(GRID) --scan-out $(DATA)/repro-sensitivity.csv --report $(REPORT)
 
 # ---- draw stage: one rule per registry entry
 $(FIG)/fig2-flow-profile.svg: $(DATA)/flow-profile.csv analysis/src/figures/flow_profile.rs $(DRAW_COMMON) | build
@@ -93,6 +99,12 @@ $(FIG)/fig7-spectra-all.svg: $(TRAJECTORIES) analysis/src/figures/spectra_fig.rs
 
 $(FIG)/extra-trajectory-%.svg: $(DATA)/trajectory-%.csv analysis/src/figures/trajectory_fig.rs $(DRAW_COMMON) | build
 	$(DRIFTER) figure trajectory-$* --data $(DATA) --out $@
+
+$(FIG)/repro-sensitivity.svg: $(DATA)/repro-sensitivity.csv analysis/src/figures/sensitivity_fig.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure repro-sensitivity --data $(DATA) --out $@
+
+$(FIG)/repro-trench-%.svg: $(DATA)/sweep-%.csv analysis/src/figures/convergence_map.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure repro-trench-$* --data $(DATA) --out $@
 
 # ---- numbers
 $(SUMMARY)/summary.csv: $(SWEEPS) analysis/src/summary.rs | build

@@ -177,12 +177,13 @@ pub struct Scenario {
     pub physical: Physical,
     /// The rudders: areas from Table 1; centres not given by the paper.
     ///
-    /// The paper's `paper` preset places the two rudder centres side by side across the body,
-    /// on the first body axis at ∓0.25 m (0.5 m apart, symmetric about the centre of mass). The
-    /// paper's text gives no positions; a lateral pair is the arrangement that lets the two
+    /// The `paper` preset places the two rudder centres side by side across the body, on the
+    /// first body axis at ∓0.265 m (0.53 m apart, symmetric about the centre of mass). The
+    /// paper's text gives no positions. A lateral pair is the arrangement that lets the two
     /// rudders sample different water speeds in a sheared (parabolic) flow, which is how the
-    /// drifter of Gaskell and Tan (2020) steers, and 0.5 m is a plausible size for a hand-built
-    /// drifter with 0.1 m² rudders. The reproduction study scans this choice.
+    /// drifter of Gaskell and Tan (2020) steers; the spacing and direction of the pair are the
+    /// values that `drifter reproduce` finds by fitting the paper's two reported mean
+    /// convergence times (section 3 of `analysis/REPRODUCTION.md`, which also scans the choice).
     pub rudders: Vec<Rudder>,
     /// Matrix used for `J` in eqs (2) and (6). The `paper` preset uses
     /// [`Convention::RigidBody`], for two reasons. It is the only form in which `v_{i,c}` is the
@@ -190,8 +191,10 @@ pub struct Scenario {
     /// [`crate::model`]). And with the printed form and the preset's geometry the drifter keeps
     /// its initial heading under parabolic flow, so both rudders see the same relative flow, the
     /// regressor stays rank one and most initial estimates never converge, which contradicts the
-    /// paper's own report that no parabolic-flow estimate fails (Section 4.1). Set
-    /// `convention = "as-printed"` to simulate the equations exactly as printed.
+    /// paper's own report that no parabolic-flow estimate fails (Section 4.1). (The printed form
+    /// behaves almost like the rigid-body one with the two rudders swapped; the reproduction
+    /// report shows both.) Set `convention = "as-printed"` to simulate the equations exactly as
+    /// printed.
     pub convention: Convention,
     /// River flow.
     pub flow: FlowConfig,
@@ -241,8 +244,8 @@ impl Scenario {
             name: format!("paper/{}", case.name()),
             physical: Physical::table1(),
             rudders: vec![
-                Rudder { area_m2: 0.105, centre_body_m: [-0.25, 0.0] },
-                Rudder { area_m2: 0.095, centre_body_m: [0.25, 0.0] },
+                Rudder { area_m2: 0.105, centre_body_m: [-0.265, 0.0] },
+                Rudder { area_m2: 0.095, centre_body_m: [0.265, 0.0] },
             ],
             convention: Convention::RigidBody,
             flow,

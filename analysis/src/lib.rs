@@ -6,6 +6,7 @@
 
 pub mod data;
 pub mod figures;
+pub mod reproduction;
 pub mod spectra;
 pub mod studies;
 pub mod summary;

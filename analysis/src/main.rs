@@ -132,6 +132,19 @@ enum Command {
         #[arg(long)]
         embed_into: Option<PathBuf>,
     },
+    /// The reproduction study: sensitivity scan, calibration, claims, trench; writes the report
+    /// and the scan table.
+    Reproduce {
+        /// Points per axis of every map in the study.
+        #[arg(long, default_value_t = 101)]
+        grid: usize,
+        /// Output CSV of the sensitivity scan.
+        #[arg(long)]
+        scan_out: PathBuf,
+        /// Output Markdown report.
+        #[arg(long)]
+        report: PathBuf,
+    },
     /// Run both engines on every grid point of the four paper cases and report agreement.
     CheckEngines {
         #[command(flatten)]
@@ -303,9 +316,14 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             let elapsed = start.elapsed();
             let mut frame = tables::sweep_frame(&result).map_err(|e| e.to_string())?;
+            // The trench predicted from M at the horizon, for overlays.
+            let trench = drifter::sweep::superposition_basis(&s)
+                .map(|b| b.trench(s.convergence.horizon_s))
+                .map_err(|e| e.to_string())?;
             let prov = tables::provenance(
                 &s,
                 &[
+                    ("trench direction", format!("{}, {}", trench.fast.x, trench.fast.y)),
                     ("engine", engine.name().to_string()),
                     (
                         "grid",
@@ -388,6 +406,33 @@ fn run(cli: Cli) -> Result<(), String> {
                     .map_err(|e| format!("{}: {e}", doc.display()))?;
                 tables::write_atomically(&doc, new.as_bytes())
                     .map_err(|e| format!("cannot write {}: {e}", doc.display()))?;
+            }
+            Ok(())
+        }
+        Command::Reproduce { grid, scan_out, report } => {
+            if !(2..=MAX_GRID).contains(&grid) {
+                return Err(format!("--grid must be between 2 and {MAX_GRID}, got {grid}"));
+            }
+            let start = Instant::now();
+            let study = drifter_analysis::reproduction::run(&Grid::paper(grid))?;
+            let mut frame = drifter_analysis::reproduction::sensitivity_frame(&study.scan)
+                .map_err(|e| e.to_string())?;
+            let prov = tables::provenance(
+                &Scenario::paper(Case::ParabolicConstant),
+                &[(
+                    "study",
+                    format!("sensitivity scan, {grid} x {grid} grid, superposition engine"),
+                )],
+            );
+            let bytes =
+                tables::csv_with_provenance(&mut frame, &prov).map_err(|e| e.to_string())?;
+            tables::write_atomically(&scan_out, &bytes)
+                .map_err(|e| format!("cannot write {}: {e}", scan_out.display()))?;
+            let text = drifter_analysis::reproduction::report(&study);
+            tables::write_atomically(&report, text.as_bytes())
+                .map_err(|e| format!("cannot write {}: {e}", report.display()))?;
+            if std::io::stderr().is_terminal() {
+                eprintln!("reproduction study in {:.1} s", start.elapsed().as_secs_f64());
             }
             Ok(())
         }

@@ -14,9 +14,20 @@ const NOT_CONVERGED_FILL: RGBColor = RGBColor(0xE0, 0xE0, 0xE0);
 const NOT_CONVERGED_HATCH: RGBColor = RGBColor(0x60, 0x60, 0x60);
 /// Fill of points whose integration failed.
 const FAILED_FILL: RGBColor = RGBColor(0xD6, 0x27, 0x28);
+/// Left edge of the legend in the header, pixels.
+const LEGEND_X: i32 = 640;
 
 /// Draws one convergence map.
 pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
+    draw_map(spec, data, out, false)
+}
+
+/// The same map with the trench predicted from `M(30 s)` drawn through `Θ*`.
+pub fn draw_with_trench(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
+    draw_map(spec, data, out, true)
+}
+
+fn draw_map(spec: &FigureSpec, data: &Path, out: &Path, trench: bool) -> Result<(), String> {
     let case = spec.case.ok_or("convergence map without a case")?;
     let t = read_table(&data.join(&spec.inputs[0]))?;
     let b1 = t.f64s_dense("beta1_0")?;
@@ -46,13 +57,19 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
         None => "no point converged".into(),
     };
 
+    let star = t.scenario.theta_star();
     let root = SVGBackend::new(out, (900, 720)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let (title, body) = root.split_vertically(60);
     let title = title.margin(0, 0, 0, 0);
     title
         .draw(&Text::new(
-            format!("Fig {} · {}", case.paper_figure(), case_title(case)),
+            format!(
+                "Fig {}{} · {}",
+                case.paper_figure(),
+                if trench { " + trench" } else { "" },
+                case_title(case)
+            ),
             (20, 8),
             (FONT, 20).into_font().style(FontStyle::Bold),
         ))
@@ -107,16 +124,53 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
             }
         },
     )?;
-    let star = t.scenario.theta_star();
     chart
         .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 9, WHITE.filled())))
         .map_err(plot_err)?;
     chart
         .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 7, BLACK.filled())))
         .map_err(plot_err)?;
+    if trench {
+        let dir = t.meta("trench direction").ok_or("sweep table has no trench direction")?;
+        let v: Vec<f64> = dir.split(", ").filter_map(|x| x.parse().ok()).collect();
+        if v.len() != 2 {
+            return Err(format!("bad trench direction `{dir}`"));
+        }
+        // Clip the line through Θ* to the map (plotters would clamp each end point to the
+        // border separately, which turns the line).
+        let (x0, x1, y0, y1) = (lo1 - h1 / 2.0, hi1 + h1 / 2.0, lo2 - h2 / 2.0, hi2 + h2 / 2.0);
+        let mut lo = f64::NEG_INFINITY;
+        let mut hi = f64::INFINITY;
+        for (p, d, a, b) in [(star.x, v[0], x0, x1), (star.y, v[1], y0, y1)] {
+            if d.abs() > 1e-12 {
+                let (ta, tb) = ((a - p) / d, (b - p) / d);
+                lo = lo.max(ta.min(tb));
+                hi = hi.min(ta.max(tb));
+            }
+        }
+        let ends =
+            [(star.x + lo * v[0], star.y + lo * v[1]), (star.x + hi * v[0], star.y + hi * v[1])];
+        chart
+            .plotting_area()
+            .draw(&PathElement::new(ends.to_vec(), WHITE.stroke_width(4)))
+            .map_err(plot_err)?;
+        chart
+            .plotting_area()
+            .draw(&PathElement::new(ends.to_vec(), RGBColor(0xD6, 0x27, 0x28).stroke_width(2)))
+            .map_err(plot_err)?;
+        title
+            .draw(&PathElement::new(
+                vec![(LEGEND_X - 6, 52), (LEGEND_X + 6, 52)],
+                RGBColor(0xD6, 0x27, 0x28).stroke_width(2),
+            ))
+            .map_err(plot_err)?;
+        title
+            .draw(&Text::new("trench predicted from M(30 s)", (LEGEND_X + 12, 46), (FONT, 13)))
+            .map_err(plot_err)?;
+    }
     // Legend, in the header so that it covers no data.
-    let legend_font = (FONT, 14);
-    let mut x = 500;
+    let legend_font = (FONT, 13);
+    let mut x = LEGEND_X;
     title.draw(&TriangleMarker::new((x, 15), 6, BLACK.filled())).map_err(plot_err)?;
     title
         .draw(&Text::new(
@@ -125,8 +179,8 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
             legend_font,
         ))
         .map_err(plot_err)?;
-    x = 500;
-    let y = 32;
+    x = LEGEND_X;
+    let y = 27;
     if outcome.iter().any(|o| o == "not-converged") {
         title
             .draw(&Rectangle::new([(x - 6, y), (x + 6, y + 12)], NOT_CONVERGED_FILL.filled()))
@@ -141,7 +195,7 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
                 legend_font,
             ))
             .map_err(plot_err)?;
-        x += 220;
+        x += 200;
     }
     if outcome.iter().any(|o| o == "failed") {
         title

@@ -8,6 +8,7 @@
 mod common;
 mod convergence_map;
 mod flow_profile;
+mod sensitivity_fig;
 mod spectra_fig;
 mod trajectory_fig;
 
@@ -48,6 +49,9 @@ pub fn sweep_file(case: Case) -> String {
 pub fn trajectory_file(case: Case) -> String {
     format!("trajectory-{}.csv", case.name())
 }
+
+/// Data file of the reproduction study's sensitivity scan.
+pub const SENSITIVITY_FILE: &str = "repro-sensitivity.csv";
 
 /// Data file of the flow profiles.
 pub const FLOW_PROFILE_FILE: &str = "flow-profile.csv";
@@ -102,6 +106,26 @@ pub fn registry() -> Vec<FigureSpec> {
             module: "analysis/src/figures/trajectory_fig.rs",
             case: Some(case),
             draw: trajectory_fig::draw,
+        });
+    }
+    figs.push(FigureSpec {
+        id: "repro-sensitivity".into(),
+        paper_figure: None,
+        inputs: vec![SENSITIVITY_FILE.into()],
+        output: "repro-sensitivity.svg".into(),
+        module: "analysis/src/figures/sensitivity_fig.rs",
+        case: None,
+        draw: sensitivity_fig::draw,
+    });
+    for case in Case::ALL {
+        figs.push(FigureSpec {
+            id: format!("repro-trench-{}", case.name()),
+            paper_figure: Some(["3", "4", "5", "6"][case.paper_figure() as usize - 3]),
+            inputs: vec![sweep_file(case)],
+            output: format!("repro-trench-{}.svg", case.name()),
+            module: "analysis/src/figures/convergence_map.rs",
+            case: Some(case),
+            draw: convergence_map::draw_with_trench,
         });
     }
     figs

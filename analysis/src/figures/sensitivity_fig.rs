@@ -1,0 +1,117 @@
+//! Reproduction study: mean convergence time and converged fraction against rudder spacing,
+//! per case, for each placement and both sign conventions.
+
+use std::path::Path;
+
+use drifter::scenario::Case;
+use plotters::prelude::*;
+
+use super::common::{case_title, plot_err, FONT};
+use super::FigureSpec;
+use crate::data::read_table;
+
+const PLACEMENT_COLOURS: [RGBColor; 4] = [
+    RGBColor(0x1F, 0x77, 0xB4),
+    RGBColor(0xFF, 0x7F, 0x0E),
+    RGBColor(0x2C, 0xA0, 0x2C),
+    RGBColor(0x94, 0x67, 0xBD),
+];
+
+/// Draws the 2 × 4 panel (rows: mean, converged fraction; columns: cases).
+pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
+    let t = read_table(&data.join(&spec.inputs[0]))?;
+    let conv = t.strings("convention")?;
+    let place = t.strings("placement")?;
+    let case = t.strings("case")?;
+    let spacing = t.f64s_dense("spacing_m")?;
+    let frac = t.f64s_dense("converged_fraction")?;
+    let mean = t.f64s("mean_s")?;
+    let mut placements: Vec<String> = place.clone();
+    placements.dedup();
+    placements.sort();
+    placements.dedup();
+    let (s0, s1) = spacing.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    let tmax = mean.iter().flatten().copied().fold(0.0, f64::max) * 1.1;
+
+    let root = SVGBackend::new(out, (1600, 820)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let (title, body) = root.split_vertically(70);
+    title
+        .draw(&Text::new(
+            "Reproduction study · sensitivity to rudder spacing, placement and the sign of J",
+            (20, 8),
+            (FONT, 20).into_font().style(FontStyle::Bold),
+        ))
+        .map_err(plot_err)?;
+    // Legend in the header: colour = placement, line style = convention.
+    let mut x = 20;
+    for (k, p) in placements.iter().enumerate() {
+        let c = PLACEMENT_COLOURS[k % 4];
+        title
+            .draw(&PathElement::new(vec![(x, 48), (x + 24, 48)], c.stroke_width(3)))
+            .map_err(plot_err)?;
+        title.draw(&Text::new(p.clone(), (x + 30, 41), (FONT, 14))).map_err(plot_err)?;
+        x += 60 + 9 * p.len() as i32;
+    }
+    title
+        .draw(&Text::new("solid: rigid-body J;  dashed: J as printed", (x + 20, 41), (FONT, 14)))
+        .map_err(plot_err)?;
+    let areas = body.split_evenly((2, 4));
+    for (ci, c) in Case::ALL.iter().enumerate() {
+        for row in 0..2 {
+            let area = &areas[row * 4 + ci];
+            let (ylo, yhi, ydesc) = if row == 0 {
+                (0.0, tmax.max(1.0), "mean convergence time (s)")
+            } else {
+                (0.0, 1.05, "converged fraction")
+            };
+            let mut chart = ChartBuilder::on(area)
+                .caption(case_title(*c), (FONT, 14))
+                .margin(10)
+                .x_label_area_size(40)
+                .y_label_area_size(55)
+                .build_cartesian_2d(s0..s1, ylo..yhi)
+                .map_err(plot_err)?;
+            chart
+                .configure_mesh()
+                .x_desc("rudder spacing (m)")
+                .y_desc(ydesc)
+                .label_style((FONT, 12))
+                .axis_desc_style((FONT, 13))
+                .draw()
+                .map_err(plot_err)?;
+            for (k, p) in placements.iter().enumerate() {
+                for convention in ["rigid-body", "as-printed"] {
+                    let pts: Vec<(f64, f64)> = (0..spacing.len())
+                        .filter(|&i| case[i] == c.name() && place[i] == *p && conv[i] == convention)
+                        .filter_map(|i| {
+                            let y = if row == 0 { mean[i]? } else { frac[i] };
+                            Some((spacing[i], y))
+                        })
+                        .collect();
+                    let colour = PLACEMENT_COLOURS[k % 4];
+                    if convention == "rigid-body" {
+                        chart
+                            .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
+                            .map_err(plot_err)?;
+                    } else {
+                        chart
+                            .draw_series(DashedLineSeries::new(
+                                pts.clone(),
+                                6,
+                                4,
+                                colour.stroke_width(2),
+                            ))
+                            .map_err(plot_err)?;
+                    }
+                    chart
+                        .draw_series(
+                            pts.iter().map(|&(x, y)| Circle::new((x, y), 3, colour.filled())),
+                        )
+                        .map_err(plot_err)?;
+                }
+            }
+        }
+    }
+    root.present().map_err(plot_err)
+}
