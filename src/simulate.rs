@@ -454,7 +454,8 @@ pub fn crossing_in_interval(
             side = 1;
         }
         if gs.abs() <= 1e-14 * r2 {
-            break;
+            // s is the root to within rounding, on whichever side of the ball it landed.
+            return t0 + s * h;
         }
     }
     t0 + hi * h
@@ -777,6 +778,18 @@ mod tests {
             0.25,
         );
         approx::assert_relative_eq!(t, 0.75, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn a_crossing_just_after_the_first_sample_is_not_pushed_to_the_second() {
+        // Θ(t) = (r + 1e-10 − 5 t, 0) on [0, 1] ms: enters the ball 2e-11 s after t0. Regula
+        // falsi approaches this root from outside; stopping on the residual there must report
+        // the root, not the far end of the bracket.
+        let r = 0.01;
+        let (y0, y1) = (V2::new(r + 1e-10, 0.0), V2::new(r + 1e-10 - 5e-3, 0.0));
+        let m = V2::new(-5.0, 0.0);
+        let t = crossing_in_interval(0.0, 1e-3, &y0, &m, &y1, &m, &V2::zeros(), r);
+        approx::assert_relative_eq!(t, 2e-11, epsilon = 1e-15);
     }
 
     #[test]

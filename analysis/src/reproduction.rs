@@ -211,6 +211,8 @@ pub struct Evidence {
     /// Smallest ratio of a longitudinal entry's RMS (Φ12, Φ22) to a lateral one's (Φ11, Φ21),
     /// per case.
     pub longitudinal_to_lateral: Vec<f64>,
+    /// Largest lateral distance of the centre of mass from its start over the 30 s, per case (m).
+    pub max_lateral_m: Vec<f64>,
 }
 
 fn spearman(x: &[f64], y: &[f64]) -> f64 {
@@ -270,6 +272,7 @@ pub fn evidence(scenarios: &[Scenario], grid: &Grid) -> Result<Evidence, String>
         peak_phi22: vec![],
         decay_time_s: vec![],
         longitudinal_to_lateral: vec![],
+        max_lateral_m: vec![],
     };
     let step = (grid.beta1.hi - grid.beta1.lo) / (grid.beta1.n.max(2) - 1) as f64;
     let cfg = SpectrogramConfig::default();
@@ -315,6 +318,9 @@ pub fn evidence(scenarios: &[Scenario], grid: &Grid) -> Result<Evidence, String>
         rec.integrator.output_interval_s = 0.01;
         let traj = simulate_from(&rec, &rec.initial_estimate()).map_err(|e| e.to_string())?;
         let time: Vec<f64> = traj.samples.iter().map(|x| x.t).collect();
+        let x0 = traj.samples[0].plant.position.x;
+        ev.max_lateral_m
+            .push(traj.samples.iter().map(|x| (x.plant.position.x - x0).abs()).fold(0.0, f64::max));
         let entry = |i: usize, j: usize| -> Vec<f64> {
             traj.samples.iter().map(|x| x.phi[(i, j)]).collect()
         };
@@ -650,7 +656,7 @@ pub fn report(study: &Study) -> String {
     line("");
     line("*Adaptive Parameter Estimation of a Steerable Drifter*, reproduced with the `drifter` crates. The paper leaves several choices open; this report says which values were used, how much the results move with them, which geometry reproduces the paper's two reported means, and which of its other claims then hold. Every number below is computed by `drifter reproduce` (run by `make figures`).");
     line("");
-    line(&format!("All maps use the superposition engine on a {0} × {0} grid over eqs (22)–(23); the literal engine agrees with it on every point (`results/engine-agreement.md`).", g.beta1.n));
+    line(&format!("All maps use the superposition engine on a {0} × {0} grid over eqs (22)–(23); `results/engine-agreement.md` compares it point by point with the literal engine (`make check-engines`).", g.beta1.n));
     line("");
     line("## 1. Choices the paper does not state");
     line("");
@@ -663,7 +669,14 @@ pub fn report(study: &Study) -> String {
         preset.initial.heading_rad
     ));
     line("| where `p⁰ = 0` lies across the river | on the centreline | not scanned: on a bank the water is still and nothing moves |");
-    line("| flow beyond the banks | still water | not reached: the drifter stays within 0.1 m of the centreline in every case of the preset |");
+    let half_width = match preset.flow {
+        drifter::flow::FlowConfig::Parabolic(f) => 0.5 * f.width_m,
+        _ => f64::NAN,
+    };
+    line(&format!(
+        "| flow beyond the banks | still water | not reached: the largest lateral excursion of the centre of mass in the four cases of the preset is {:.3} m, against banks {half_width} m from the start |",
+        study.preset.max_lateral_m.iter().copied().fold(0.0, f64::max)
+    ));
     line("| matrix norm in `k²` | Frobenius | not scanned (spectral norm available) |");
     line(&format!("| integrator | {:?}, rtol {:e}, atol {:e}, samples every {} s | tolerances and sampling ÷ 10 in `results/numerical-convergence.md` |", preset.integrator.method, preset.integrator.rtol, preset.integrator.atol, preset.integrator.output_interval_s));
     let sc = SpectrogramConfig::default();
