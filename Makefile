@@ -4,6 +4,7 @@
 #   make figures        regenerate every figure and table of the paper (101 x 101 grids)
 #   make figures-quick  the same at 21 x 21 into results/quick/ (for review; not committed)
 #   make bench          criterion benchmarks
+#   make reproduction   the reproduction study (analysis/REPRODUCTION.md; part of make figures)
 #   make check-engines  both sweep engines on every grid point, and the tolerance study
 #   make lint           rustfmt and clippy, as CI checks them
 #
@@ -39,7 +40,7 @@ FIGURES := $(FIG)/fig2-flow-profile.svg \
 	$(CASES:%=$(FIG)/extra-trajectory-%.svg) \
 	$(FIG)/repro-sensitivity.svg $(CASES:%=$(FIG)/repro-trench-%.svg)
 
-.PHONY: all test figures figures-quick bench lint ci check-engines build
+.PHONY: all test figures figures-quick bench lint ci check-engines build reproduction
 
 all: test
 
@@ -72,6 +73,8 @@ $(DATA)/flow-profile.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
 	$(DRIFTER) flow-profile --out $@
 
 # The reproduction study (about 35 s at 101 x 101): sensitivity scan, calibration, claims.
+reproduction: $(REPORT) $(FIG)/repro-sensitivity.svg $(CASES:%=$(FIG)/repro-trench-%.svg)
+
 $(DATA)/repro-sensitivity.csv $(REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) analysis/src/reproduction.rs analysis/src/spectra.rs | build
 	$(DRIFTER) reproduce --grid $(GRID) --scan-out $(DATA)/repro-sensitivity.csv --report $(REPORT)
 

@@ -526,7 +526,7 @@ pub fn judge(ev: &Evidence) -> Vec<Claim> {
         claim: "spectral peaks are higher under parabolic flow; the sinusoid sharpens them under parabolic flow and makes them decay faster under uniform flow",
         paper: "all three (Fig 7)".into(),
         ours: format!(
-            "peak |Φ22| PC {:.4}, PS {:.4}, UC {:.4}, US {:.4}; decay below 10 %: UC {}, US {}",
+            "peak amplitude of Φ22: PC {:.4}, PS {:.4}, UC {:.4}, US {:.4} m²/s²; energy below 10 % of its peak from: UC {}, US {}",
             p[pc], p[ps], p[uc], p[us], fmt_t(ev.decay_time_s[uc]), fmt_t(ev.decay_time_s[us])
         ),
         status: match held {
@@ -759,7 +759,15 @@ pub fn report(study: &Study) -> String {
     match &study.calibrated {
         Some((geom, ev)) => {
             let claims_cal = judge(ev);
-            line(&format!("Calibrated geometry: {}.", geometry_text(geom)));
+            let pg = Geometry::of(&preset);
+            let same = (pg.spacing_m - geom.spacing_m).abs() < 1e-9
+                && (pg.angle_deg - geom.angle_deg).abs() < 1e-9
+                && pg.centre_body_m == geom.centre_body_m;
+            line(&format!(
+                "Calibrated geometry: {}.{}",
+                geometry_text(geom),
+                if same { " The `paper` preset uses this geometry, so the two columns coincide." } else { " The `paper` preset differs from it." }
+            ));
             line("");
             line("| # | claim | paper | ours, `paper` preset | status | ours, calibrated | status | evidence |");
             line("|---|---|---|---|---|---|---|---|");
@@ -794,6 +802,17 @@ pub fn report(study: &Study) -> String {
         }
     }
     line("");
+    // The closest the scan comes to claim 2 among geometries that keep claim 3.
+    let keeps3 = |p: &&ScanPoint| p.summaries[0].converged == p.summaries[0].points && p.summaries[1].converged == p.summaries[1].points;
+    let ratio = |p: &ScanPoint| p.summaries[3].converged_fraction() / p.summaries[2].converged_fraction();
+    if let Some(best) = study.scan.iter().filter(keeps3).min_by(|a, b| ratio(a).total_cmp(&ratio(b))) {
+        line(&format!(
+            "Closest to claim 2 in the scan of section 2, among geometries under which no parabolic-flow estimate fails: {} J, {}, spacing {:.1} m, where the sinusoid changes the uniform-flow converged fraction from {} to {} (ratio {:.2}; the rule asks for at most 0.7).",
+            convention_name(best.convention), best.placement, best.geometry.spacing_m,
+            pct(best.summaries[2].converged_fraction()), pct(best.summaries[3].converged_fraction()), ratio(best)
+        ));
+        line("");
+    }
     line("## 5. The trench, predicted");
     line("");
     line("With `Θ − Θ* = M(t)(Θ0 − Θ*)`, the right singular vectors of `M(30 s)` split the initial error into a direction that has decayed (the trench runs along it through `Θ*`) and one that has not. The overlays `figures/repro-trench-<case>.svg` draw the predicted line on the maps of the `paper` preset.");
