@@ -766,7 +766,11 @@ pub fn report(study: &Study) -> String {
             line(&format!(
                 "Calibrated geometry: {}.{}",
                 geometry_text(geom),
-                if same { " The `paper` preset uses this geometry, so the two columns coincide." } else { " The `paper` preset differs from it." }
+                if same {
+                    " The `paper` preset uses this geometry, so the two columns coincide."
+                } else {
+                    " The `paper` preset differs from it."
+                }
             ));
             line("");
             line("| # | claim | paper | ours, `paper` preset | status | ours, calibrated | status | evidence |");
@@ -803,9 +807,15 @@ pub fn report(study: &Study) -> String {
     }
     line("");
     // The closest the scan comes to claim 2 among geometries that keep claim 3.
-    let keeps3 = |p: &&ScanPoint| p.summaries[0].converged == p.summaries[0].points && p.summaries[1].converged == p.summaries[1].points;
-    let ratio = |p: &ScanPoint| p.summaries[3].converged_fraction() / p.summaries[2].converged_fraction();
-    if let Some(best) = study.scan.iter().filter(keeps3).min_by(|a, b| ratio(a).total_cmp(&ratio(b))) {
+    let keeps3 = |p: &&ScanPoint| {
+        p.summaries[0].converged == p.summaries[0].points
+            && p.summaries[1].converged == p.summaries[1].points
+    };
+    let ratio =
+        |p: &ScanPoint| p.summaries[3].converged_fraction() / p.summaries[2].converged_fraction();
+    if let Some(best) =
+        study.scan.iter().filter(keeps3).min_by(|a, b| ratio(a).total_cmp(&ratio(b)))
+    {
         line(&format!(
             "Closest to claim 2 in the scan of section 2, among geometries under which no parabolic-flow estimate fails: {} J, {}, spacing {:.1} m, where the sinusoid changes the uniform-flow converged fraction from {} to {} (ratio {:.2}; the rule asks for at most 0.7).",
             convention_name(best.convention), best.placement, best.geometry.spacing_m,
