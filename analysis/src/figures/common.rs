@@ -114,3 +114,18 @@ pub fn draw_cells<DB: DrawingBackend>(
         .ok_or("heat-map buffer of the wrong size")?;
     chart.plotting_area().draw(&image).map_err(plot_err)
 }
+
+/// Draws the series legend of `chart` at `position` in the project's style.
+pub fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font((FONT, 13))
+        .draw()
+        .map_err(plot_err)
+}

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::common::{plot_err, FONT};
+use super::common::{draw_legend, plot_err, FONT};
 use super::FigureSpec;
 use crate::data::read_table;
 
@@ -57,13 +57,6 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
         .map_err(plot_err)?
         .label(format!("uniform ({uniform:.2} m/s)"))
         .legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], BLACK.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font((FONT, 13))
-        .draw()
-        .map_err(plot_err)?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(plot_err)
 }

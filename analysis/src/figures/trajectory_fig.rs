@@ -6,7 +6,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::common::{case_title, plot_err, FONT};
+use super::common::{case_title, draw_legend, plot_err, FONT};
 use super::FigureSpec;
 use crate::data::read_table;
 
@@ -124,13 +124,7 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
     .map_err(plot_err)?
     .label("water at p⁰")
     .legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], BLACK.stroke_width(2)));
-    c.configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font((FONT, 13))
-        .draw()
-        .map_err(plot_err)?;
+    draw_legend(&mut c, SeriesLabelPosition::LowerRight)?;
 
     // (d) estimates against the true values.
     let all: Vec<f64> = th1.iter().chain(&th2).copied().chain([star.x, star.y]).collect();
@@ -156,12 +150,6 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
         .label(format!("true {name} = {truth:.1}"))
         .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], colour.stroke_width(1)));
     }
-    c.configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font((FONT, 13))
-        .draw()
-        .map_err(plot_err)?;
+    draw_legend(&mut c, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(plot_err)
 }
