@@ -438,7 +438,7 @@ pub fn judge(ev: &Evidence) -> Vec<Claim> {
     let speedup = mean(pc) - mean(ps);
     out.push(Claim {
         number: 4,
-        claim: "the sinusoid speeds parabolic convergence by about 1.27 s on average",
+        claim: "the sinusoid speeds up parabolic convergence on average by the margin the paper states",
         paper: format!("{PAPER_SINUSOID_SPEEDUP_S:.2} s (paper: {PAPER_MEAN_PARABOLIC_CONSTANT_S} − {PAPER_MEAN_PARABOLIC_SINUSOIDAL_S})"),
         ours: format!("{speedup:.2} s ({:.2} − {:.2})", mean(pc), mean(ps)),
         status: if (speedup - PAPER_SINUSOID_SPEEDUP_S).abs() <= 0.25 {
