@@ -629,7 +629,8 @@ pub fn initial_state<E: Estimator, const D: usize>(
     x
 }
 
-fn closed_loop<'a, E>(
+/// The closed loop of `scenario` with `drifter` (its model) and any estimator.
+pub fn closed_loop<'a, E>(
     scenario: &'a Scenario,
     drifter: &'a Drifter,
     estimator: &'a E,

@@ -34,13 +34,11 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::estimator::Estimator;
-use crate::flow::FlowConfig;
-use crate::input::InputConfig;
 use crate::model::V2;
 use crate::scenario::{ConvergenceCriterion, EstimatorConfig, Scenario, ScenarioError};
 use crate::simulate::{
-    convergence_time, crossing_in_interval, estimator_part, initial_state, integrate,
-    integrated_dim, ClosedLoop, IntegratorStats, Outcome, Signals, SimError, StopRule, SIGNALS_DIM,
+    closed_loop, convergence_time, crossing_in_interval, estimator_part, initial_state, integrate,
+    integrated_dim, IntegratorStats, Outcome, Signals, SimError, StopRule, SIGNALS_DIM,
 };
 
 /// One axis of the grid: `n` evenly spaced values from `lo` to `hi` inclusive.
@@ -597,14 +595,7 @@ pub fn basis_for<E: Estimator + Copy, const D: usize>(
     }
     let drifter = scenario.drifter();
     let sup = Superposed(*estimator);
-    let cl: ClosedLoop<'_, FlowConfig, InputConfig, Superposed<E>> = ClosedLoop {
-        drifter: &drifter,
-        flow: &scenario.flow,
-        input: &scenario.input,
-        filter: scenario.filter,
-        estimator: &sup,
-        origin: V2::new(scenario.initial.position_m[0], scenario.initial.position_m[1]),
-    };
+    let cl = closed_loop(scenario, &drifter, &sup);
     let x0: SVector<f64, D> = initial_state(scenario, &sup, &V2::zeros());
     let n = E::STATE_DIM;
     let (samples, stats) = integrate(
