@@ -32,12 +32,14 @@ NOISE_GRID ?= 21
 DRIFTER := target/debug/drifter
 
 CASES := parabolic-constant parabolic-sinusoidal uniform-constant uniform-sinusoidal
-CORE_SRC := $(wildcard src/*.rs src/estimator/*.rs) Cargo.toml
-COMPUTE_SRC := analysis/src/main.rs analysis/src/tables.rs analysis/Cargo.toml
-DRAW_COMMON := analysis/src/figures/mod.rs analysis/src/figures/common.rs analysis/src/data.rs
+CORE_SRC := $(wildcard src/*.rs src/*/*.rs) Cargo.toml
+COMPUTE_SRC := $(wildcard analysis/src/main.rs analysis/src/cli/*.rs analysis/src/io/*.rs analysis/src/study/*.rs) analysis/src/paths.rs analysis/src/error.rs analysis/Cargo.toml
+DRAW_COMMON := analysis/src/figures/mod.rs analysis/src/figures/common.rs analysis/src/io/data.rs analysis/src/paths.rs
 SWEEPS := $(CASES:%=$(DATA)/sweep-%.csv)
 TRAJECTORIES := $(CASES:%=$(DATA)/trajectory-%.csv)
 
+# The laws of the estimator comparison, as `drifter laws` lists them from the core's one list
+# of laws; analysis/tests/registry.rs fails if the two differ.
 LAWS := normalized-gradient least-squares high-order-tuner drem finite-time-drem kreisselmeier \
 	concurrent-learning longitudinal normalized-gradient-post-processed
 ESTIMATOR_MAPS := $(foreach l,$(LAWS),$(foreach c,$(CASES),estimators-$(l)-$(c)))
@@ -90,13 +92,13 @@ $(DATA)/flow-profile.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
 # The reproduction study (about 35 s at 101 x 101): sensitivity scan, calibration, claims.
 reproduction: $(REPORT) $(FIG)/repro-sensitivity.svg $(CASES:%=$(FIG)/repro-trench-%.svg)
 
-$(DATA)/repro-sensitivity.csv $(REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) analysis/src/reproduction.rs analysis/src/spectra.rs analysis/src/study.rs analysis/src/metrics.rs analysis/studies/repro-sensitivity.toml analysis/studies/repro-calibration.toml | build
+$(DATA)/repro-sensitivity.csv $(REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/reproduction/*.rs) analysis/src/report/reproduction.rs analysis/src/report/templates/reproduction.md analysis/src/spectra.rs | build
 	$(DRIFTER) reproduce --grid $(GRID) --scan-out $(DATA)/repro-sensitivity.csv --report $(REPORT)
 
 # The estimator comparison (about 20 s): every law on the four cases, gain sensitivity, noise.
 estimators: $(ESTIMATORS_REPORT) $(ESTIMATOR_FIGURES)
 
-$(ESTIMATOR_DATA) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) analysis/src/estimators.rs analysis/src/study.rs analysis/src/metrics.rs analysis/studies/estimators-noise.toml | build
+$(ESTIMATOR_DATA) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/estimators/*.rs) analysis/src/report/estimators.rs | build
 	$(DRIFTER) estimators --grid $(GRID) --noise-grid $(NOISE_GRID) --data $(DATA) --csv $(SUMMARY)/estimators.csv --report $(ESTIMATORS_REPORT)
 
 # ---- draw stage: one rule per registry entry
@@ -140,7 +142,7 @@ $(FIG)/estimators-%.svg: $(DATA)/estimators-%.csv analysis/src/figures/convergen
 	$(DRIFTER) figure estimators-$* --data $(DATA) --out $@
 
 # ---- numbers
-$(SUMMARY)/summary.csv: $(SWEEPS) analysis/src/summary.rs | build
+$(SUMMARY)/summary.csv: $(SWEEPS) analysis/src/studies/summary.rs | build
 	$(DRIFTER) summary --data $(DATA) --out $(SUMMARY)/summary.csv --markdown $(SUMMARY)/summary.md $(EMBED)
 
 # ---- full-resolution cross-checks of the sweep engines (about a minute)

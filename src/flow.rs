@@ -13,7 +13,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::model::V2;
+use crate::plane::V2;
 
 /// A steady planar flow field.
 pub trait Flow {

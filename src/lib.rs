@@ -51,9 +51,11 @@ pub mod flow;
 pub mod input;
 pub mod measurement;
 pub mod model;
+pub mod plane;
 pub mod scenario;
 pub mod simulate;
 pub mod sweep;
+pub mod validate;
 
 /// Version of the core library, for provenance records.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

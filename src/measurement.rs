@@ -31,7 +31,8 @@ use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
-use crate::model::{PlantState, V2};
+use crate::model::PlantState;
+use crate::plane::V2;
 
 /// The measurement model of a scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]

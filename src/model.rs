@@ -31,31 +31,18 @@
 //!
 //! Reference: eqs (1)–(10) and Table 1 of *Adaptive Parameter Estimation of a Steerable Drifter*.
 
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
 use crate::flow::Flow;
 
-/// A 2-vector in the plane.
-pub type V2 = Vector2<f64>;
+pub use crate::plane::{cross, rotation, V2};
 
 /// `J` as printed in eqs (2) and (6).
 pub const J_PRINTED: Matrix2<f64> = Matrix2::new(0.0, 1.0, -1.0, 0.0);
 
 /// `S = dR/dθ · Rᵀ`, the rotation by +90° that rigid-body kinematics require.
 pub const S_RIGID_BODY: Matrix2<f64> = Matrix2::new(0.0, -1.0, 1.0, 0.0);
-
-/// Rotation matrix `R_1^0(θ)` of eq (1), from the body frame Σ1 to the inertial frame Σ0.
-pub fn rotation(theta: f64) -> Matrix2<f64> {
-    let (s, c) = theta.sin_cos();
-    Matrix2::new(c, -s, s, c)
-}
-
-/// Planar cross product `a × b = a_x b_y − a_y b_x`.
-#[inline]
-pub fn cross(a: &V2, b: &V2) -> f64 {
-    a.x * b.y - a.y * b.x
-}
 
 /// Which matrix stands for `J` in eqs (2) and (6); see the module documentation.
 ///

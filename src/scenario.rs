@@ -11,15 +11,17 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::estimator::{
-    ConcurrentLearning, Drem, FiniteTimeDrem, HighOrderTuner, Kreisselmeier, LeastSquares,
-    Longitudinal, NormalizedGradient,
-};
+pub use crate::estimator::EstimatorConfig;
+use crate::estimator::NormalizedGradient;
 use crate::filter::Lambda;
 use crate::flow::{FlowConfig, OutsideBanks, Parabolic, Uniform};
 use crate::input::{Constant, InputConfig, Sinusoidal};
 use crate::measurement::Measurement;
-use crate::model::{Convention, Drifter, Physical, Rudder, V2};
+use crate::model::{Convention, Drifter, Physical, Rudder};
+use crate::plane::V2;
+use crate::validate::{
+    all_finite, finite, invalid, multiple_of, non_negative, positive, same_len, FieldError,
+};
 
 /// What went wrong with a scenario.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -40,6 +42,12 @@ pub enum ScenarioError {
     UnknownCase(String),
 }
 
+impl From<FieldError> for ScenarioError {
+    fn from(e: FieldError) -> Self {
+        ScenarioError::Invalid { field: e.field, message: e.message }
+    }
+}
+
 /// Position, velocity, heading and turn rate at `t = 0`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -55,161 +63,6 @@ pub struct InitialState {
     pub heading_rad: f64,
     /// `ω(0)`, rad/s. Section 4: `0`.
     pub angular_velocity_rad_s: f64,
-}
-
-/// The adaptation law and its gains (see [`crate::estimator`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "law", rename_all = "kebab-case")]
-pub enum EstimatorConfig {
-    /// Eqs (16)–(20), see [`NormalizedGradient`].
-    NormalizedGradient(NormalizedGradient),
-    /// See [`LeastSquares`].
-    LeastSquares(LeastSquares),
-    /// See [`HighOrderTuner`].
-    HighOrderTuner(HighOrderTuner),
-    /// See [`Drem`].
-    Drem(Drem),
-    /// See [`FiniteTimeDrem`].
-    FiniteTimeDrem(FiniteTimeDrem),
-    /// See [`Kreisselmeier`].
-    Kreisselmeier(Kreisselmeier),
-    /// See [`ConcurrentLearning`].
-    ConcurrentLearning(ConcurrentLearning),
-    /// See [`Longitudinal`].
-    Longitudinal(Longitudinal),
-}
-
-impl EstimatorConfig {
-    /// Every law with its documented defaults, the paper's first.
-    pub fn all_defaults() -> [EstimatorConfig; 8] {
-        [
-            EstimatorConfig::NormalizedGradient(NormalizedGradient::eq24()),
-            EstimatorConfig::LeastSquares(LeastSquares::defaults()),
-            EstimatorConfig::HighOrderTuner(HighOrderTuner::defaults()),
-            EstimatorConfig::Drem(Drem::defaults()),
-            EstimatorConfig::FiniteTimeDrem(FiniteTimeDrem::defaults()),
-            EstimatorConfig::Kreisselmeier(Kreisselmeier::defaults()),
-            EstimatorConfig::ConcurrentLearning(ConcurrentLearning::defaults()),
-            EstimatorConfig::Longitudinal(Longitudinal::defaults()),
-        ]
-    }
-
-    /// The law with its defaults, by kebab-case name.
-    pub fn by_name(name: &str) -> Option<EstimatorConfig> {
-        Self::all_defaults().into_iter().find(|e| e.name() == name)
-    }
-
-    /// Name of the law.
-    pub fn name(&self) -> &'static str {
-        crate::with_estimator!(self, e, LIT, SUP, crate::estimator::Estimator::name(e))
-    }
-
-    /// The law's main gain: the one every law sets to the paper's `Γ = 5·10⁵` scale (for DREM,
-    /// whose `ρ` plays that role, the rate `γ` instead, since `ρ` only rescales `Δ`).
-    pub fn main_gain(&self) -> (&'static str, f64) {
-        match self {
-            EstimatorConfig::NormalizedGradient(e) => ("gain_diagonal", e.gain_diagonal[0]),
-            EstimatorConfig::LeastSquares(e) => ("initial_gain", e.initial_gain),
-            EstimatorConfig::HighOrderTuner(e) => ("gamma", e.gamma),
-            EstimatorConfig::Drem(e) => ("gamma_1_s", e.gamma_1_s),
-            EstimatorConfig::FiniteTimeDrem(e) => ("gamma_1_s", e.gamma_1_s),
-            EstimatorConfig::Kreisselmeier(e) => ("gain", e.gain),
-            EstimatorConfig::ConcurrentLearning(e) => ("gain, stack_gain", e.stack_gain),
-            EstimatorConfig::Longitudinal(e) => ("gain", e.gain),
-        }
-    }
-
-    /// The same law with its main gain (see [`EstimatorConfig::main_gain`]) multiplied by
-    /// `factor`. For the high-order tuner `μ = 2γ/β` follows `γ`, so that its stability
-    /// condition keeps holding; for concurrent learning both gains scale.
-    pub fn with_main_gain_scaled(&self, factor: f64) -> EstimatorConfig {
-        let mut e = *self;
-        match &mut e {
-            EstimatorConfig::NormalizedGradient(x) => {
-                x.gain_diagonal = x.gain_diagonal.map(|g| g * factor)
-            }
-            EstimatorConfig::LeastSquares(x) => x.initial_gain *= factor,
-            EstimatorConfig::HighOrderTuner(x) => {
-                x.gamma *= factor;
-                x.mu = 2.0 * x.gamma / x.beta_1_s;
-            }
-            EstimatorConfig::Drem(x) => x.gamma_1_s *= factor,
-            EstimatorConfig::FiniteTimeDrem(x) => x.gamma_1_s *= factor,
-            EstimatorConfig::Kreisselmeier(x) => x.gain *= factor,
-            EstimatorConfig::ConcurrentLearning(x) => {
-                x.gain *= factor;
-                x.stack_gain *= factor;
-            }
-            EstimatorConfig::Longitudinal(x) => x.gain *= factor,
-        }
-        e
-    }
-
-    /// Checks the law's parameters; the error names the field.
-    fn validate(&self, output_interval_s: f64) -> Result<(), ScenarioError> {
-        let f = |name: &str| format!("estimator.{name}");
-        match self {
-            EstimatorConfig::NormalizedGradient(ng) => {
-                positive(&f("gain_diagonal[0]"), ng.gain_diagonal[0])?;
-                positive(&f("gain_diagonal[1]"), ng.gain_diagonal[1])?;
-            }
-            EstimatorConfig::LeastSquares(e) => {
-                positive(&f("initial_gain"), e.initial_gain)?;
-                non_negative(&f("forgetting_1_s"), e.forgetting_1_s)?;
-                positive(&f("gain_bound"), e.gain_bound)?;
-                if e.initial_gain * std::f64::consts::SQRT_2 >= e.gain_bound {
-                    return invalid(
-                        &f("initial_gain"),
-                        format!(
-                            "‖P(0)‖_F = √2 · initial_gain must be below gain_bound ({})",
-                            e.gain_bound
-                        ),
-                    );
-                }
-            }
-            EstimatorConfig::HighOrderTuner(e) => {
-                positive(&f("gamma"), e.gamma)?;
-                positive(&f("beta_1_s"), e.beta_1_s)?;
-                non_negative(&f("mu"), e.mu)?;
-            }
-            EstimatorConfig::Drem(e) => {
-                non_negative(&f("forgetting_1_s"), e.forgetting_1_s)?;
-                positive(&f("rho"), e.rho)?;
-                positive(&f("gamma_1_s"), e.gamma_1_s)?;
-            }
-            EstimatorConfig::FiniteTimeDrem(e) => {
-                non_negative(&f("forgetting_1_s"), e.forgetting_1_s)?;
-                positive(&f("rho"), e.rho)?;
-                positive(&f("gamma_1_s"), e.gamma_1_s)?;
-                positive(&f("clip"), e.clip)?;
-                if e.clip >= 1.0 {
-                    return invalid(&f("clip"), format!("must be below 1, got {}", e.clip));
-                }
-            }
-            EstimatorConfig::Kreisselmeier(e) => {
-                positive(&f("gain"), e.gain)?;
-                non_negative(&f("forgetting_1_s"), e.forgetting_1_s)?;
-            }
-            EstimatorConfig::ConcurrentLearning(e) => {
-                non_negative(&f("gain"), e.gain)?;
-                positive(&f("stack_gain"), e.stack_gain)?;
-                non_negative(&f("novelty"), e.novelty)?;
-                if e.capacity == 0 || e.capacity > crate::estimator::concurrent::MAX_STACK {
-                    return invalid(
-                        &f("capacity"),
-                        format!(
-                            "must be 1 to {}, got {}",
-                            crate::estimator::concurrent::MAX_STACK,
-                            e.capacity
-                        ),
-                    );
-                }
-                multiple_of(&f("recording_period_s"), e.recording_period_s, output_interval_s)?;
-            }
-            EstimatorConfig::Longitudinal(e) => positive(&f("gain"), e.gain)?,
-        }
-        Ok(())
-    }
 }
 
 /// The convergence test of eq (27) and the failure rule of Section 4.
@@ -450,6 +303,10 @@ impl Scenario {
 
     /// Checks every field's domain; the error names the first offending field.
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        Ok(self.check_fields()?)
+    }
+
+    fn check_fields(&self) -> Result<(), FieldError> {
         let p = &self.physical;
         positive("physical.drag_coefficient", p.drag_coefficient)?;
         positive("physical.water_density_kg_m3", p.water_density_kg_m3)?;
@@ -539,62 +396,6 @@ impl Scenario {
             return invalid("integrator.max_steps", "must be at least 1".into());
         }
         Ok(())
-    }
-}
-
-fn invalid(field: &str, message: String) -> Result<(), ScenarioError> {
-    Err(ScenarioError::Invalid { field: field.to_string(), message })
-}
-
-/// `v` must be a positive whole number of output intervals `dx`.
-fn multiple_of(field: &str, v: f64, dx: f64) -> Result<(), ScenarioError> {
-    positive(field, v)?;
-    let k = (v / dx).round();
-    if k >= 1.0 && (v - k * dx).abs() <= 1e-9 * v {
-        Ok(())
-    } else {
-        invalid(
-            field,
-            format!("the period {v} s must be a whole multiple of integrator.output_interval_s ({dx} s)"),
-        )
-    }
-}
-
-fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        invalid(field, format!("must be a finite number, got {v}"))
-    }
-}
-
-fn all_finite(field: &str, v: &[f64]) -> Result<(), ScenarioError> {
-    v.iter().enumerate().try_for_each(|(k, x)| finite(&format!("{field}[{k}]"), *x))
-}
-
-fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
-    finite(field, v)?;
-    if v > 0.0 {
-        Ok(())
-    } else {
-        invalid(field, format!("must be positive, got {v}"))
-    }
-}
-
-fn non_negative(field: &str, v: f64) -> Result<(), ScenarioError> {
-    finite(field, v)?;
-    if v >= 0.0 {
-        Ok(())
-    } else {
-        invalid(field, format!("must not be negative, got {v}"))
-    }
-}
-
-fn same_len(field: &str, got: usize, want: usize) -> Result<(), ScenarioError> {
-    if got == want {
-        Ok(())
-    } else {
-        invalid(field, format!("needs one entry per rudder ({want}), got {got}"))
     }
 }
 

@@ -1,16 +1,30 @@
-//! The analysis pipeline on top of the `drifter` core: tables (polars), and the `drifter` CLI.
+//! The analysis pipeline on top of the `drifter` core: studies, tables (polars), reports,
+//! figures (plotters) and the `drifter` CLI.
 //!
 //! The core library computes; this crate turns its results into files. Every table carries its
 //! provenance as leading `#` comment lines: the tool version, the engine and grid where they
 //! apply, and the complete scenario as TOML, so any row can be recomputed from the file alone.
+//!
+//! # Layers
+//!
+//! Each layer imports only the layers below it:
+//!
+//! | layer | modules |
+//! |---|---|
+//! | command line | `cli` (the binary) |
+//! | reports and figures | [`report`], [`figures`] |
+//! | particular studies | [`studies`] |
+//! | the study engine | [`study`] |
+//! | files, names and computations on data | [`io`], [`paths`], [`spectra`], [`error`] |
+//! | the core | the `drifter` crate |
 
-pub mod data;
-pub mod estimators;
+pub mod error;
 pub mod figures;
-pub mod metrics;
-pub mod reproduction;
+pub mod io;
+pub mod paths;
+pub mod report;
 pub mod spectra;
 pub mod studies;
 pub mod study;
-pub mod summary;
-pub mod tables;
+
+pub use error::{Error, Result};

@@ -20,6 +20,8 @@
 use rustfft::{num_complex::Complex, FftPlanner};
 use serde::{Deserialize, Serialize};
 
+use crate::error::{Error, Result};
+
 /// Window function.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -87,9 +89,9 @@ pub fn spectrogram(
     t: &[f64],
     signal: &[f64],
     cfg: &SpectrogramConfig,
-) -> Result<Spectrogram, String> {
+) -> Result<Spectrogram> {
     if t.len() < 2 || t.len() != signal.len() {
-        return Err("spectrogram needs a uniformly sampled record of at least two samples".into());
+        return Err(Error::invalid("spectrogram needs a uniformly sampled record of at least two samples"));
     }
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
     let step = ((1.0 / cfg.sample_rate_hz) / dt).round().max(1.0) as usize;
@@ -98,11 +100,11 @@ pub fn spectrogram(
     let n = (cfg.window_s * fs).round() as usize;
     let hop = ((cfg.hop_s * fs).round() as usize).max(1);
     if n < 2 || n > x.len() || cfg.fft_len < n {
-        return Err(format!(
+        return Err(Error::invalid(format!(
             "window of {n} samples does not fit a record of {} samples / FFT length {}",
             x.len(),
             cfg.fft_len
-        ));
+        )));
     }
     let w: Vec<f64> = (0..n)
         .map(|k| match cfg.window {

@@ -29,8 +29,10 @@
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
-use super::{mat, normaliser, put_mat, symmetric_eigenvalues, Estimator};
-use crate::model::V2;
+use super::registry::Law;
+use super::shape::{mat, normaliser, put_mat, symmetric_eigenvalues, Estimator};
+use crate::plane::V2;
+use crate::validate::{invalid, multiple_of, non_negative, positive, FieldError};
 
 /// Largest stack the signal state has room for.
 pub const MAX_STACK: usize = 10;
@@ -159,5 +161,38 @@ impl Estimator for ConcurrentLearning {
     /// `A = γ Φ Φᵀ / k² + γ_c S` is symmetric positive semi-definite.
     fn euclidean_error_is_nonincreasing(&self) -> bool {
         true
+    }
+}
+
+impl Law for ConcurrentLearning {
+    const LABEL: &'static str = "concurrent learning";
+
+    fn defaults() -> Self {
+        Self::defaults()
+    }
+
+    fn main_gain(&self) -> (&'static str, f64) {
+        ("gain, stack_gain", self.stack_gain)
+    }
+
+    fn with_main_gain_scaled(&self, factor: f64) -> Self {
+        // Both gains scale.
+        let mut x = *self;
+        x.gain *= factor;
+        x.stack_gain *= factor;
+        x
+    }
+
+    fn validate(&self, output_interval_s: f64) -> Result<(), FieldError> {
+        non_negative("gain", self.gain)?;
+        positive("stack_gain", self.stack_gain)?;
+        non_negative("novelty", self.novelty)?;
+        if self.capacity == 0 || self.capacity > MAX_STACK {
+            return invalid(
+                "capacity",
+                format!("must be 1 to {MAX_STACK}, got {}", self.capacity),
+            );
+        }
+        multiple_of("recording_period_s", self.recording_period_s, output_interval_s)
     }
 }

@@ -45,8 +45,10 @@
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
-use super::{mat, normaliser, put_mat, Estimator};
-use crate::model::V2;
+use super::registry::Law;
+use super::shape::{mat, normaliser, put_mat, Estimator};
+use crate::plane::V2;
+use crate::validate::{invalid, non_negative, positive, FieldError};
 
 /// The extension's parameters, shared by both variants.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -216,5 +218,59 @@ impl Estimator for FiniteTimeDrem {
     /// `M = (w − w_c)/(1 − w_c) I`, non-increasing.
     fn euclidean_error_is_nonincreasing(&self) -> bool {
         true
+    }
+}
+
+impl Law for Drem {
+    const LABEL: &'static str = "DREM";
+
+    fn defaults() -> Self {
+        Drem::defaults()
+    }
+
+    /// `ρ` only rescales `Δ`, so the rate `γ` plays the role of the paper's gain.
+    fn main_gain(&self) -> (&'static str, f64) {
+        ("gamma_1_s", self.gamma_1_s)
+    }
+
+    fn with_main_gain_scaled(&self, factor: f64) -> Self {
+        let mut x = *self;
+        x.gamma_1_s *= factor;
+        x
+    }
+
+    fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {
+        non_negative("forgetting_1_s", self.forgetting_1_s)?;
+        positive("rho", self.rho)?;
+        positive("gamma_1_s", self.gamma_1_s)
+    }
+}
+
+impl Law for FiniteTimeDrem {
+    const LABEL: &'static str = "finite-time DREM";
+
+    fn defaults() -> Self {
+        FiniteTimeDrem::defaults()
+    }
+
+    fn main_gain(&self) -> (&'static str, f64) {
+        ("gamma_1_s", self.gamma_1_s)
+    }
+
+    fn with_main_gain_scaled(&self, factor: f64) -> Self {
+        let mut x = *self;
+        x.gamma_1_s *= factor;
+        x
+    }
+
+    fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {
+        non_negative("forgetting_1_s", self.forgetting_1_s)?;
+        positive("rho", self.rho)?;
+        positive("gamma_1_s", self.gamma_1_s)?;
+        positive("clip", self.clip)?;
+        if self.clip >= 1.0 {
+            return invalid("clip", format!("must be below 1, got {}", self.clip));
+        }
+        Ok(())
     }
 }

@@ -30,8 +30,10 @@
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
-use super::{prediction_error, Estimator};
-use crate::model::V2;
+use super::registry::Law;
+use super::shape::{prediction_error, Estimator};
+use crate::plane::V2;
+use crate::validate::{non_negative, positive, FieldError};
 
 /// The high-order tuner with gains `γ`, `β`, `μ`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -89,5 +91,31 @@ impl Estimator for HighOrderTuner {
         let b = phi * y * (self.gamma / self.n_t(phi));
         dz[2] += b.x;
         dz[3] += b.y;
+    }
+}
+
+impl Law for HighOrderTuner {
+    const LABEL: &'static str = "high-order tuner";
+
+    fn defaults() -> Self {
+        Self::defaults()
+    }
+
+    fn main_gain(&self) -> (&'static str, f64) {
+        ("gamma", self.gamma)
+    }
+
+    fn with_main_gain_scaled(&self, factor: f64) -> Self {
+        // μ = 2γ/β follows γ, so that the stability condition keeps holding.
+        let mut x = *self;
+        x.gamma *= factor;
+        x.mu = 2.0 * x.gamma / x.beta_1_s;
+        x
+    }
+
+    fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {
+        positive("gamma", self.gamma)?;
+        positive("beta_1_s", self.beta_1_s)?;
+        non_negative("mu", self.mu)
     }
 }

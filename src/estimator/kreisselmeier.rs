@@ -22,8 +22,10 @@
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
-use super::{mat, normaliser, put_mat, Estimator};
-use crate::model::V2;
+use super::registry::Law;
+use super::shape::{mat, normaliser, put_mat, Estimator};
+use crate::plane::V2;
+use crate::validate::{non_negative, positive, FieldError};
 
 /// The integral adaptive law with scalar gain `Γ_I = γ I` and forgetting `a`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -75,5 +77,28 @@ impl Estimator for Kreisselmeier {
     /// `A = γ Ω` is symmetric positive semi-definite.
     fn euclidean_error_is_nonincreasing(&self) -> bool {
         true
+    }
+}
+
+impl Law for Kreisselmeier {
+    const LABEL: &'static str = "Kreisselmeier (integral)";
+
+    fn defaults() -> Self {
+        Self::defaults()
+    }
+
+    fn main_gain(&self) -> (&'static str, f64) {
+        ("gain", self.gain)
+    }
+
+    fn with_main_gain_scaled(&self, factor: f64) -> Self {
+        let mut x = *self;
+        x.gain *= factor;
+        x
+    }
+
+    fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {
+        positive("gain", self.gain)?;
+        non_negative("forgetting_1_s", self.forgetting_1_s)
     }
 }

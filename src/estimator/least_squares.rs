@@ -28,8 +28,10 @@
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
-use super::{mat, normaliser, put_mat, Estimator};
-use crate::model::V2;
+use super::registry::Law;
+use super::shape::{mat, normaliser, put_mat, Estimator};
+use crate::plane::V2;
+use crate::validate::{invalid, non_negative, positive, FieldError};
 
 /// Least squares with forgetting factor `β` and gain bound `R0`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -84,5 +86,39 @@ impl Estimator for LeastSquares {
         let b = mat(s) * phi * y / normaliser(phi);
         dz[0] += b.x;
         dz[1] += b.y;
+    }
+}
+
+impl Law for LeastSquares {
+    const LABEL: &'static str = "least squares, forgetting";
+
+    fn defaults() -> Self {
+        Self::defaults()
+    }
+
+    fn main_gain(&self) -> (&'static str, f64) {
+        ("initial_gain", self.initial_gain)
+    }
+
+    fn with_main_gain_scaled(&self, factor: f64) -> Self {
+        let mut x = *self;
+        x.initial_gain *= factor;
+        x
+    }
+
+    fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {
+        positive("initial_gain", self.initial_gain)?;
+        non_negative("forgetting_1_s", self.forgetting_1_s)?;
+        positive("gain_bound", self.gain_bound)?;
+        if self.initial_gain * std::f64::consts::SQRT_2 >= self.gain_bound {
+            return invalid(
+                "initial_gain",
+                format!(
+                    "‖P(0)‖_F = √2 · initial_gain must be below gain_bound ({})",
+                    self.gain_bound
+                ),
+            );
+        }
+        Ok(())
     }
 }

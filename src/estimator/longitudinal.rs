@@ -17,8 +17,10 @@
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
-use super::Estimator;
-use crate::model::V2;
+use super::registry::Law;
+use super::shape::Estimator;
+use crate::validate::{positive, FieldError};
+use crate::plane::V2;
 
 /// Normalized gradient on `y₂` only, with scalar gain `Γ = γ I`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -59,5 +61,27 @@ impl Estimator for Longitudinal {
 
     fn euclidean_error_is_nonincreasing(&self) -> bool {
         true
+    }
+}
+
+impl Law for Longitudinal {
+    const LABEL: &'static str = "longitudinal output only";
+
+    fn defaults() -> Self {
+        Self::defaults()
+    }
+
+    fn main_gain(&self) -> (&'static str, f64) {
+        ("gain", self.gain)
+    }
+
+    fn with_main_gain_scaled(&self, factor: f64) -> Self {
+        let mut x = *self;
+        x.gain *= factor;
+        x
+    }
+
+    fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {
+        positive("gain", self.gain)
     }
 }

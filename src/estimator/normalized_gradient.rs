@@ -25,8 +25,10 @@
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
-use super::Estimator;
-use crate::model::V2;
+use super::registry::Law;
+use super::shape::Estimator;
+use crate::validate::{positive, FieldError};
+use crate::plane::V2;
 
 /// Which matrix norm `‖Φ‖` eq (19) uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -121,6 +123,29 @@ impl Estimator for NormalizedGradient {
     /// With `Γ = γ I`, `‖Θ̃‖² = γ V` and `V̇ ≤ 0` (module documentation).
     fn euclidean_error_is_nonincreasing(&self) -> bool {
         self.gain_diagonal[0] == self.gain_diagonal[1]
+    }
+}
+
+impl Law for NormalizedGradient {
+    const LABEL: &'static str = "normalized gradient (paper)";
+
+    fn defaults() -> Self {
+        Self::eq24()
+    }
+
+    fn main_gain(&self) -> (&'static str, f64) {
+        ("gain_diagonal", self.gain_diagonal[0])
+    }
+
+    fn with_main_gain_scaled(&self, factor: f64) -> Self {
+        let mut x = *self;
+        x.gain_diagonal = x.gain_diagonal.map(|g| g * factor);
+        x
+    }
+
+    fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {
+        positive("gain_diagonal[0]", self.gain_diagonal[0])?;
+        positive("gain_diagonal[1]", self.gain_diagonal[1])
     }
 }
 

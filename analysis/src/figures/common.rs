@@ -7,6 +7,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::register_font;
+use crate::error::{Error, Result};
 
 /// Font family used everywhere. Text is laid out with DejaVu Sans metrics, embedded in the
 /// binary, so the SVG bytes do not depend on the fonts a machine has installed.
@@ -23,8 +24,8 @@ pub fn register_fonts() {
 }
 
 /// Error text of a plotting failure.
-pub fn plot_err<E: std::fmt::Debug>(e: E) -> String {
-    format!("plotting: {e:?}")
+pub fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
+    Error::invalid(format!("plotting: {e:?}"))
 }
 
 /// Viridis colour of `x ∈ [0, 1]` (perceptually uniform and monotone in lightness, so it reads
@@ -49,7 +50,7 @@ pub fn colour_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     vmax: f64,
     label: &str,
-) -> Result<(), String> {
+) -> Result<()> {
     let mut chart = ChartBuilder::on(area)
         .margin_top(40)
         .margin_bottom(60)
@@ -97,7 +98,7 @@ pub fn draw_cells<DB: DrawingBackend>(
     y: (f64, f64),
     (nx, ny): (usize, usize),
     colour: impl Fn(usize, usize, u32, u32) -> RGBColor,
-) -> Result<(), String> {
+) -> Result<()> {
     let (px0, py0) = chart.backend_coord(&(x.0, y.1));
     let (px1, py1) = chart.backend_coord(&(x.1, y.0));
     let (w, h) = ((px1 - px0).max(1) as u32, (py1 - py0).max(1) as u32);
@@ -111,7 +112,7 @@ pub fn draw_cells<DB: DrawingBackend>(
         }
     }
     let image = BitMapElement::with_owned_buffer((x.0, y.1), (w, h), buf)
-        .ok_or("heat-map buffer of the wrong size")?;
+        .ok_or_else(|| Error::invalid("heat-map buffer of the wrong size"))?;
     chart.plotting_area().draw(&image).map_err(plot_err)
 }
 
@@ -119,7 +120,7 @@ pub fn draw_cells<DB: DrawingBackend>(
 pub fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
     chart: &mut ChartContext<'a, DB, CT>,
     position: SeriesLabelPosition,
-) -> Result<(), String> {
+) -> Result<()> {
     chart
         .configure_series_labels()
         .position(position)

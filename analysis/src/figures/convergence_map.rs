@@ -6,7 +6,8 @@ use plotters::prelude::*;
 
 use super::common::{case_title, colour_bar, draw_cells, nice_ceiling, plot_err, viridis, FONT};
 use super::FigureSpec;
-use crate::data::read_table;
+use crate::io::data::read_table;
+use crate::error::{Error, Result};
 
 /// Fill of points that did not converge within the horizon (hatched, so that it differs from
 /// every colour of the scale in greyscale as well).
@@ -18,17 +19,17 @@ const FAILED_FILL: RGBColor = RGBColor(0xD6, 0x27, 0x28);
 const LEGEND_X: i32 = 640;
 
 /// Draws one convergence map.
-pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
+pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     draw_map(spec, data, out, false)
 }
 
 /// The same map with the trench predicted from `M(30 s)` drawn through `Θ*`.
-pub fn draw_with_trench(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
+pub fn draw_with_trench(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     draw_map(spec, data, out, true)
 }
 
-fn draw_map(spec: &FigureSpec, data: &Path, out: &Path, trench: bool) -> Result<(), String> {
-    let case = spec.case.ok_or("convergence map without a case")?;
+fn draw_map(spec: &FigureSpec, data: &Path, out: &Path, trench: bool) -> Result<()> {
+    let case = spec.case.ok_or_else(|| Error::invalid("convergence map without a case"))?;
     let t = read_table(&data.join(&spec.inputs[0]))?;
     let b1 = t.f64s_dense("beta1_0")?;
     let b2 = t.f64s_dense("beta2_0")?;
@@ -132,10 +133,10 @@ fn draw_map(spec: &FigureSpec, data: &Path, out: &Path, trench: bool) -> Result<
         .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 7, BLACK.filled())))
         .map_err(plot_err)?;
     if trench {
-        let dir = t.meta("trench direction").ok_or("sweep table has no trench direction")?;
+        let dir = t.meta("trench direction").ok_or_else(|| Error::invalid("sweep table has no trench direction"))?;
         let v: Vec<f64> = dir.split(", ").filter_map(|x| x.parse().ok()).collect();
         if v.len() != 2 {
-            return Err(format!("bad trench direction `{dir}`"));
+            return Err(Error::invalid(format!("bad trench direction `{dir}`")));
         }
         // Clip the line through Θ* to the map (plotters would clamp each end point to the
         // border separately, which turns the line).

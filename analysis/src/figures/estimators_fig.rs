@@ -10,8 +10,9 @@ use plotters::prelude::*;
 
 use super::common::{case_title, draw_legend, plot_err, viridis, FONT};
 use super::FigureSpec;
-use crate::data::read_table;
-use crate::estimators::{law_names, Law, DEFAULT_NOISE, POST_PROCESSOR_GATE};
+use crate::io::data::read_table;
+use crate::studies::estimators::law::{law_names, Law, DEFAULT_NOISE, POST_PROCESSOR_GATE};
+use crate::error::{Error, Result};
 
 /// One panel: a table of coloured cells, rows = laws, columns = cases, with the value printed.
 struct Panel<'a> {
@@ -31,7 +32,7 @@ fn draw_panel<DB: DrawingBackend>(
     panel: &Panel,
     row_labels: Option<&[String]>,
     col_labels: &[&str],
-) -> Result<(), String> {
+) -> Result<()> {
     let (w, _h) = area.dim_in_pixel();
     let left = if row_labels.is_some() { 210 } else { 10 };
     let top = 78;
@@ -91,7 +92,7 @@ fn draw_panel<DB: DrawingBackend>(
 }
 
 /// `figures/estimators-summary.svg`.
-pub fn draw_summary(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
+pub fn draw_summary(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let t = read_table(&data.join(&spec.inputs[0]))?;
     let law = t.strings("law")?;
     let case = t.strings("case")?;
@@ -118,20 +119,20 @@ pub fn draw_summary(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), St
         })
     };
     let table =
-        |noisy: bool, f: &dyn Fn(usize) -> Option<f64>| -> Result<Vec<Vec<Option<f64>>>, String> {
+        |noisy: bool, f: &dyn Fn(usize) -> Option<f64>| -> Result<Vec<Vec<Option<f64>>>> {
             laws.iter()
                 .map(|l| {
                     Case::ALL
                         .iter()
                         .map(|&c| {
-                            find(l, c, noisy).map(f).ok_or(format!("no row for {l}, {}", c.name()))
+                            find(l, c, noisy).map(f).ok_or_else(|| Error::invalid(format!("no row for {l}, {}", c.name())))
                         })
                         .collect()
                 })
                 .collect()
         };
-    let noisy_k = find(&laws[0], Case::ParabolicConstant, true).ok_or("no noisy rows")?;
-    let exact_k = find(&laws[0], Case::ParabolicConstant, false).ok_or("no exact rows")?;
+    let noisy_k = find(&laws[0], Case::ParabolicConstant, true).ok_or_else(|| Error::invalid("no noisy rows"))?;
+    let exact_k = find(&laws[0], Case::ParabolicConstant, false).ok_or_else(|| Error::invalid("no exact rows"))?;
     let secs = |v: f64| format!("{v:.2} s");
     let percent = |v: f64| format!("{:.1} %", 100.0 * v);
     let plain = |v: f64| if v < 0.01 { format!("{v:.1e}") } else { format!("{v:.3}") };
@@ -226,8 +227,8 @@ pub fn draw_summary(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), St
 }
 
 /// `figures/estimators-conditioning-<case>.svg`.
-pub fn draw_conditioning(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
-    let case = spec.case.ok_or("conditioning figure without a case")?;
+pub fn draw_conditioning(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
+    let case = spec.case.ok_or_else(|| Error::invalid("conditioning figure without a case"))?;
     let t = read_table(&data.join(&spec.inputs[0]))?;
     let time = t.f64s_dense("t_s")?;
     let lmin = t.f64s_dense("lambda_min")?;

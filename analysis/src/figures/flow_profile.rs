@@ -6,10 +6,11 @@ use plotters::prelude::*;
 
 use super::common::{draw_legend, plot_err, FONT};
 use super::FigureSpec;
-use crate::data::read_table;
+use crate::io::data::read_table;
+use crate::error::{Error, Result};
 
 /// Draws the two flow profiles.
-pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
+pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let t = read_table(&data.join(&spec.inputs[0]))?;
     let x = t.f64s_dense("lateral_position_m")?;
     let para = t.f64s_dense("parabolic_speed_m_s")?;
@@ -17,7 +18,7 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
     let (x0, x1) = (x[0], x[x.len() - 1]);
     let width = match t.scenario.flow {
         drifter::flow::FlowConfig::Parabolic(f) => f.width_m,
-        _ => return Err("the flow-profile table should come from a parabolic scenario".into()),
+        _ => return Err(Error::invalid("the flow-profile table should come from a parabolic scenario")),
     };
     let peak = para.iter().copied().fold(0.0, f64::max);
     let uniform = uni.iter().copied().fold(0.0, f64::max);

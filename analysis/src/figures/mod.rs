@@ -17,10 +17,13 @@ use std::path::Path;
 
 use drifter::scenario::Case;
 
+use crate::paths::{self, sweep_file, trajectory_file, FLOW_PROFILE_FILE, SENSITIVITY_FILE};
+use crate::error::{Error, Result};
+
 pub use common::register_fonts;
 
 /// How a figure is drawn: from the data folder to the output file.
-pub type Draw = fn(&FigureSpec, &Path, &Path) -> Result<(), String>;
+pub type Draw = fn(&FigureSpec, &Path, &Path) -> Result<()>;
 
 /// One figure of the pipeline.
 #[derive(Clone)]
@@ -40,22 +43,6 @@ pub struct FigureSpec {
     /// Drawing function.
     pub draw: Draw,
 }
-
-/// Data file of a case's sweep.
-pub fn sweep_file(case: Case) -> String {
-    format!("sweep-{}.csv", case.name())
-}
-
-/// Data file of a case's recorded trajectory.
-pub fn trajectory_file(case: Case) -> String {
-    format!("trajectory-{}.csv", case.name())
-}
-
-/// Data file of the reproduction study's sensitivity scan.
-pub const SENSITIVITY_FILE: &str = "repro-sensitivity.csv";
-
-/// Data file of the flow profiles.
-pub const FLOW_PROFILE_FILE: &str = "flow-profile.csv";
 
 /// All figures, in the paper's order, then the extras.
 pub fn registry() -> Vec<FigureSpec> {
@@ -129,12 +116,12 @@ pub fn registry() -> Vec<FigureSpec> {
             draw: convergence_map::draw_with_trench,
         });
     }
-    for law in crate::estimators::law_names() {
+    for law in crate::studies::estimators::law::law_names() {
         for case in Case::ALL {
             figs.push(FigureSpec {
                 id: format!("estimators-{law}-{}", case.name()),
                 paper_figure: None,
-                inputs: vec![crate::estimators::map_file(&law, case)],
+                inputs: vec![paths::estimator_map_file(&law, case)],
                 output: format!("estimators-{law}-{}.svg", case.name()),
                 module: "analysis/src/figures/convergence_map.rs",
                 case: Some(case),
@@ -145,7 +132,7 @@ pub fn registry() -> Vec<FigureSpec> {
     figs.push(FigureSpec {
         id: "estimators-summary".into(),
         paper_figure: None,
-        inputs: vec![crate::estimators::SUMMARY_FILE.into()],
+        inputs: vec![paths::ESTIMATORS_SUMMARY_FILE.into()],
         output: "estimators-summary.svg".into(),
         module: "analysis/src/figures/estimators_fig.rs",
         case: None,
@@ -155,7 +142,7 @@ pub fn registry() -> Vec<FigureSpec> {
         figs.push(FigureSpec {
             id: format!("estimators-conditioning-{}", case.name()),
             paper_figure: None,
-            inputs: vec![crate::estimators::conditioning_file(case)],
+            inputs: vec![paths::conditioning_file(case)],
             output: format!("estimators-conditioning-{}.svg", case.name()),
             module: "analysis/src/figures/estimators_fig.rs",
             case: Some(case),
@@ -166,21 +153,21 @@ pub fn registry() -> Vec<FigureSpec> {
 }
 
 /// Draws figure `id` from `data_dir` into `out`.
-pub fn draw(id: &str, data_dir: &Path, out: &Path) -> Result<(), String> {
+pub fn draw(id: &str, data_dir: &Path, out: &Path) -> Result<()> {
     let spec = registry().into_iter().find(|f| f.id == id).ok_or_else(|| {
         let ids: Vec<String> = registry().into_iter().map(|f| f.id).collect();
-        format!("unknown figure `{id}`; the registry has {}", ids.join(", "))
+        Error::invalid(format!("unknown figure `{id}`; the registry has {}", ids.join(", ")))
     })?;
     for input in &spec.inputs {
         let p = data_dir.join(input);
         if !p.exists() {
-            return Err(format!("figure {id} needs {} (run its data stage first)", p.display()));
+            return Err(Error::invalid(format!("figure {id} needs {} (run its data stage first)", p.display())));
         }
     }
     register_fonts();
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+            .map_err(|source| Error::Write { path: dir.to_path_buf(), source })?;
     }
     (spec.draw)(&spec, data_dir, out)
 }

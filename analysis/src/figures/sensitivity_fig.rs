@@ -8,7 +8,8 @@ use plotters::prelude::*;
 
 use super::common::{case_title, plot_err, FONT};
 use super::FigureSpec;
-use crate::data::read_table;
+use crate::io::data::read_table;
+use crate::error::Result;
 
 const PLACEMENT_COLOURS: [RGBColor; 4] = [
     RGBColor(0x1F, 0x77, 0xB4),
@@ -18,7 +19,7 @@ const PLACEMENT_COLOURS: [RGBColor; 4] = [
 ];
 
 /// Draws the 2 × 4 panel (rows: mean, converged fraction; columns: cases).
-pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
+pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let t = read_table(&data.join(&spec.inputs[0]))?;
     let conv = t.strings("convention")?;
     let place = t.strings("placement")?;

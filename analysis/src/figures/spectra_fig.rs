@@ -7,8 +7,9 @@ use plotters::prelude::*;
 
 use super::common::{case_title, colour_bar, draw_cells, nice_ceiling, plot_err, viridis, FONT};
 use super::FigureSpec;
-use crate::data::read_table;
+use crate::io::data::read_table;
 use crate::spectra::{spectrogram, Spectrogram, SpectrogramConfig};
+use crate::error::Result;
 
 /// Regressor entries, as (column in the trajectory table, label).
 const ELEMENTS: [(&str, &str); 4] =
@@ -18,7 +19,7 @@ fn spectra_of(
     data: &Path,
     spec: &FigureSpec,
     column: &str,
-) -> Result<Vec<(Case, Spectrogram)>, String> {
+) -> Result<Vec<(Case, Spectrogram)>> {
     let cfg = SpectrogramConfig::default();
     Case::ALL
         .iter()
@@ -37,7 +38,7 @@ fn panel<DB: DrawingBackend>(
     vmax: f64,
     title: &str,
     font: u32,
-) -> Result<(), String> {
+) -> Result<()> {
     let (t0, t1) = (s.times_s[0], s.times_s[s.times_s.len() - 1]);
     let f1 = s.frequencies_hz[s.frequencies_hz.len() - 1];
     let dt = if s.times_s.len() > 1 { s.times_s[1] - s.times_s[0] } else { 1.0 };
@@ -68,7 +69,7 @@ fn panel<DB: DrawingBackend>(
 }
 
 /// `Φ₂₂` for the four cases, 2 × 2, one colour scale.
-pub fn draw_phi22(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
+pub fn draw_phi22(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let spectra = spectra_of(data, spec, "Phi22")?;
     let vmax = nice_ceiling(spectra.iter().map(|(_, s)| s.max()).fold(0.0, f64::max));
     let root = SVGBackend::new(out, (1200, 900)).into_drawing_area();
@@ -91,7 +92,7 @@ pub fn draw_phi22(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), Stri
 
 /// All four entries of `Φ` for the four cases (rows: cases, columns: entries), one colour
 /// scale, so the sizes of the entries can be compared.
-pub fn draw_all(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
+pub fn draw_all(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let mut rows = Vec::new();
     for (col, _) in ELEMENTS {
         rows.push(spectra_of(data, spec, col)?);

@@ -8,7 +8,8 @@ use plotters::prelude::*;
 
 use super::common::{case_title, draw_legend, plot_err, FONT};
 use super::FigureSpec;
-use crate::data::read_table;
+use crate::io::data::read_table;
+use crate::error::{Error, Result};
 
 type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
@@ -17,7 +18,7 @@ fn build<'a, 'b>(
     cap: &str,
     x: (f64, f64),
     y: (f64, f64),
-) -> Result<Chart<'a, 'b>, String> {
+) -> Result<Chart<'a, 'b>> {
     ChartBuilder::on(area)
         .caption(cap, (FONT, 15))
         .margin(10)
@@ -27,7 +28,7 @@ fn build<'a, 'b>(
         .map_err(plot_err)
 }
 
-fn label(c: &mut Chart<'_, '_>, x: &str, y: &str) -> Result<(), String> {
+fn label(c: &mut Chart<'_, '_>, x: &str, y: &str) -> Result<()> {
     c.configure_mesh()
         .x_desc(x)
         .y_desc(y)
@@ -45,8 +46,8 @@ fn range(v: &[f64]) -> (f64, f64) {
 }
 
 /// Draws the 2 × 2 panel for one case.
-pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(), String> {
-    let case = spec.case.ok_or("trajectory figure without a case")?;
+pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
+    let case = spec.case.ok_or_else(|| Error::invalid("trajectory figure without a case"))?;
     let t = read_table(&data.join(&spec.inputs[0]))?;
     let time = t.f64s_dense("t_s")?;
     let p1 = t.f64s_dense("p1_m")?;

@@ -7,8 +7,9 @@ use drifter::scenario::Case;
 use drifter::sweep::Summary;
 use polars::prelude::*;
 
-use crate::data::read_table;
-use crate::figures::sweep_file;
+use crate::error::Result;
+use crate::io::data::read_table;
+use crate::paths::sweep_file;
 
 /// Mean convergence time the paper reports for parabolic flow with constant rudders
 /// (Section 4.1), s. A reference for comparison, never a result.
@@ -40,7 +41,7 @@ pub struct CaseSummary {
 }
 
 /// Reads the four sweep files and summarises each.
-pub fn summarise(data: &Path) -> Result<Vec<CaseSummary>, String> {
+pub fn summarise(data: &Path) -> Result<Vec<CaseSummary>> {
     Case::ALL
         .iter()
         .map(|&case| {
@@ -89,10 +90,3 @@ pub fn sinusoid_speedup_s(rows: &[CaseSummary]) -> Option<f64> {
     Some(mean(Case::ParabolicConstant)? - mean(Case::ParabolicSinusoidal)?)
 }
 
-/// Replaces the text between `<!-- begin NAME -->` and `<!-- end NAME -->` in `doc`.
-pub fn embed(doc: &str, name: &str, content: &str) -> Result<String, String> {
-    let (b, e) = (format!("<!-- begin {name} -->"), format!("<!-- end {name} -->"));
-    let start = doc.find(&b).ok_or_else(|| format!("marker `{b}` not found"))? + b.len();
-    let end = doc[start..].find(&e).ok_or_else(|| format!("marker `{e}` not found"))? + start;
-    Ok(format!("{}\n{}{}", &doc[..start], content, &doc[end..]))
-}

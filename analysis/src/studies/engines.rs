@@ -7,7 +7,7 @@ use drifter::simulate::Outcome;
 use drifter::sweep::{sweep, Engine, Grid, Summary, Sweep, SweepError};
 use polars::prelude::*;
 
-use crate::tables::outcome_label;
+use crate::io::tables::outcome_label;
 
 /// Literal against superposition for one case.
 #[derive(Debug, Clone, PartialEq)]
@@ -151,29 +151,3 @@ pub fn refinement_frame(rows: &[Refinement]) -> PolarsResult<DataFrame> {
     ])
 }
 
-/// A data frame as a GitHub-flavoured Markdown table; floats with `digits` significant
-/// decimals after the point, missing values as `–`.
-pub fn markdown(frame: &DataFrame, digits: usize) -> String {
-    let names: Vec<String> = frame.get_column_names().iter().map(|n| n.to_string()).collect();
-    let mut out = format!("| {} |\n|{}|\n", names.join(" | "), vec!["---"; names.len()].join("|"));
-    for row in 0..frame.height() {
-        let cells: Vec<String> = frame
-            .columns()
-            .iter()
-            .map(|c| match c.get(row) {
-                Ok(AnyValue::Null) | Err(_) => "–".to_string(),
-                Ok(AnyValue::Float64(x)) => {
-                    if x != 0.0 && x.abs() < 10f64.powi(-(digits as i32)) {
-                        format!("{x:.2e}")
-                    } else {
-                        format!("{x:.digits$}")
-                    }
-                }
-                Ok(AnyValue::String(s)) => s.to_string(),
-                Ok(v) => v.to_string(),
-            })
-            .collect();
-        out.push_str(&format!("| {} |\n", cells.join(" | ")));
-    }
-    out
-}

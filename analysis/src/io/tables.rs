@@ -10,6 +10,8 @@ use drifter::simulate::{Outcome, Trajectory};
 use drifter::sweep::Sweep;
 use polars::prelude::*;
 
+use crate::error::{Error, Result};
+
 /// Outcome labels used in the `outcome` column.
 pub fn outcome_label(o: &Outcome) -> &'static str {
     match o {
@@ -99,7 +101,7 @@ pub fn flow_profile_frame(
     let x: Vec<f64> =
         (0..n).map(|k| -half_span_m + 2.0 * half_span_m * k as f64 / (n - 1) as f64).collect();
     let speed = |f: &dyn Flow| -> Vec<f64> {
-        x.iter().map(|&x| f.velocity(&drifter::model::V2::new(x, 0.0)).y).collect()
+        x.iter().map(|&x| f.velocity(&drifter::plane::V2::new(x, 0.0)).y).collect()
     };
     DataFrame::new_infer_height(vec![
         Column::new("lateral_position_m".into(), x.clone()),
@@ -130,17 +132,35 @@ pub fn csv_with_provenance(frame: &mut DataFrame, provenance: &[String]) -> Pola
     Ok(out)
 }
 
-/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename), or to
-/// standard output if `path` is `-`.
+/// Writes `bytes` to `path` atomically, or to standard output if `path` is `-`.
+///
+/// The bytes go to a temporary file named `.drifter-NAME.XXXXXX.tmp` in the target folder
+/// (`tempfile`), which is renamed over the target only once complete; on any error the
+/// temporary file is removed, so the target is either absent, the previous complete file, or
+/// the new one.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     if path.as_os_str() == "-" {
         return std::io::stdout().write_all(bytes);
     }
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        fs::create_dir_all(dir)?;
-    }
+    let dir = match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(d) => {
+            fs::create_dir_all(d)?;
+            d
+        }
+        None => Path::new("."),
+    };
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    fs::write(&tmp, bytes)?;
-    fs::rename(&tmp, path)
+    let mut tmp = tempfile::Builder::new()
+        .prefix(&format!(".drifter-{name}."))
+        .suffix(".tmp")
+        .tempfile_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// [`write_atomically`], naming the file in the error.
+pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomically(path, bytes).map_err(|source| Error::Write { path: path.to_path_buf(), source })
 }

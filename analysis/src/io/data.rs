@@ -5,6 +5,8 @@ use std::path::Path;
 use drifter::scenario::Scenario;
 use polars::prelude::*;
 
+use crate::error::{Error, Result};
+
 /// A table written by the `drifter` CLI and the scenario its provenance records.
 pub struct Table {
     /// The rows.
@@ -15,10 +17,10 @@ pub struct Table {
     pub provenance: Vec<(String, String)>,
 }
 
-/// Reads a CSV table with `#` provenance lines (see [`crate::tables::provenance`]).
-pub fn read_table(path: &Path) -> Result<Table, String> {
+/// Reads a CSV table with `#` provenance lines (see [`super::tables::provenance`]).
+pub fn read_table(path: &Path) -> Result<Table> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e} (run the sweep stage first)", path.display()))?;
+        .map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
     let mut toml = String::new();
     let mut provenance = Vec::new();
     let mut in_toml = false;
@@ -35,37 +37,37 @@ pub fn read_table(path: &Path) -> Result<Table, String> {
         }
     }
     let scenario = Scenario::from_toml_str(&toml)
-        .map_err(|e| format!("{}: provenance scenario: {e}", path.display()))?;
+        .map_err(|e| Error::data(path, format!("provenance scenario: {e}")))?;
     let frame = CsvReadOptions::default()
         .with_has_header(true)
         .map_parse_options(|p| p.with_comment_prefix(Some("#")))
         .try_into_reader_with_file_path(Some(path.to_path_buf()))
         .and_then(|r| r.finish())
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+        .map_err(|e| Error::data(path, e.to_string()))?;
     Ok(Table { frame, scenario, provenance })
 }
 
 impl Table {
     /// A float column; nulls become `None`.
-    pub fn f64s(&self, name: &str) -> Result<Vec<Option<f64>>, String> {
-        let c = self.frame.column(name).map_err(|e| e.to_string())?;
-        let c = c.cast(&DataType::Float64).map_err(|e| e.to_string())?;
-        Ok(c.f64().map_err(|e| e.to_string())?.iter().collect())
+    pub fn f64s(&self, name: &str) -> Result<Vec<Option<f64>>> {
+        let c = self.frame.column(name)?;
+        let c = c.cast(&DataType::Float64)?;
+        Ok(c.f64()?.iter().collect())
     }
 
     /// A float column without nulls.
-    pub fn f64s_dense(&self, name: &str) -> Result<Vec<f64>, String> {
+    pub fn f64s_dense(&self, name: &str) -> Result<Vec<f64>> {
         self.f64s(name)?
             .into_iter()
-            .map(|v| v.ok_or_else(|| format!("column {name} has missing values")))
+            .map(|v| v.ok_or_else(|| Error::invalid(format!("column {name} has missing values"))))
             .collect()
     }
 
     /// A string column.
-    pub fn strings(&self, name: &str) -> Result<Vec<String>, String> {
-        let c = self.frame.column(name).map_err(|e| e.to_string())?;
+    pub fn strings(&self, name: &str) -> Result<Vec<String>> {
+        let c = self.frame.column(name)?;
         Ok(c.str()
-            .map_err(|e| e.to_string())?
+            ?
             .iter()
             .map(|s| s.unwrap_or_default().to_string())
             .collect())

@@ -1,0 +1,88 @@
+//! The command line: one module per command (or small family of commands), each declaring its
+//! flags and running them; [`output`] holds what they share.
+
+mod data;
+mod engines;
+mod output;
+mod scenario;
+mod simulate;
+mod studies;
+mod study;
+mod sweep;
+
+use clap::{Parser, Subcommand};
+use drifter_analysis::Result;
+
+/// The `drifter` command line.
+#[derive(Parser)]
+#[command(
+    name = "drifter",
+    version,
+    about = "Steerable-drifter adaptive estimation: scenarios, simulations and convergence-map sweeps",
+    after_help = "Exit codes: 0 success; 1 the command failed (the message names the file, field or \
+                  flag); 2 the command line itself is invalid."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print a complete scenario as TOML (every parameter, editable).
+    Scenario(scenario::Cmd),
+    /// Simulate one initial estimate and write the time series (state, φ, y, Φ, Θ, ε) as CSV.
+    Simulate(simulate::Cmd),
+    /// Convergence time over the grid of initial estimates of eqs (22)–(23), as CSV.
+    Sweep(sweep::Cmd),
+    /// Write the parabolic and uniform flow speeds across the river (data of Fig 2).
+    FlowProfile(data::FlowProfile),
+    /// Draw one figure of the registry from the data folder.
+    Figure(data::Figure),
+    /// List the figure registry: id, paper figure, inputs, output, drawing module.
+    Registry,
+    /// List the adaptation laws of the estimator comparison, one name a line.
+    Laws,
+    /// Summarise the four sweeps beside the paper's values (CSV and Markdown).
+    Summary(data::Summary),
+    /// The reproduction study: sensitivity scan, calibration, claims, trench; writes the report
+    /// and the scan table.
+    Reproduce(studies::Reproduce),
+    /// The estimator comparison: every law on the four paper cases, noise-free maps, gain
+    /// sensitivity and measurement noise; writes the data tables, the results table and the
+    /// report.
+    Estimators(studies::Estimators),
+    /// Declarative parameter studies: run a study file (or one shard of it), merge shards.
+    Study {
+        #[command(subcommand)]
+        action: study::Action,
+    },
+    /// Run both engines on every grid point of the four paper cases and report agreement.
+    CheckEngines(engines::CheckEngines),
+    /// Mean convergence time of the four paper cases with rtol, atol and sampling refined.
+    Refine(engines::Refine),
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Scenario(c) => scenario::exec(c),
+        Command::Simulate(c) => simulate::exec(c),
+        Command::Sweep(c) => sweep::exec(c),
+        Command::FlowProfile(c) => data::flow_profile(c),
+        Command::Figure(c) => data::figure(c),
+        Command::Registry => data::registry(),
+        Command::Laws => {
+            for name in drifter_analysis::studies::estimators::law::law_names() {
+                println!("{name}");
+            }
+            Ok(())
+        }
+        Command::Summary(c) => data::summary(c),
+        Command::Reproduce(c) => studies::reproduce(c),
+        Command::Estimators(c) => studies::estimators(c),
+        Command::Study { action } => study::exec(action),
+        Command::CheckEngines(c) => engines::check_engines(c),
+        Command::Refine(c) => engines::refine(c),
+    }
+}

@@ -1,0 +1,121 @@
+//! The whole studies: `reproduce` and `estimators`.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+use drifter::scenario::{Case, Scenario};
+use drifter::sweep::Grid;
+use drifter_analysis::io::tables;
+use drifter_analysis::report;
+use drifter_analysis::studies::estimators::{self as est, conditioning};
+use drifter_analysis::studies::reproduction;
+use drifter_analysis::{paths, Result};
+
+use super::output::{check_grid, emit_table, grid_text, note, Progress};
+
+/// The reproduction study: sensitivity scan, calibration, claims, trench; writes the report
+/// and the scan table.
+#[derive(Args)]
+pub struct Reproduce {
+    /// Points per axis of every map in the study.
+    #[arg(long, default_value_t = 101)]
+    grid: usize,
+    /// Output CSV of the sensitivity scan.
+    #[arg(long)]
+    scan_out: PathBuf,
+    /// Output Markdown report.
+    #[arg(long)]
+    report: PathBuf,
+}
+
+/// Runs `reproduce`.
+pub fn reproduce(cmd: Reproduce) -> Result<()> {
+    check_grid("--grid", cmd.grid, 2)?;
+    let start = Instant::now();
+    let study = reproduction::run(&Grid::paper(cmd.grid))?;
+    let mut frame = reproduction::scan::sensitivity_frame(&study.scan)?;
+    let grid = cmd.grid;
+    emit_table(
+        &cmd.scan_out,
+        &mut frame,
+        &Scenario::paper(Case::ParabolicConstant),
+        &[("study", format!("sensitivity scan, {grid} x {grid} grid, superposition engine"))],
+    )?;
+    tables::write(&cmd.report, report::reproduction::report(&study)?.as_bytes())?;
+    note(&format!("reproduction study in {:.1} s", start.elapsed().as_secs_f64()));
+    Ok(())
+}
+
+/// The estimator comparison: every law on the four paper cases, noise-free maps, gain
+/// sensitivity and measurement noise; writes the data tables, the results table and the
+/// report.
+#[derive(Args)]
+pub struct Estimators {
+    /// Points per axis of the noise-free maps and the gain sensitivity.
+    #[arg(long, default_value_t = 101)]
+    grid: usize,
+    /// Points per axis of the noisy runs (the Monte Carlo over laws, noise levels and seeds).
+    #[arg(long, default_value_t = 21)]
+    noise_grid: usize,
+    /// Folder for the map and conditioning tables.
+    #[arg(long)]
+    data: PathBuf,
+    /// Output CSV of the results table.
+    #[arg(long)]
+    csv: PathBuf,
+    /// Output Markdown report.
+    #[arg(long)]
+    report: PathBuf,
+}
+
+/// Runs `estimators`.
+pub fn estimators(cmd: Estimators) -> Result<()> {
+    check_grid("--grid", cmd.grid, 2)?;
+    check_grid("--noise-grid", cmd.noise_grid, 2)?;
+    let bar = Progress::new(est::job_count(cmd.noise_grid)?, "law × case runs", "estimator comparison");
+    let start = Instant::now();
+    let study = est::run(cmd.grid, cmd.noise_grid, &|n| bar.set(n))?;
+    bar.finish();
+    for (law, case, s, sweep) in &study.maps {
+        let mut frame = tables::sweep_frame(sweep)?;
+        emit_table(
+            &cmd.data.join(paths::estimator_map_file(&law.name(), *case)),
+            &mut frame,
+            s,
+            &[
+                ("estimator", law.label()),
+                ("engine", "superposition".into()),
+                ("grid", grid_text(&Grid::paper(cmd.grid))),
+            ],
+        )?;
+    }
+    for c in &study.conditioning {
+        let mut frame = conditioning::conditioning_frame(c)?;
+        emit_table(
+            &cmd.data.join(paths::conditioning_file(c.case)),
+            &mut frame,
+            &Scenario::paper(c.case),
+            &[("record", "accumulated information of the paper's law's regressor".into())],
+        )?;
+    }
+    let mut frame = est::frame(&study.rows)?;
+    let prov = tables::provenance(
+        &Scenario::paper(Case::ParabolicConstant),
+        &[(
+            "study",
+            format!(
+                "estimator comparison; exact maps {}; noisy runs {}, {} seeds (analysis/studies/estimators-noise.toml)",
+                grid_text(&Grid::paper(cmd.grid)),
+                grid_text(&Grid::paper(cmd.noise_grid)),
+                study.seeds
+            ),
+        )],
+    );
+    let bytes = tables::csv_with_provenance(&mut frame, &prov)?;
+    tables::write(&cmd.csv, &bytes)?;
+    tables::write(&cmd.data.join(paths::ESTIMATORS_SUMMARY_FILE), &bytes)?;
+    tables::write(&cmd.report, report::estimators::report(&study).as_bytes())?;
+    note(&format!("estimator comparison in {:.1} s", start.elapsed().as_secs_f64()));
+    Ok(())
+}

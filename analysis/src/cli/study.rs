@@ -1,0 +1,146 @@
+//! `drifter study`: run, merge and plan declarative studies.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Subcommand;
+use drifter_analysis::study::{self, Outputs, Study};
+use drifter_analysis::{Error, Result};
+
+use super::output::Progress;
+
+/// What to do with a study file.
+#[derive(Subcommand)]
+pub enum Action {
+    /// Run every member of a study (or one shard) through the superposition engine; writes
+    /// OUT_DIR/NAME.csv and OUT_DIR/NAME.parquet, or with --shard the shard file
+    /// OUT_DIR/shards/NAME.shard-K-of-N.csv. A finished output is skipped unless --force.
+    Run {
+        /// The study file (TOML).
+        study: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out_dir: PathBuf,
+        /// Run only shard K of N (1 ≤ K ≤ N): members m with m mod N = K − 1.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Re-run even if the output is already there and belongs to this study.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Merge shard files into OUT_DIR/NAME.csv and OUT_DIR/NAME.parquet; refuses missing,
+    /// duplicate or foreign shards.
+    Merge {
+        /// The study file the shards were run from.
+        study: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out_dir: PathBuf,
+        /// The shard files.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+    },
+    /// Print the number of members and rows, and each shard's members for --shards N.
+    Plan {
+        /// The study file.
+        study: PathBuf,
+        /// Show the split into this many shards.
+        #[arg(long)]
+        shards: Option<usize>,
+    },
+}
+
+fn parse_shard(text: &str) -> Result<(usize, usize)> {
+    let bad = || Error::invalid(format!("--shard must be K/N with 1 ≤ K ≤ N, got `{text}`"));
+    let (k, n) = text.split_once('/').ok_or_else(bad)?;
+    let (k, n): (usize, usize) = (k.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
+    if n == 0 || k == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+/// Runs the command.
+pub fn exec(action: Action) -> Result<()> {
+    match action {
+        Action::Plan { study, shards } => plan(&Study::load(&study)?, shards),
+        Action::Run { study, out_dir, shard, force } => {
+            run(&Study::load(&study)?, &out_dir, shard.as_deref(), force)
+        }
+        Action::Merge { study, out_dir, shards } => {
+            let st = Study::load(&study)?;
+            let out = Outputs::new(&st, &out_dir);
+            let texts = shards
+                .iter()
+                .map(|p| {
+                    std::fs::read_to_string(p)
+                        .map(|t| (p.display().to_string(), t))
+                        .map_err(|source| Error::Read { path: p.clone(), source })
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let (csv, parquet) = study::merge(&st, &texts)?;
+            study::write(&out.csv, &csv)?;
+            study::write(&out.parquet, &parquet)?;
+            eprintln!("{}: merged {} shards into {}", st.name, shards.len(), out.csv.display());
+            Ok(())
+        }
+    }
+}
+
+fn plan(st: &Study, shards: Option<usize>) -> Result<()> {
+    println!(
+        "study {}: {} members × {} cases = {} rows (fingerprint {})",
+        st.name,
+        st.members(),
+        st.bases.len(),
+        st.members() * st.bases.len(),
+        st.fingerprint
+    );
+    if let Some(n) = shards {
+        if n == 0 {
+            return Err(Error::invalid("--shards must be at least 1"));
+        }
+        for k in 1..=n {
+            println!("shard {k}/{n}: members {:?}", st.shard_members(k, n));
+        }
+    }
+    Ok(())
+}
+
+fn run(st: &Study, out_dir: &std::path::Path, shard: Option<&str>, force: bool) -> Result<()> {
+    let out = Outputs::new(st, out_dir);
+    let (k, n) = match shard {
+        Some(t) => parse_shard(t)?,
+        None => (1, 1),
+    };
+    let shard_path = out.shards.join(study::shard_file_name(st, k, n));
+    let done = if shard.is_some() {
+        study::shard_done(st, &shard_path, k, n)
+    } else {
+        std::fs::read_to_string(&out.csv)
+            .is_ok_and(|t| t.contains(&format!("# fingerprint: {}\n", st.fingerprint)))
+            && out.parquet.exists()
+    };
+    if done && !force {
+        eprintln!(
+            "{}: already done for this study (fingerprint {}); skipping (--force re-runs it)",
+            if shard.is_some() { shard_path.display() } else { out.csv.display() },
+            st.fingerprint
+        );
+        return Ok(());
+    }
+    let rows = st.shard_members(k, n).len() * st.bases.len();
+    let bar = Progress::new(rows, "member × case runs", &format!("{} {k}/{n}", st.name));
+    let start = Instant::now();
+    let text = study::run_shard(st, k, n, &|d, _| bar.set(d))?;
+    bar.finish();
+    if shard.is_some() {
+        study::write(&shard_path, text.as_bytes())?;
+    } else {
+        let (csv, parquet) = study::merge(st, &[("whole run".into(), text)])?;
+        study::write(&out.csv, &csv)?;
+        study::write(&out.parquet, &parquet)?;
+    }
+    eprintln!("{} {k}/{n}: {rows} member × case rows in {:.1} s", st.name, start.elapsed().as_secs_f64());
+    Ok(())
+}

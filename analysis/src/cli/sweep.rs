@@ -1,0 +1,79 @@
+//! `drifter sweep`: the convergence map of one scenario.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+use drifter::sweep::{superposition_basis, sweep, Engine, Grid};
+use drifter_analysis::io::tables;
+use drifter_analysis::Result;
+
+use super::output::{check_grid, emit_table, grid_text, note, Progress, ScenarioArgs};
+
+/// How the map is computed.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum EngineArg {
+    /// One integration per case: Θ(t) = M(t) Θ0 + c(t).
+    Superposition,
+    /// One full simulation per grid point.
+    Literal,
+}
+
+/// Convergence time over the grid of initial estimates of eqs (22)–(23), as CSV.
+#[derive(Args)]
+pub struct Cmd {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Points per axis (the paper uses 101).
+    #[arg(long, default_value_t = 101)]
+    grid: usize,
+    /// Sweep engine.
+    #[arg(long, value_enum, default_value = "superposition")]
+    engine: EngineArg,
+    /// Output CSV file (`-` for standard output).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Runs the command.
+pub fn exec(cmd: Cmd) -> Result<()> {
+    check_grid("--grid", cmd.grid, 1)?;
+    let s = cmd.scenario.load()?;
+    let g = Grid::paper(cmd.grid);
+    let engine = match cmd.engine {
+        EngineArg::Superposition => Engine::Superposition,
+        EngineArg::Literal => Engine::Literal,
+    };
+    let bar = match engine {
+        Engine::Literal => Progress::new(g.len(), "points", &s.name),
+        Engine::Superposition => Progress::new(0, "points", &s.name).hidden(),
+    };
+    let start = Instant::now();
+    let result = sweep(&s, &g, engine, &|n| bar.set(n))?;
+    bar.finish();
+    let elapsed = start.elapsed();
+    let mut frame = tables::sweep_frame(&result)?;
+    // The trench predicted from M at the horizon, for overlays.
+    let trench = superposition_basis(&s)?.trench(s.convergence.horizon_s);
+    emit_table(
+        &cmd.out,
+        &mut frame,
+        &s,
+        &[
+            ("trench direction", format!("{}, {}", trench.fast.x, trench.fast.y)),
+            ("engine", engine.name().to_string()),
+            ("grid", grid_text(&g)),
+        ],
+    )?;
+    let sm = result.summary();
+    note(&format!(
+        "{}: {} of {} points converged, mean {} ({} engine, {:.3} s)",
+        s.name,
+        sm.converged,
+        sm.points,
+        sm.mean_s.map_or("n/a".into(), |m| format!("{m:.3} s")),
+        engine.name(),
+        elapsed.as_secs_f64()
+    ));
+    Ok(())
+}

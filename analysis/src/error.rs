@@ -1,0 +1,95 @@
+//! The analysis crate's error: what went wrong, with the file, field or argument it concerns.
+
+use std::path::{Path, PathBuf};
+
+use drifter::scenario::ScenarioError;
+use drifter::simulate::SimError;
+use drifter::sweep::SweepError;
+use polars::prelude::PolarsError;
+use thiserror::Error;
+
+/// Everything that can stop a command of the pipeline.
+#[derive(Debug, Error)]
+pub enum Error {
+    /// A file could not be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A file could not be written.
+    #[error("cannot write {}: {source}", path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A table could not be built, read or encoded.
+    #[error("table: {0}")]
+    Table(#[from] PolarsError),
+    /// An invalid scenario.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A sweep that could not be run.
+    #[error(transparent)]
+    Sweep(#[from] SweepError),
+    /// A simulation that could not be completed.
+    #[error(transparent)]
+    Simulation(#[from] SimError),
+    /// A study file, member or shard that is not what it must be; `origin` names the file or
+    /// member.
+    #[error("{origin}: {message}")]
+    Study {
+        /// File, member or shard concerned.
+        origin: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A data file that lacks what a figure or summary needs.
+    #[error("{}: {message}", path.display())]
+    Data {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A bad command-line value or input; the message names it.
+    #[error("{0}")]
+    Invalid(String),
+    /// The same error with the file it came from.
+    #[error("{}: {source}", path.display())]
+    In {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: Box<Error>,
+    },
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// An [`Error::Study`].
+    pub fn study(origin: impl Into<String>, message: impl Into<String>) -> Error {
+        Error::Study { origin: origin.into(), message: message.into() }
+    }
+
+    /// An [`Error::Data`].
+    pub fn data(path: &Path, message: impl Into<String>) -> Error {
+        Error::Data { path: path.to_path_buf(), message: message.into() }
+    }
+
+    /// An [`Error::Invalid`].
+    pub fn invalid(message: impl Into<String>) -> Error {
+        Error::Invalid(message.into())
+    }
+
+    /// This error, said of `path`.
+    pub fn in_file(self, path: &Path) -> Error {
+        Error::In { path: path.to_path_buf(), source: Box::new(self) }
+    }
+}

@@ -1,0 +1,6 @@
+//! Reports: Markdown documents written from a study's results. Prose lives in `templates/`;
+//! every number comes from the study.
+
+pub mod estimators;
+pub mod reproduction;
+mod template;

@@ -1,0 +1,56 @@
+//! Declarative parameter studies: a study file (TOML) names a base scenario and the axes that
+//! vary; every member of the Cartesian product of the axes runs through the superposition
+//! engine on the grid of eqs (22)–(23) for each of the study's cases, and the results form one
+//! tidy table (one row per member × case).
+//!
+//! # Study files
+//!
+//! ```toml
+//! name = "rudder-spacing"
+//! base = "paper"            # the `paper` preset of each case, or a scenario TOML file
+//! cases = ["parabolic-constant", "parabolic-sinusoidal"]   # default: all four (paper base)
+//! grid = 41                 # points per axis of each member's grid (default 41)
+//! band = 0.1                # "enter and stay" band for the settling statistics (default 0.1)
+//!
+//! [[axis]]
+//! field = "convention"
+//! values = ["rigid-body", "as-printed"]
+//!
+//! [[axis]]                  # several fields that vary together: an explicit list
+//! name = "spacing_m"
+//! fields = ["geometry.spacing_m", "rudders.0.area_m2"]
+//! values = [[0.4, 0.105], [0.53, 0.105]]
+//! ```
+//!
+//! A field is any scenario key as a dotted path (array entries by index, e.g.
+//! `rudders.1.centre_body_m.0`, `estimator.gain_diagonal`, `measurement`), set to the given TOML
+//! value; the patched scenario must then parse and validate, and the error names the axis and
+//! field if it does not. Pseudo-fields: `grid` (points per axis of the member's grid);
+//! `geometry.spacing_m`, `geometry.angle_deg`, `geometry.centre_body_m`, which move the rudder
+//! pair ([`RudderPair`]); `label.NAME`,
+//! which sets nothing and only names the value in the table (e.g. a placement's name); and
+//! `post.finite_time_gate`, which applies the finite-time post-processor
+//! ([`drifter::sweep::Basis::finite_time_post_processed`]) with that gate (0: off). Axes apply
+//! in file order; members are numbered in row-major order over the axes (the last axis varies
+//! fastest).
+//!
+//! # Shards
+//!
+//! `--shard K/N` runs members `m` with `m mod N = K − 1` and writes a shard file whose header
+//! records the study's fingerprint (a hash of the study file, the base scenario and the tool
+//! version) and `K/N`. Merging checks that every shard belongs to the same study and `N` and that
+//! each `K` occurs exactly once. A whole run and a merge build the final table by the same code
+//! from shard texts, so the final table is the same bytes whatever `N`.
+
+pub mod field;
+mod merge;
+pub mod metrics;
+mod run;
+mod spec;
+mod table;
+
+pub use field::{Field, PairField, RudderPair};
+pub use merge::{merge, shard_done, shard_file_name, write, Outputs};
+pub use run::{run_pools, run_rows, run_shard, MemberPool};
+pub use spec::{paper_bases, Axis, Study};
+pub use table::MemberRow;

@@ -1,0 +1,97 @@
+//! Running a study's members (or one shard of them) through the superposition engine.
+
+use std::fmt::Write as _;
+
+use drifter::sweep::Grid;
+use polars::prelude::*;
+use rayon::prelude::*;
+
+use super::metrics::{evaluate, Pool};
+use super::spec::Study;
+use super::table::{rows_frame, MemberRow};
+use crate::error::{Error, Result};
+
+/// One member × base result with every grid point's data.
+#[derive(Debug, Clone)]
+pub struct MemberPool {
+    /// Member number.
+    pub member: usize,
+    /// Label of the base.
+    pub case: String,
+    /// Points per grid axis.
+    pub grid: usize,
+    /// Per-point results.
+    pub pool: Pool,
+}
+
+/// Runs the members of shard `k/n` (every member for `1/1`), calling `progress(done, total)`
+/// after each member × base; results in member order, then base order.
+pub fn run_pools(
+    study: &Study,
+    k: usize,
+    n: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<MemberPool>> {
+    let members = study.shard_members(k, n);
+    let jobs: Vec<(usize, &str)> = members
+        .iter()
+        .flat_map(|&m| study.bases.iter().map(move |(l, _)| (m, l.as_str())))
+        .collect();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    jobs.par_iter()
+        .map(|&(m, label)| {
+            let (s, grid) = study.member_scenario(m, label)?;
+            let mut basis = drifter::sweep::superposition_basis(&s)
+                .map_err(|e| Error::invalid(format!("member {m}, {label}: {e}")))?;
+            if let Some(eta) = study.post_processor_gate(m)? {
+                basis = basis.finite_time_post_processed(eta);
+            }
+            let (pool, _) = evaluate(&basis, &s, &Grid::paper(grid), study.band);
+            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, jobs.len());
+            Ok(MemberPool { member: m, case: label.to_string(), grid, pool })
+        })
+        .collect()
+}
+
+/// [`run_pools`] reduced to each member × base's statistics.
+pub fn run_rows(
+    study: &Study,
+    k: usize,
+    n: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<MemberRow>> {
+    Ok(run_pools(study, k, n, progress)?
+        .into_iter()
+        .map(|p| MemberRow {
+            member: p.member,
+            case: p.case,
+            grid: p.grid,
+            metrics: p.pool.metrics(),
+        })
+        .collect())
+}
+
+/// Runs shard `k/n` (every member for `1/1`) and returns the shard file's text.
+pub fn run_shard(
+    study: &Study,
+    k: usize,
+    n: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<String> {
+    let members = study.shard_members(k, n);
+    let rows = run_rows(study, k, n, progress)?;
+    let mut text = String::new();
+    let _ = writeln!(text, "# drifter study shard");
+    let _ = writeln!(text, "# study: {}", study.name);
+    let _ = writeln!(text, "# fingerprint: {}", study.fingerprint);
+    let _ = writeln!(text, "# shard: {k}/{n}");
+    let _ = writeln!(text, "# members: {}", members.len());
+    let mut frame = rows_frame(study, &rows)?;
+    let mut bytes = text.into_bytes();
+    CsvWriter::new(&mut bytes)
+        .include_header(true)
+        .finish(&mut frame)
+        ?;
+    String::from_utf8(bytes).map_err(|e| Error::invalid(e.to_string()))
+}
+

@@ -1,0 +1,152 @@
+//! The one list of adaptation laws, and what every law tells the rest of the project about
+//! itself ([`Law`]).
+//!
+//! [`for_each_law!`](crate::for_each_law) holds the list. From it come the scenario's
+//! [`EstimatorConfig`] (one variant per law, tagged by the law's name in TOML), its delegating
+//! methods, and the dispatch macro `with_estimator!` that fixes each law's state dimension at
+//! compile time. Adding a law therefore touches three files: its own module (the equations,
+//! `impl Estimator`, `impl Law`), the `pub mod` line of `estimator/mod.rs`, and one line of the
+//! list below. Everything else (tables, figures, the `drifter laws` listing, the Makefile and
+//! the estimator comparison) reads the list.
+
+use serde::{Deserialize, Serialize};
+
+use super::shape::Estimator;
+use crate::validate::FieldError;
+
+/// What the rest of the project needs to know of a law besides its equations.
+pub trait Law: Estimator + Copy {
+    /// Readable name for figures and tables, e.g. `DREM`.
+    const LABEL: &'static str;
+    /// The documented defaults (the gain that multiplies the regressor information is the
+    /// paper's `Γ = 5·10⁵` of eq (24) in every law).
+    fn defaults() -> Self;
+    /// The main gain: its field name(s) and value (the one the gain sensitivity scales).
+    fn main_gain(&self) -> (&'static str, f64);
+    /// The same law with its main gain multiplied by `factor`.
+    fn with_main_gain_scaled(&self, factor: f64) -> Self;
+    /// Checks the parameters; the field is named relative to `estimator.` (e.g. `gain`).
+    /// `output_interval_s` is the integrator's sampling interval, for laws with jumps.
+    fn validate(&self, output_interval_s: f64) -> Result<(), FieldError>;
+}
+
+/// Calls the macro `$callback` with `{ args }` and then every law as `Variant: Type`, in the
+/// order of the project's tables (the paper's law first).
+#[macro_export]
+#[doc(hidden)]
+macro_rules! for_each_law {
+    ($callback:ident { $($args:tt)* }) => {
+        $crate::$callback! { { $($args)* }
+            NormalizedGradient: $crate::estimator::NormalizedGradient,
+            LeastSquares: $crate::estimator::LeastSquares,
+            HighOrderTuner: $crate::estimator::HighOrderTuner,
+            Drem: $crate::estimator::Drem,
+            FiniteTimeDrem: $crate::estimator::FiniteTimeDrem,
+            Kreisselmeier: $crate::estimator::Kreisselmeier,
+            ConcurrentLearning: $crate::estimator::ConcurrentLearning,
+            Longitudinal: $crate::estimator::Longitudinal,
+        }
+    };
+}
+
+#[macro_export]
+#[doc(hidden)]
+macro_rules! define_estimator_config {
+    ({} $($variant:ident : $ty:ty),* $(,)?) => {
+        /// The adaptation law and its gains (see [`crate::estimator`]); in TOML, the `law` key
+        /// names the variant.
+        #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+        #[serde(tag = "law", rename_all = "kebab-case")]
+        pub enum EstimatorConfig {
+            $(
+                #[doc = concat!("See [`", stringify!($variant), "`](", stringify!($ty), ").")]
+                $variant($ty),
+            )*
+        }
+
+        impl EstimatorConfig {
+            /// Every law with its documented defaults, the paper's first.
+            pub fn all_defaults() -> Vec<EstimatorConfig> {
+                vec![$(EstimatorConfig::$variant(<$ty as Law>::defaults())),*]
+            }
+
+            /// Name of the law (kebab-case, as in TOML and file names).
+            pub fn name(&self) -> &'static str {
+                match self { $(EstimatorConfig::$variant(e) => Estimator::name(e),)* }
+            }
+
+            /// Readable name for figures and tables.
+            pub fn label(&self) -> &'static str {
+                match self { $(EstimatorConfig::$variant(_) => <$ty as Law>::LABEL,)* }
+            }
+
+            /// The law's main gain ([`Law::main_gain`]).
+            pub fn main_gain(&self) -> (&'static str, f64) {
+                match self { $(EstimatorConfig::$variant(e) => e.main_gain(),)* }
+            }
+
+            /// The same law with its main gain scaled ([`Law::with_main_gain_scaled`]).
+            pub fn with_main_gain_scaled(&self, factor: f64) -> EstimatorConfig {
+                match self {
+                    $(EstimatorConfig::$variant(e) => {
+                        EstimatorConfig::$variant(e.with_main_gain_scaled(factor))
+                    })*
+                }
+            }
+
+            /// Checks the law's parameters; the error names the field (`estimator.…`).
+            pub fn validate(&self, output_interval_s: f64) -> Result<(), FieldError> {
+                let r = match self {
+                    $(EstimatorConfig::$variant(e) => Law::validate(e, output_interval_s),)*
+                };
+                r.map_err(|e| FieldError { field: format!("estimator.{}", e.field), ..e })
+            }
+        }
+    };
+}
+
+crate::for_each_law!(define_estimator_config {});
+
+impl EstimatorConfig {
+    /// The law with its defaults, by kebab-case name.
+    pub fn by_name(name: &str) -> Option<EstimatorConfig> {
+        Self::all_defaults().into_iter().find(|e| e.name() == name)
+    }
+}
+
+/// Calls `$body` with `$est` bound to the scenario's estimator and the const items `$lit` and
+/// `$sup` set to the integrated dimensions of the literal closed loop and of its superposed
+/// form (`crate::sweep::Superposed`). Stable Rust cannot compute these dimensions from a generic
+/// type, so the dispatch is generated from the list of [`for_each_law!`](crate::for_each_law).
+#[macro_export]
+macro_rules! with_estimator {
+    ($config:expr, $est:ident, $lit:ident, $sup:ident, $body:expr) => {
+        $crate::for_each_law!(with_estimator_arms { $config, $est, $lit, $sup, $body })
+    };
+}
+
+#[macro_export]
+#[doc(hidden)]
+macro_rules! with_estimator_arms {
+    ({ $config:expr, $est:ident, $lit:ident, $sup:ident, $body:expr } $($variant:ident : $ty:ty),* $(,)?) => {{
+        match $config {
+            $(
+                $crate::estimator::EstimatorConfig::$variant($est) => {
+                    #[allow(dead_code)]
+                    const $lit: usize = $crate::simulate::integrated_dim(
+                        $crate::simulate::SIGNALS_DIM
+                            + <$ty as $crate::estimator::Estimator>::SIGNAL_DIM
+                            + <$ty as $crate::estimator::Estimator>::AFFINE_DIM,
+                    );
+                    #[allow(dead_code)]
+                    const $sup: usize = $crate::simulate::integrated_dim(
+                        $crate::simulate::SIGNALS_DIM
+                            + <$ty as $crate::estimator::Estimator>::SIGNAL_DIM
+                            + 3 * <$ty as $crate::estimator::Estimator>::AFFINE_DIM,
+                    );
+                    $body
+                }
+            )*
+        }
+    }};
+}

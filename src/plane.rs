@@ -1,0 +1,20 @@
+//! The plane both the drifter and the river live in: 2-vectors, the rotation of eq (1) and the
+//! planar cross product. The model ([`crate::model`]) and the flows ([`crate::flow`]) import
+//! these; neither imports the other for them.
+
+use nalgebra::{Matrix2, Vector2};
+
+/// A 2-vector in the plane.
+pub type V2 = Vector2<f64>;
+
+/// Rotation matrix `R_1^0(θ)` of eq (1), from the body frame Σ1 to the inertial frame Σ0.
+pub fn rotation(theta: f64) -> Matrix2<f64> {
+    let (s, c) = theta.sin_cos();
+    Matrix2::new(c, -s, s, c)
+}
+
+/// Planar cross product `a × b = a_x b_y − a_y b_x`.
+#[inline]
+pub fn cross(a: &V2, b: &V2) -> f64 {
+    a.x * b.y - a.y * b.x
+}

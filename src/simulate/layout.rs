@@ -1,0 +1,62 @@
+//! Dimensions of the closed-loop state vector, the per-law dispatch that fixes them at compile
+//! time, and the error and work records every run returns.
+
+use thiserror::Error;
+
+use crate::estimator::{Estimator, NormalizedGradient};
+use crate::scenario::ScenarioError;
+
+/// Number of states in [`Signals`].
+pub const SIGNALS_DIM: usize = 24;
+
+/// Closed-loop dimension with the paper's normalized gradient.
+pub const PAPER_STATE_DIM: usize = state_dim::<NormalizedGradient>();
+
+/// Closed-loop dimension with estimator `E`: signals, the law's signal state, its affine state.
+pub const fn state_dim<E: Estimator>() -> usize {
+    SIGNALS_DIM + E::SIGNAL_DIM + E::AFFINE_DIM
+}
+
+/// Dimension of the integrated vector for a closed loop of dimension `n`: the closed loop plus
+/// the clock state `τ` (see the module documentation).
+pub const fn integrated_dim(closed_loop_dim: usize) -> usize {
+    closed_loop_dim + 1
+}
+
+/// Why a simulation could not be completed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SimError {
+    /// The right-hand side or the state became NaN or infinite.
+    #[error("non-finite value at t = {time_s} s; state: {state}")]
+    NonFinite {
+        /// Time of the first non-finite value, s.
+        time_s: f64,
+        /// The state at that time.
+        state: String,
+    },
+    /// The integrator gave up (step-size underflow, too many steps).
+    #[error("integrator stopped at t = {time_s} s: {reason}; last recorded state: {state}")]
+    Integrator {
+        /// Time at which it stopped, s.
+        time_s: f64,
+        /// The integrator's message.
+        reason: String,
+        /// The last recorded state.
+        state: String,
+    },
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+}
+
+/// Work done by the integrator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct IntegratorStats {
+    /// Right-hand-side evaluations.
+    pub rhs_evaluations: u64,
+    /// Accepted steps.
+    pub accepted_steps: u64,
+    /// Rejected steps.
+    pub rejected_steps: u64,
+}
+

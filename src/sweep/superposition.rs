@@ -1,0 +1,391 @@
+//! The superposition engine: `Θ(t) = M(t) Θ0 + c(t)` from one integration per case, and the
+//! search for the first entry into the ball of eq (27) on the sampled basis.
+
+use nalgebra::{Matrix2, SVector};
+
+use crate::estimator::Estimator;
+use crate::plane::V2;
+use crate::scenario::{ConvergenceCriterion, Scenario};
+use crate::simulate::{
+    closed_loop, crossing_in_interval, estimator_parts, initial_state, integrate, IntegratorStats,
+    Outcome, Signals, StopRule,
+};
+
+use super::error::SweepError;
+
+/// An estimator run on the basis `[c | m_1 | m_2]` instead of on one initial estimate; see
+/// the module documentation. The signal state is the law's own (it does not depend on `Θ0`);
+/// the affine state is tripled. Its "estimate" is `c`'s, i.e. the estimate for `Θ0 = 0`.
+#[derive(Debug, Clone, Copy)]
+pub struct Superposed<E>(pub E);
+
+impl<E: Estimator> Estimator for Superposed<E> {
+    const SIGNAL_DIM: usize = E::SIGNAL_DIM;
+    const AFFINE_DIM: usize = 3 * E::AFFINE_DIM;
+
+    fn name(&self) -> &'static str {
+        self.0.name()
+    }
+
+    fn initial_signal(&self, s: &mut [f64]) {
+        self.0.initial_signal(s);
+    }
+
+    /// `c(0) = z0(0)`, `m_j(0) = z0(e_j) − z0(0)`; the argument is not used.
+    fn initial_affine(&self, _theta0: &V2, z: &mut [f64]) {
+        let n = E::AFFINE_DIM;
+        let (c, m) = z.split_at_mut(n);
+        self.0.initial_affine(&V2::zeros(), c);
+        for (j, mj) in m.chunks_mut(n).enumerate() {
+            let mut e = V2::zeros();
+            e[j] = 1.0;
+            self.0.initial_affine(&e, mj);
+            for (x, x0) in mj.iter_mut().zip(c.iter()) {
+                *x -= x0;
+            }
+        }
+    }
+
+    fn signal_derivative(&self, phi: &Matrix2<f64>, y: &V2, s: &[f64], ds: &mut [f64]) {
+        self.0.signal_derivative(phi, y, s, ds);
+    }
+
+    fn homogeneous_rate(&self, phi: &Matrix2<f64>, s: &[f64], z: &[f64], dz: &mut [f64]) {
+        for (zj, dzj) in z.chunks(E::AFFINE_DIM).zip(dz.chunks_mut(E::AFFINE_DIM)) {
+            self.0.homogeneous_rate(phi, s, zj, dzj);
+        }
+    }
+
+    /// Only `c` is forced; the columns of `M` follow the homogeneous law.
+    fn forcing(&self, phi: &Matrix2<f64>, y: &V2, s: &[f64], dz: &mut [f64]) {
+        self.0.forcing(phi, y, s, &mut dz[..E::AFFINE_DIM]);
+    }
+
+    fn estimate(&self, s: &[f64], z: &[f64]) -> V2 {
+        self.0.estimate(s, &z[..E::AFFINE_DIM])
+    }
+
+    fn estimate_rate(&self, s: &[f64], ds: &[f64], z: &[f64], dz: &[f64]) -> V2 {
+        self.0.estimate_rate(s, ds, &z[..E::AFFINE_DIM], &dz[..E::AFFINE_DIM])
+    }
+
+    fn jump_period_s(&self) -> Option<f64> {
+        self.0.jump_period_s()
+    }
+
+    fn jump(&self, phi: &Matrix2<f64>, y: &V2, s: &mut [f64]) {
+        self.0.jump(phi, y, s);
+    }
+
+    fn is_affine_in_initial_estimate(&self) -> bool {
+        false
+    }
+}
+
+/// `M`, `c` and their rates at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BasisSample {
+    /// Time, s.
+    pub t: f64,
+    /// `M(t)`: `Θ(t) = M(t) Θ0 + c(t)`.
+    pub m: Matrix2<f64>,
+    /// `c(t)`.
+    pub c: V2,
+    /// `Ṁ(t)`.
+    pub m_rate: Matrix2<f64>,
+    /// `ċ(t)`.
+    pub c_rate: V2,
+}
+
+impl BasisSample {
+    /// `(Θ, Θ̇)` for initial estimate `theta0`.
+    #[inline]
+    pub fn at(&self, theta0: &V2) -> (V2, V2) {
+        (self.m * theta0 + self.c, self.m_rate * theta0 + self.c_rate)
+    }
+}
+
+/// Samples per block of the entry search.
+const BLOCK: usize = 32;
+/// Margin on the sampled bound of ‖Θ̇‖ within a block (the bound is taken over samples only).
+const RATE_MARGIN: f64 = 1.5;
+
+/// `M(t)`, `c(t)` of one case, sampled, with what the entry search needs to skip ahead.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Basis {
+    /// Samples at the scenario's output interval.
+    pub samples: Vec<BasisSample>,
+    /// Integrator work of the single integration.
+    pub stats: IntegratorStats,
+    /// `Θ*` of the scenario.
+    pub theta_star: V2,
+    /// Per block of [`BLOCK`] samples: largest `‖Ṁ‖_F` and `‖Ṁ Θ* + ċ‖` over its samples.
+    pub(super) block_rates: Vec<(f64, f64)>,
+    /// True if `‖Θ(t) − Θ*‖` cannot increase for any `Θ0`: the estimator says so when
+    /// `y = Φᵀ Θ*`, and the basis confirms `c(t) = (I − M(t)) Θ*`, i.e. `Θ − Θ* = M (Θ0 − Θ*)`.
+    /// The first entry is then found by bisection over the samples.
+    pub monotone: bool,
+}
+
+/// Largest `‖c − (I − M) Θ*‖` for which the basis counts as homogeneous.
+const HOMOGENEITY_TOLERANCE: f64 = 1e-9;
+
+impl Basis {
+    pub(super) fn new(
+        samples: Vec<BasisSample>,
+        stats: IntegratorStats,
+        theta_star: V2,
+        estimator_monotone: bool,
+    ) -> Basis {
+        let homogeneous = samples.iter().all(|s| {
+            (s.c - (Matrix2::identity() - s.m) * theta_star).norm() < HOMOGENEITY_TOLERANCE
+        });
+        let block_rates = samples
+            .chunks(BLOCK)
+            .enumerate()
+            .map(|(b, _)| {
+                // Include the first sample of the next block: the block's span ends there.
+                let end = ((b + 1) * BLOCK + 1).min(samples.len());
+                samples[b * BLOCK..end].iter().fold((0.0f64, 0.0f64), |(a, w), s| {
+                    (a.max(s.m_rate.norm()), w.max((s.m_rate * theta_star + s.c_rate).norm()))
+                })
+            })
+            .collect();
+        Basis {
+            samples,
+            stats,
+            theta_star,
+            block_rates,
+            monotone: estimator_monotone && homogeneous,
+        }
+    }
+
+    /// Eq (27) for initial estimate `theta0`: the first sample inside the ball, then the
+    /// Hermite crossing before it.
+    ///
+    /// If the basis is [`Basis::monotone`], the first sample inside is found by bisection.
+    /// Otherwise samples are scanned in blocks, and a block is skipped when the estimate
+    /// provably cannot reach the ball within it (by `‖Θ(t) − Θ(t_a)‖ ≤ (t − t_a) sup ‖Θ̇‖`).
+    pub fn outcome(&self, theta0: &V2, target: &V2, criterion: &ConvergenceCriterion) -> Outcome {
+        let s = &self.samples;
+        let r = criterion.threshold;
+        if self.monotone {
+            let outside = |k: usize| (s[k].at(theta0).0 - target).norm() >= r;
+            let k = first_inside(s.len(), outside);
+            return if k < s.len() {
+                self.entry(k, theta0, target, criterion)
+            } else {
+                self.not_converged(theta0, target)
+            };
+        }
+        let d0 = (theta0 - self.theta_star).norm();
+        for (b, &(m_rate, w_rate)) in self.block_rates.iter().enumerate() {
+            let a = b * BLOCK;
+            let end = ((b + 1) * BLOCK).min(s.len());
+            let span = s[(end).min(s.len() - 1)].t - s[a].t;
+            let err_a = (s[a].at(theta0).0 - target).norm();
+            if err_a - RATE_MARGIN * span * (m_rate * d0 + w_rate) >= r {
+                continue;
+            }
+            if let Some(k) = (a..end).find(|&k| (s[k].at(theta0).0 - target).norm() < r) {
+                return self.entry(k, theta0, target, criterion);
+            }
+        }
+        self.not_converged(theta0, target)
+    }
+
+    /// The same as [`Basis::outcome`] by checking every sample (for tests of the skipping).
+    pub fn outcome_exhaustive(
+        &self,
+        theta0: &V2,
+        target: &V2,
+        criterion: &ConvergenceCriterion,
+    ) -> Outcome {
+        let s = &self.samples;
+        match (0..s.len()).find(|&k| (s[k].at(theta0).0 - target).norm() < criterion.threshold) {
+            Some(k) => self.entry(k, theta0, target, criterion),
+            None => self.not_converged(theta0, target),
+        }
+    }
+
+    fn entry(&self, k: usize, theta0: &V2, target: &V2, c: &ConvergenceCriterion) -> Outcome {
+        let s = &self.samples;
+        let t = if k == 0 {
+            s[0].t
+        } else {
+            let ((y0, m0), (y1, m1)) = (s[k - 1].at(theta0), s[k].at(theta0));
+            crossing_in_interval(s[k - 1].t, s[k].t, &y0, &m0, &y1, &m1, target, c.threshold)
+        };
+        if t <= c.horizon_s {
+            Outcome::Converged { time_s: t }
+        } else {
+            self.not_converged(theta0, target)
+        }
+    }
+
+    fn not_converged(&self, theta0: &V2, target: &V2) -> Outcome {
+        let last = self.samples.last().expect("at least the initial sample");
+        Outcome::NotConverged { final_error: (last.at(theta0).0 - target).norm() }
+    }
+}
+
+impl Basis {
+    /// `‖Θ(T) − target‖` at the last sample (the horizon) for initial estimate `theta0`.
+    pub fn final_error(&self, theta0: &V2, target: &V2) -> f64 {
+        let last = self.samples.last().expect("at least the initial sample");
+        (last.at(theta0).0 - target).norm()
+    }
+
+    /// Time from which `‖Θ − target‖ < band` holds at every later sample up to the horizon
+    /// ("enter and stay"), located between samples like eq (27)'s entry; `None` if the estimate
+    /// is outside the band at the horizon. Samples are scanned backwards in blocks, skipping a
+    /// block when the estimate provably stays inside it (the bound of [`Basis::outcome`]).
+    pub fn settling_time(&self, theta0: &V2, target: &V2, band: f64) -> Option<f64> {
+        let s = &self.samples;
+        let n = s.len();
+        let err = |k: usize| (s[k].at(theta0).0 - target).norm();
+        let d0 = (theta0 - self.theta_star).norm();
+        let mut last_outside = None;
+        'blocks: for (b, &(m_rate, w_rate)) in self.block_rates.iter().enumerate().rev() {
+            let a = b * BLOCK;
+            let end = ((b + 1) * BLOCK).min(n - 1);
+            let span = s[end].t - s[a].t;
+            if err(end) + RATE_MARGIN * span * (m_rate * d0 + w_rate) < band {
+                continue;
+            }
+            for k in (a..=end).rev() {
+                if err(k) >= band {
+                    last_outside = Some(k);
+                    break 'blocks;
+                }
+            }
+        }
+        match last_outside {
+            None => Some(s[0].t),
+            Some(k) if k + 1 == n => None,
+            Some(k) => {
+                let ((y0, m0), (y1, m1)) = (s[k].at(theta0), s[k + 1].at(theta0));
+                Some(crossing_in_interval(s[k].t, s[k + 1].t, &y0, &m0, &y1, &m1, target, band))
+            }
+        }
+    }
+
+    /// The finite-time post-processor: wherever `σ_min(I − M(t)) ≥ eta`, the estimate is
+    /// replaced by `(I − M(t))⁻¹ c(t)`, which equals `Θ*` exactly when the basis is homogeneous
+    /// (`c = (I − M) Θ*`, noise-free) and does not depend on `Θ0`. Elsewhere the estimate is the
+    /// law's own. This needs `M` and `c`, so it exists only in the superposition engine.
+    ///
+    /// Reference: V. Adetola, M. Guay, "Finite-time parameter estimation in adaptive control of
+    /// nonlinear systems", IEEE TAC 53(3), 2008 (the finite-time identifier idea).
+    pub fn finite_time_post_processed(&self, eta: f64) -> Basis {
+        let samples = self
+            .samples
+            .iter()
+            .map(|b| {
+                let i_m = Matrix2::identity() - b.m;
+                let sigma_min = i_m.singular_values().min();
+                match i_m.try_inverse() {
+                    Some(inv) if sigma_min >= eta => {
+                        let c = inv * b.c;
+                        // d/dt (I − M)⁻¹ = (I − M)⁻¹ Ṁ (I − M)⁻¹.
+                        let c_rate = inv * (b.c_rate + b.m_rate * c);
+                        BasisSample {
+                            t: b.t,
+                            m: Matrix2::zeros(),
+                            c,
+                            m_rate: Matrix2::zeros(),
+                            c_rate,
+                        }
+                    }
+                    _ => *b,
+                }
+            })
+            .collect();
+        Basis::new(samples, self.stats, self.theta_star, false)
+    }
+
+    /// `σ_min(I − M(t))` at every sample (the post-processor's gate quantity).
+    pub fn post_processor_margin(&self) -> Vec<(f64, f64)> {
+        self.samples
+            .iter()
+            .map(|b| (b.t, (Matrix2::identity() - b.m).singular_values().min()))
+            .collect()
+    }
+}
+
+/// First index in `0..n` where `outside` is false, for a predicate that is true on a prefix.
+fn first_inside(n: usize, outside: impl Fn(usize) -> bool) -> usize {
+    let (mut lo, mut hi) = (0, n);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if outside(mid) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// Integrates plant, filters and the superposed estimator once and samples `M`, `c`.
+pub fn superposition_basis(scenario: &Scenario) -> Result<Basis, SweepError> {
+    scenario.validate()?;
+    crate::with_estimator!(&scenario.estimator, est, LIT, SUP, basis_for::<_, SUP>(scenario, est))
+}
+
+/// [`superposition_basis`] for any estimator; `D` is the integrated dimension
+/// `integrated_dim(SIGNALS_DIM + E::SIGNAL_DIM + 3 · E::AFFINE_DIM)`. Refuses estimators that
+/// are not affine in `Θ0`.
+pub fn basis_for<E: Estimator + Copy, const D: usize>(
+    scenario: &Scenario,
+    estimator: &E,
+) -> Result<Basis, SweepError> {
+    const { assert!(E::SIGNAL_DIM + 3 * E::AFFINE_DIM <= 128, "estimator state too large") };
+    if !estimator.is_affine_in_initial_estimate() {
+        return Err(SweepError::NotAffine(estimator.name()));
+    }
+    let drifter = scenario.drifter();
+    let sup = Superposed(*estimator);
+    let cl = closed_loop(scenario, &drifter, &sup);
+    let x0: SVector<f64, D> = initial_state(scenario, &sup, &V2::zeros());
+    let n = E::AFFINE_DIM;
+    let (samples, stats) = integrate(
+        &cl,
+        x0,
+        &scenario.integrator,
+        scenario.convergence.horizon_s,
+        StopRule::AtHorizon,
+        |ts, xs| {
+            ts.iter()
+                .zip(xs)
+                .map(|(&t, x)| {
+                    let x = x.as_slice();
+                    let s = Signals::unpack(x);
+                    let (sig, z) = estimator_parts::<Superposed<E>>(x);
+                    let mut rate = [0.0; 128];
+                    let (ds, dz) = rate[..E::SIGNAL_DIM + 3 * n].split_at_mut(E::SIGNAL_DIM);
+                    sup.derivative(&s.phi(), &cl.y(&s), sig, z, ds, dz);
+                    let est = |j: usize| estimator.estimate(sig, &z[j * n..(j + 1) * n]);
+                    let est_rate = |j: usize| {
+                        let r = j * n..(j + 1) * n;
+                        estimator.estimate_rate(sig, ds, &z[r.clone()], &dz[r])
+                    };
+                    BasisSample {
+                        t,
+                        m: Matrix2::from_columns(&[est(1), est(2)]),
+                        c: est(0),
+                        m_rate: Matrix2::from_columns(&[est_rate(1), est_rate(2)]),
+                        c_rate: est_rate(0),
+                    }
+                })
+                .collect()
+        },
+    )?;
+    Ok(Basis::new(
+        samples,
+        stats,
+        scenario.theta_star(),
+        estimator.euclidean_error_is_nonincreasing(),
+    ))
+}
+
