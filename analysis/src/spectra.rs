@@ -85,13 +85,11 @@ impl Spectrogram {
 }
 
 /// The spectrogram of `signal` sampled at times `t` (uniform spacing).
-pub fn spectrogram(
-    t: &[f64],
-    signal: &[f64],
-    cfg: &SpectrogramConfig,
-) -> Result<Spectrogram> {
+pub fn spectrogram(t: &[f64], signal: &[f64], cfg: &SpectrogramConfig) -> Result<Spectrogram> {
     if t.len() < 2 || t.len() != signal.len() {
-        return Err(Error::invalid("spectrogram needs a uniformly sampled record of at least two samples"));
+        return Err(Error::invalid(
+            "spectrogram needs a uniformly sampled record of at least two samples",
+        ));
     }
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
     let step = ((1.0 / cfg.sample_rate_hz) / dt).round().max(1.0) as usize;

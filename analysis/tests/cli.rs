@@ -55,7 +55,7 @@ fn sweep_csv_is_byte_identical_across_runs_thread_counts_and_engines_classes() {
 }
 
 #[test]
-fn errors_are_one_line_and_non_zero() {
+fn errors_give_the_whole_message_and_a_non_zero_exit() {
     let out = tmp("never-written.csv");
     let out = out.to_str().unwrap();
     let cases: &[&[&str]] = &[
@@ -71,11 +71,23 @@ fn errors_are_one_line_and_non_zero() {
         let o = drifter(args, &[]);
         let err = String::from_utf8(o.stderr).unwrap();
         assert!(!o.status.success(), "{args:?} succeeded");
-        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
         assert!(err.starts_with("drifter: "), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
     assert!(!std::path::Path::new(out).exists());
+    // clap's whole message, not only its first line: the missing flag is named.
+    let o = drifter(&["sweep"], &[]);
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--out"), "{err}");
+    // --case and --scenario together are refused, not silently resolved.
+    let o = drifter(
+        &["sweep", "--case", "uniform-constant", "--scenario", "x.toml", "--out", out],
+        &[],
+    );
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--scenario") && err.contains("--case"), "{err}");
 }
 
 #[test]

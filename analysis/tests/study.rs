@@ -70,25 +70,25 @@ fn a_sharded_run_merges_to_the_same_bytes_as_a_whole_run_whatever_the_split() {
 fn merge_refuses_missing_duplicate_foreign_and_incomplete_shards() {
     let s = study();
     let parts = shards(&s, 3);
-    let err = merge(&s, &parts[..2]).unwrap_err();
+    let err = merge(&s, &parts[..2]).unwrap_err().to_string();
     assert!(err.contains("missing shard(s) 3/3"), "{err}");
     let mut dup = parts.clone();
     dup[2] = (String::from("copy-of-1.csv"), parts[0].1.clone());
-    let err = merge(&s, &dup).unwrap_err();
+    let err = merge(&s, &dup).unwrap_err().to_string();
     assert!(err.contains("duplicate shard 1/3"), "{err}");
     let other = Study::from_toml(&STUDY.replace("grid = 9", "grid = 7"), Path::new(".")).unwrap();
     let mut foreign = parts.clone();
     foreign[1] = ("other.csv".into(), run_shard(&other, 2, 3, &|_, _| {}).unwrap());
-    let err = merge(&s, &foreign).unwrap_err();
+    let err = merge(&s, &foreign).unwrap_err().to_string();
     assert!(err.contains("other.csv: foreign shard"), "{err}");
     let mut mixed = parts.clone();
     mixed[1] = ("split-in-2.csv".into(), run_shard(&s, 2, 2, &|_, _| {}).unwrap());
-    let err = merge(&s, &mixed).unwrap_err();
+    let err = merge(&s, &mixed).unwrap_err().to_string();
     assert!(err.contains("does not belong to a split into 3"), "{err}");
     let mut cut = parts.clone();
     let lines: Vec<&str> = parts[0].1.lines().collect();
     cut[0].1 = lines[..lines.len() - 1].join("\n") + "\n";
-    let err = merge(&s, &cut).unwrap_err();
+    let err = merge(&s, &cut).unwrap_err().to_string();
     assert!(err.contains("incomplete shard"), "{err}");
 }
 
@@ -114,7 +114,10 @@ fn a_finished_shard_is_recognised_and_a_truncated_or_foreign_one_is_not() {
 #[test]
 fn bad_study_files_are_rejected_naming_the_axis_and_field() {
     let bad = |from: &str, to: &str| {
-        Study::from_toml(&STUDY.replace(from, to), Path::new(".")).map(|_| ()).unwrap_err()
+        Study::from_toml(&STUDY.replace(from, to), Path::new("."))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
     };
     let e = bad("field = \"convention\"", "field = \"convention_typo\"");
     assert!(e.contains("convention_typo") && e.contains("no such field"), "{e}");
@@ -126,4 +129,20 @@ fn bad_study_files_are_rejected_naming_the_axis_and_field() {
     assert!(e.contains("estimator.gain_diagonal[1]"), "{e}");
     let e = bad("name = \"test-study\"", "name = \"a/b\"");
     assert!(e.contains("name"), "{e}");
+}
+
+/// The study files of `analysis/studies/` that mirror built-in studies must hold the same
+/// content (same fingerprint), so that running them on a cluster reproduces `make figures`.
+#[test]
+fn committed_study_files_match_the_studies_the_pipeline_builds() {
+    use drifter::model::Convention;
+    use drifter_analysis::studies::{estimators, reproduction::scan};
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
+    let load = |f: &str| Study::load(&dir.join(f)).unwrap().fingerprint;
+    assert_eq!(load("repro-sensitivity.toml"), scan::sensitivity_study(101).unwrap().fingerprint);
+    assert_eq!(
+        load("repro-calibration.toml"),
+        scan::coarse_calibration_study(101, Convention::RigidBody).unwrap().fingerprint
+    );
+    assert_eq!(load("estimators-noise.toml"), estimators::noise_study(21).unwrap().0.fingerprint);
 }

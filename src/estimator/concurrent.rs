@@ -188,10 +188,7 @@ impl Law for ConcurrentLearning {
         positive("stack_gain", self.stack_gain)?;
         non_negative("novelty", self.novelty)?;
         if self.capacity == 0 || self.capacity > MAX_STACK {
-            return invalid(
-                "capacity",
-                format!("must be 1 to {MAX_STACK}, got {}", self.capacity),
-            );
+            return invalid("capacity", format!("must be 1 to {MAX_STACK}, got {}", self.capacity));
         }
         multiple_of("recording_period_s", self.recording_period_s, output_interval_s)
     }

@@ -19,8 +19,8 @@ use serde::{Deserialize, Serialize};
 
 use super::registry::Law;
 use super::shape::Estimator;
-use crate::validate::{positive, FieldError};
 use crate::plane::V2;
+use crate::validate::{positive, FieldError};
 
 /// Normalized gradient on `y₂` only, with scalar gain `Γ = γ I`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

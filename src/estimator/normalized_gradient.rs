@@ -27,8 +27,8 @@ use serde::{Deserialize, Serialize};
 
 use super::registry::Law;
 use super::shape::Estimator;
-use crate::validate::{positive, FieldError};
 use crate::plane::V2;
+use crate::validate::{positive, FieldError};
 
 /// Which matrix norm `‖Φ‖` eq (19) uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]

@@ -217,7 +217,14 @@ impl<F: Flow, U: RudderInput, E: Estimator> ClosedLoop<'_, F, U, E> {
     }
 
     /// Applies the jumps due at `t` to state `x` (see the module documentation).
-    pub(super) fn jump(&self, t: f64, x: &mut [f64], measure: bool, noise: &mut Option<Noise>, law: bool) {
+    pub(super) fn jump(
+        &self,
+        t: f64,
+        x: &mut [f64],
+        measure: bool,
+        noise: &mut Option<Noise>,
+        law: bool,
+    ) {
         if measure {
             if let (Some(noise), Measurement::Sampled(m)) = (noise.as_mut(), self.measurement) {
                 let mut s = Signals::unpack(x);

@@ -36,7 +36,6 @@
 //! A non-finite derivative or state stops the run with [`SimError::NonFinite`], naming the time
 //! and the state.
 
-
 use std::cell::Cell;
 
 use nalgebra::SVector;
@@ -284,4 +283,3 @@ where
         )),
     })
 }
-

@@ -59,4 +59,3 @@ pub struct IntegratorStats {
     /// Rejected steps.
     pub rejected_steps: u64,
 }
-

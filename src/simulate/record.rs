@@ -88,4 +88,3 @@ fn record<E: Estimator, const D: usize>(
         })?;
     Ok(Trajectory { samples, theta_star: cl.drifter.theta_star(), stats })
 }
-

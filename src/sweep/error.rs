@@ -18,4 +18,3 @@ pub enum SweepError {
     #[error("superposition basis: {0}")]
     Integration(#[from] SimError),
 }
-

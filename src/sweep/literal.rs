@@ -29,4 +29,3 @@ pub(super) fn literal(
     }
     (runs.into_iter().map(|(o, _)| o).collect(), total)
 }
-

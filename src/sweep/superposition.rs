@@ -388,4 +388,3 @@ pub fn basis_for<E: Estimator + Copy, const D: usize>(
         estimator.euclidean_error_is_nonincreasing(),
     ))
 }
-

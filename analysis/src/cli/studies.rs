@@ -73,7 +73,8 @@ pub struct Estimators {
 pub fn estimators(cmd: Estimators) -> Result<()> {
     check_grid("--grid", cmd.grid, 2)?;
     check_grid("--noise-grid", cmd.noise_grid, 2)?;
-    let bar = Progress::new(est::job_count(cmd.noise_grid)?, "law × case runs", "estimator comparison");
+    let bar =
+        Progress::new(est::job_count(cmd.noise_grid)?, "law × case runs", "estimator comparison");
     let start = Instant::now();
     let study = est::run(cmd.grid, cmd.noise_grid, &|n| bar.set(n))?;
     bar.finish();

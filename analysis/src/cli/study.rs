@@ -141,6 +141,10 @@ fn run(st: &Study, out_dir: &std::path::Path, shard: Option<&str>, force: bool) 
         study::write(&out.csv, &csv)?;
         study::write(&out.parquet, &parquet)?;
     }
-    eprintln!("{} {k}/{n}: {rows} member × case rows in {:.1} s", st.name, start.elapsed().as_secs_f64());
+    eprintln!(
+        "{} {k}/{n}: {rows} member × case rows in {:.1} s",
+        st.name,
+        start.elapsed().as_secs_f64()
+    );
     Ok(())
 }

@@ -2,12 +2,12 @@
 
 use std::sync::Once;
 
+use crate::error::{Error, Result};
 use drifter::scenario::Case;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::register_font;
-use crate::error::{Error, Result};
 
 /// Font family used everywhere. Text is laid out with DejaVu Sans metrics, embedded in the
 /// binary, so the SVG bytes do not depend on the fonts a machine has installed.

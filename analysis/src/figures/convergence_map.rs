@@ -6,8 +6,8 @@ use plotters::prelude::*;
 
 use super::common::{case_title, colour_bar, draw_cells, nice_ceiling, plot_err, viridis, FONT};
 use super::FigureSpec;
-use crate::io::data::read_table;
 use crate::error::{Error, Result};
+use crate::io::data::read_table;
 
 /// Fill of points that did not converge within the horizon (hatched, so that it differs from
 /// every colour of the scale in greyscale as well).
@@ -133,7 +133,9 @@ fn draw_map(spec: &FigureSpec, data: &Path, out: &Path, trench: bool) -> Result<
         .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 7, BLACK.filled())))
         .map_err(plot_err)?;
     if trench {
-        let dir = t.meta("trench direction").ok_or_else(|| Error::invalid("sweep table has no trench direction"))?;
+        let dir = t
+            .meta("trench direction")
+            .ok_or_else(|| Error::invalid("sweep table has no trench direction"))?;
         let v: Vec<f64> = dir.split(", ").filter_map(|x| x.parse().ok()).collect();
         if v.len() != 2 {
             return Err(Error::invalid(format!("bad trench direction `{dir}`")));

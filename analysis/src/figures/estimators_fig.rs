@@ -10,9 +10,9 @@ use plotters::prelude::*;
 
 use super::common::{case_title, draw_legend, plot_err, viridis, FONT};
 use super::FigureSpec;
+use crate::error::{Error, Result};
 use crate::io::data::read_table;
 use crate::studies::estimators::law::{law_names, Law, DEFAULT_NOISE, POST_PROCESSOR_GATE};
-use crate::error::{Error, Result};
 
 /// One panel: a table of coloured cells, rows = laws, columns = cases, with the value printed.
 struct Panel<'a> {
@@ -118,21 +118,24 @@ pub fn draw_summary(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
                 }
         })
     };
-    let table =
-        |noisy: bool, f: &dyn Fn(usize) -> Option<f64>| -> Result<Vec<Vec<Option<f64>>>> {
-            laws.iter()
-                .map(|l| {
-                    Case::ALL
-                        .iter()
-                        .map(|&c| {
-                            find(l, c, noisy).map(f).ok_or_else(|| Error::invalid(format!("no row for {l}, {}", c.name())))
-                        })
-                        .collect()
-                })
-                .collect()
-        };
-    let noisy_k = find(&laws[0], Case::ParabolicConstant, true).ok_or_else(|| Error::invalid("no noisy rows"))?;
-    let exact_k = find(&laws[0], Case::ParabolicConstant, false).ok_or_else(|| Error::invalid("no exact rows"))?;
+    let table = |noisy: bool, f: &dyn Fn(usize) -> Option<f64>| -> Result<Vec<Vec<Option<f64>>>> {
+        laws.iter()
+            .map(|l| {
+                Case::ALL
+                    .iter()
+                    .map(|&c| {
+                        find(l, c, noisy)
+                            .map(f)
+                            .ok_or_else(|| Error::invalid(format!("no row for {l}, {}", c.name())))
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let noisy_k = find(&laws[0], Case::ParabolicConstant, true)
+        .ok_or_else(|| Error::invalid("no noisy rows"))?;
+    let exact_k = find(&laws[0], Case::ParabolicConstant, false)
+        .ok_or_else(|| Error::invalid("no exact rows"))?;
     let secs = |v: f64| format!("{v:.2} s");
     let percent = |v: f64| format!("{:.1} %", 100.0 * v);
     let plain = |v: f64| if v < 0.01 { format!("{v:.1e}") } else { format!("{v:.3}") };

@@ -6,8 +6,8 @@ use plotters::prelude::*;
 
 use super::common::{draw_legend, plot_err, FONT};
 use super::FigureSpec;
-use crate::io::data::read_table;
 use crate::error::{Error, Result};
+use crate::io::data::read_table;
 
 /// Draws the two flow profiles.
 pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
@@ -18,7 +18,11 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let (x0, x1) = (x[0], x[x.len() - 1]);
     let width = match t.scenario.flow {
         drifter::flow::FlowConfig::Parabolic(f) => f.width_m,
-        _ => return Err(Error::invalid("the flow-profile table should come from a parabolic scenario")),
+        _ => {
+            return Err(Error::invalid(
+                "the flow-profile table should come from a parabolic scenario",
+            ))
+        }
     };
     let peak = para.iter().copied().fold(0.0, f64::max);
     let uniform = uni.iter().copied().fold(0.0, f64::max);

@@ -17,8 +17,8 @@ use std::path::Path;
 
 use drifter::scenario::Case;
 
-use crate::paths::{self, sweep_file, trajectory_file, FLOW_PROFILE_FILE, SENSITIVITY_FILE};
 use crate::error::{Error, Result};
+use crate::paths::{self, sweep_file, trajectory_file, FLOW_PROFILE_FILE, SENSITIVITY_FILE};
 
 pub use common::register_fonts;
 
@@ -161,7 +161,10 @@ pub fn draw(id: &str, data_dir: &Path, out: &Path) -> Result<()> {
     for input in &spec.inputs {
         let p = data_dir.join(input);
         if !p.exists() {
-            return Err(Error::invalid(format!("figure {id} needs {} (run its data stage first)", p.display())));
+            return Err(Error::invalid(format!(
+                "figure {id} needs {} (run its data stage first)",
+                p.display()
+            )));
         }
     }
     register_fonts();

@@ -8,8 +8,8 @@ use plotters::prelude::*;
 
 use super::common::{case_title, plot_err, FONT};
 use super::FigureSpec;
-use crate::io::data::read_table;
 use crate::error::Result;
+use crate::io::data::read_table;
 
 const PLACEMENT_COLOURS: [RGBColor; 4] = [
     RGBColor(0x1F, 0x77, 0xB4),

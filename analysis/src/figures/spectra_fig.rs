@@ -7,19 +7,15 @@ use plotters::prelude::*;
 
 use super::common::{case_title, colour_bar, draw_cells, nice_ceiling, plot_err, viridis, FONT};
 use super::FigureSpec;
+use crate::error::Result;
 use crate::io::data::read_table;
 use crate::spectra::{spectrogram, Spectrogram, SpectrogramConfig};
-use crate::error::Result;
 
 /// Regressor entries, as (column in the trajectory table, label).
 const ELEMENTS: [(&str, &str); 4] =
     [("Phi11", "Φ₁₁"), ("Phi12", "Φ₁₂"), ("Phi21", "Φ₂₁"), ("Phi22", "Φ₂₂")];
 
-fn spectra_of(
-    data: &Path,
-    spec: &FigureSpec,
-    column: &str,
-) -> Result<Vec<(Case, Spectrogram)>> {
+fn spectra_of(data: &Path, spec: &FigureSpec, column: &str) -> Result<Vec<(Case, Spectrogram)>> {
     let cfg = SpectrogramConfig::default();
     Case::ALL
         .iter()

@@ -8,8 +8,8 @@ use plotters::prelude::*;
 
 use super::common::{case_title, draw_legend, plot_err, FONT};
 use super::FigureSpec;
-use crate::io::data::read_table;
 use crate::error::{Error, Result};
+use crate::io::data::read_table;
 
 type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 

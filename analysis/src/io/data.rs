@@ -66,11 +66,7 @@ impl Table {
     /// A string column.
     pub fn strings(&self, name: &str) -> Result<Vec<String>> {
         let c = self.frame.column(name)?;
-        Ok(c.str()
-            ?
-            .iter()
-            .map(|s| s.unwrap_or_default().to_string())
-            .collect())
+        Ok(c.str()?.iter().map(|s| s.unwrap_or_default().to_string()).collect())
     }
 
     /// A provenance value.

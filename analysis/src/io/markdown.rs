@@ -7,7 +7,8 @@ use crate::error::{Error, Result};
 
 /// A Markdown table from a header and rows of cells.
 pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
-    let mut out = format!("| {} |\n|{}|\n", header.join(" | "), vec!["---"; header.len()].join("|"));
+    let mut out =
+        format!("| {} |\n|{}|\n", header.join(" | "), vec!["---"; header.len()].join("|"));
     for r in rows {
         out.push_str(&format!("| {} |\n", r.join(" | ")));
     }
@@ -44,7 +45,10 @@ pub fn markdown(frame: &DataFrame, digits: usize) -> String {
 /// Replaces the text between `<!-- begin NAME -->` and `<!-- end NAME -->` in `doc`.
 pub fn embed(doc: &str, name: &str, content: &str) -> Result<String> {
     let (b, e) = (format!("<!-- begin {name} -->"), format!("<!-- end {name} -->"));
-    let start = doc.find(&b).ok_or_else(|| Error::invalid(format!("marker `{b}` not found")))? + b.len();
-    let end = doc[start..].find(&e).ok_or_else(|| Error::invalid(format!("marker `{e}` not found")))? + start;
+    let start =
+        doc.find(&b).ok_or_else(|| Error::invalid(format!("marker `{b}` not found")))? + b.len();
+    let end =
+        doc[start..].find(&e).ok_or_else(|| Error::invalid(format!("marker `{e}` not found")))?
+            + start;
     Ok(format!("{}\n{}{}", &doc[..start], content, &doc[end..]))
 }

@@ -162,5 +162,6 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 
 /// [`write_atomically`], naming the file in the error.
 pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_atomically(path, bytes).map_err(|source| Error::Write { path: path.to_path_buf(), source })
+    write_atomically(path, bytes)
+        .map_err(|source| Error::Write { path: path.to_path_buf(), source })
 }

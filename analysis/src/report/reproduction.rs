@@ -123,8 +123,17 @@ fn scan_table(scan: &[ScanPoint]) -> String {
         .collect();
     table(
         &[
-            "convention", "placement", "spacing (m)", "PC mean (s)", "PC conv.", "PS mean (s)",
-            "PS conv.", "UC mean (s)", "UC conv.", "US mean (s)", "US conv.",
+            "convention",
+            "placement",
+            "spacing (m)",
+            "PC mean (s)",
+            "PC conv.",
+            "PS mean (s)",
+            "PS conv.",
+            "UC mean (s)",
+            "UC conv.",
+            "US mean (s)",
+            "US conv.",
         ],
         &rows,
     )
@@ -183,7 +192,10 @@ fn claims(study: &Reproduction, preset: &Scenario) -> String {
                 ]
             })
             .collect();
-        return table(&["#", "claim", "paper", "ours, `paper` preset", "status", "evidence"], &rows);
+        return table(
+            &["#", "claim", "paper", "ours, `paper` preset", "status", "evidence"],
+            &rows,
+        );
     };
     let calibrated = judge(ev);
     let pg = RudderPair::of(preset);

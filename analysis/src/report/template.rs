@@ -16,9 +16,12 @@ pub fn fill(template: &str, values: &[(&str, String)]) -> Result<String> {
     while let Some(i) = rest.find("{{") {
         out.push_str(&rest[..i]);
         let after = &rest[i + 2..];
-        let j = after
-            .find("}}")
-            .ok_or_else(|| Error::invalid(format!("template: unclosed placeholder at `{}`", &rest[i..(i + 20).min(rest.len())])))?;
+        let j = after.find("}}").ok_or_else(|| {
+            Error::invalid(format!(
+                "template: unclosed placeholder at `{}`",
+                &rest[i..(i + 20).min(rest.len())]
+            ))
+        })?;
         let key = &after[..j];
         let value = map
             .get(key)

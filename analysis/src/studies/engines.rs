@@ -150,4 +150,3 @@ pub fn refinement_frame(rows: &[Refinement]) -> PolarsResult<DataFrame> {
         Column::new("mean_change_s".into(), rows.iter().map(diff).collect::<Vec<_>>()),
     ])
 }
-

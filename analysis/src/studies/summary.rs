@@ -89,4 +89,3 @@ pub fn sinusoid_speedup_s(rows: &[CaseSummary]) -> Option<f64> {
     let mean = |c: Case| rows.iter().find(|r| r.case == c).and_then(|r| r.stats.mean_s);
     Some(mean(Case::ParabolicConstant)? - mean(Case::ParabolicSinusoidal)?)
 }
-

@@ -134,7 +134,8 @@ impl RudderPair {
             PairField::Spacing => self.spacing_m = number(x).ok_or_else(bad)?,
             PairField::Angle => self.angle_deg = number(x).ok_or_else(bad)?,
             PairField::Centre => {
-                let v: Option<Vec<f64>> = x.as_array().map(|a| a.iter().filter_map(number).collect());
+                let v: Option<Vec<f64>> =
+                    x.as_array().map(|a| a.iter().filter_map(number).collect());
                 match v.as_deref() {
                     Some([a, b]) if x.as_array().is_some_and(|a| a.len() == 2) => {
                         self.centre_body_m = [*a, *b]
@@ -187,7 +188,11 @@ pub fn set_path(root: &mut toml::Value, path: &str, x: toml::Value) -> Result<()
                 let keys: Vec<String> = t.keys().cloned().collect();
                 match t.get_mut(*part) {
                     Some(v) => v,
-                    None => return bad(format!("no such field `{here}`; here the scenario has {keys:?}")),
+                    None => {
+                        return bad(format!(
+                            "no such field `{here}`; here the scenario has {keys:?}"
+                        ))
+                    }
                 }
             }
             toml::Value::Array(a) => {

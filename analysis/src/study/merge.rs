@@ -32,7 +32,9 @@ fn shard_header(text: &str, origin: &str) -> Result<ShardHeader> {
         .filter_map(|l| l.trim_start_matches("# ").split_once(": "))
         .collect();
     let get = |k: &str| {
-        meta.get(k).copied().ok_or_else(|| Error::invalid(format!("{origin}: not a study shard (no `{k}` line)")))
+        meta.get(k)
+            .copied()
+            .ok_or_else(|| Error::invalid(format!("{origin}: not a study shard (no `{k}` line)")))
     };
     let (k, n) = get("shard")?
         .split_once('/')
@@ -72,7 +74,10 @@ pub fn merge(study: &Study, shards: &[(String, String)]) -> Result<(Vec<u8>, Vec
             return Err(Error::invalid(format!("{origin}: shard number {} outside 1..{n}", h.k)));
         }
         if let Some(other) = seen.insert(h.k, origin) {
-            return Err(Error::invalid(format!("duplicate shard {}/{n}: {other} and {origin}", h.k)));
+            return Err(Error::invalid(format!(
+                "duplicate shard {}/{n}: {other} and {origin}",
+                h.k
+            )));
         }
     }
     let missing: Vec<String> =
@@ -103,9 +108,7 @@ pub fn merge(study: &Study, shards: &[(String, String)]) -> Result<(Vec<u8>, Vec
     for f in &frames[1..] {
         all.vstack_mut(f)?;
     }
-    let mut all = all
-        .sort(["member"], SortMultipleOptions::default().with_maintain_order(true))
-        ?;
+    let mut all = all.sort(["member"], SortMultipleOptions::default().with_maintain_order(true))?;
     // Rows within a member keep the study's case order (shards write them in that order).
     let mut csv = csv_text_header(study).into_bytes();
     CsvWriter::new(&mut csv).include_header(true).finish(&mut all)?;

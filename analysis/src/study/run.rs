@@ -88,10 +88,6 @@ pub fn run_shard(
     let _ = writeln!(text, "# members: {}", members.len());
     let mut frame = rows_frame(study, &rows)?;
     let mut bytes = text.into_bytes();
-    CsvWriter::new(&mut bytes)
-        .include_header(true)
-        .finish(&mut frame)
-        ?;
+    CsvWriter::new(&mut bytes).include_header(true).finish(&mut frame)?;
     String::from_utf8(bytes).map_err(|e| Error::invalid(e.to_string()))
 }
-

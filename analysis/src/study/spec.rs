@@ -61,7 +61,11 @@ pub struct Axis {
 impl Axis {
     /// An axis of one field, named after it.
     pub fn single(field: Field, values: Vec<toml::Value>) -> Axis {
-        Axis { name: field.text(), fields: vec![field], values: values.into_iter().map(|v| vec![v]).collect() }
+        Axis {
+            name: field.text(),
+            fields: vec![field],
+            values: values.into_iter().map(|v| vec![v]).collect(),
+        }
     }
 
     /// An axis of several fields set together.
@@ -75,6 +79,9 @@ impl Axis {
     }
 }
 
+/// An axis in canonical form: name, field texts, values.
+type CanonicalAxis<'a> = (&'a str, Vec<String>, &'a [Vec<toml::Value>]);
+
 /// The canonical form of a study, hashed into its fingerprint.
 #[derive(Serialize)]
 struct Canonical<'a> {
@@ -82,7 +89,7 @@ struct Canonical<'a> {
     grid: usize,
     band: f64,
     bases: Vec<(&'a str, String)>,
-    axes: Vec<(&'a str, Vec<String>, &'a [Vec<toml::Value>])>,
+    axes: Vec<CanonicalAxis<'a>>,
 }
 
 /// A checked study.
@@ -140,14 +147,17 @@ impl Study {
         band: f64,
         axes: Vec<Axis>,
     ) -> Result<Study> {
-        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        if name.is_empty()
+            || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
         {
             return Err(Error::invalid(format!(
                 "`name` must be non-empty letters, digits, `-` or `_` (it names the output files), got `{name}`"
             )));
         }
         if !(2..=MAX_GRID).contains(&grid) {
-            return Err(Error::invalid(format!("`grid` must be between 2 and {MAX_GRID}, got {grid}")));
+            return Err(Error::invalid(format!(
+                "`grid` must be between 2 and {MAX_GRID}, got {grid}"
+            )));
         }
         if !(band.is_finite() && band > 0.0) {
             return Err(Error::invalid(format!("`band` must be positive, got {band}")));
@@ -172,7 +182,9 @@ impl Study {
             axes: self
                 .axes
                 .iter()
-                .map(|a| (a.name.as_str(), a.fields.iter().map(Field::text).collect(), &a.values[..]))
+                .map(|a| {
+                    (a.name.as_str(), a.fields.iter().map(Field::text).collect(), &a.values[..])
+                })
                 .collect(),
         };
         let mut h = fnv::FnvHasher::default();
@@ -212,7 +224,10 @@ impl Study {
         for (a, &v) in self.axes.iter().zip(&self.member_indices(m)) {
             for (field, x) in a.fields.iter().zip(&a.values[v]) {
                 let at = |e: Error| {
-                    Error::study(format!("axis `{}`, field `{}`", a.name, field.text()), e.to_string())
+                    Error::study(
+                        format!("axis `{}`, field `{}`", a.name, field.text()),
+                        e.to_string(),
+                    )
                 };
                 match field {
                     Field::Grid => grid = grid_size(x).map_err(at)?,
@@ -225,7 +240,8 @@ impl Study {
                 }
             }
         }
-        let text = toml::to_string(&value).map_err(|e| Error::study(format!("member {m}"), e.to_string()))?;
+        let text = toml::to_string(&value)
+            .map_err(|e| Error::study(format!("member {m}"), e.to_string()))?;
         let mut s = Scenario::from_toml_str(&text)
             .map_err(|e| Error::study(format!("member {m}"), e.to_string()))?;
         if !pair.is_empty() {
@@ -274,8 +290,10 @@ fn axis(k: usize, a: &AxisSpec) -> Result<Axis> {
     if a.values.is_empty() {
         return Err(at("`values` is empty".into()));
     }
-    let fields =
-        texts.iter().map(|t| Field::parse(t).map_err(|e| at(e.to_string()))).collect::<Result<Vec<_>>>()?;
+    let fields = texts
+        .iter()
+        .map(|t| Field::parse(t).map_err(|e| at(e.to_string())))
+        .collect::<Result<Vec<_>>>()?;
     let values = a
         .values
         .iter()

@@ -51,7 +51,11 @@ fn axis_columns(study: &Study) -> Vec<(String, usize, usize, bool)> {
     let mut out = Vec::new();
     for (a_idx, a) in study.axes.iter().enumerate() {
         for (f_idx, f) in a.fields.iter().enumerate() {
-            let name = if a.fields.len() == 1 { a.name.clone() } else { format!("{}.{}", a.name, f.text()) };
+            let name = if a.fields.len() == 1 {
+                a.name.clone()
+            } else {
+                format!("{}.{}", a.name, f.text())
+            };
             let numeric = a.values.iter().all(|v| v[f_idx].is_float() || v[f_idx].is_integer());
             out.push((name, a_idx, f_idx, numeric));
         }
@@ -147,9 +151,13 @@ pub(super) fn csv_text_header(study: &Study) -> String {
     let _ = writeln!(t, "# engine: superposition; grid of eqs (22)-(23), {} points per axis unless an axis sets `grid`", study.grid);
     let _ = writeln!(t, "# settling band: {}", study.band);
     for a in &study.axes {
-        let _ =
-            writeln!(t, "# axis {}: {} ({} values)", a.name, a.fields.iter().map(|f| f.text()).collect::<Vec<_>>().join(", "), a.values.len());
+        let _ = writeln!(
+            t,
+            "# axis {}: {} ({} values)",
+            a.name,
+            a.fields.iter().map(|f| f.text()).collect::<Vec<_>>().join(", "),
+            a.values.len()
+        );
     }
     t
 }
-

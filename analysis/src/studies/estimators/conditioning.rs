@@ -93,4 +93,3 @@ pub fn conditioning_frame(
         Column::new("gate_margin".into(), c.gate_margin.clone()),
     ])
 }
-

@@ -137,7 +137,11 @@ pub fn noise_study(noise_grid: usize) -> Result<(Study, Vec<(f64, u64)>)> {
     let noise = settings
         .iter()
         .map(|&(level, seed)| {
-            Ok(vec![Value::Float(level), Value::Integer(seed as i64), to_value(&measurement(level, seed))?])
+            Ok(vec![
+                Value::Float(level),
+                Value::Integer(seed as i64),
+                to_value(&measurement(level, seed))?,
+            ])
         })
         .collect::<Result<Vec<_>>>()?;
     let study = Study::new(
@@ -148,12 +152,20 @@ pub fn noise_study(noise_grid: usize) -> Result<(Study, Vec<(f64, u64)>)> {
         vec![
             Axis::zipped(
                 "law",
-                vec![Field::Label("law".into()), Field::path("estimator"), Field::PostProcessorGate],
+                vec![
+                    Field::Label("law".into()),
+                    Field::path("estimator"),
+                    Field::PostProcessorGate,
+                ],
                 laws,
             ),
             Axis::zipped(
                 "noise",
-                vec![Field::Label("noise_factor".into()), Field::Label("seed".into()), Field::path("measurement")],
+                vec![
+                    Field::Label("noise_factor".into()),
+                    Field::Label("seed".into()),
+                    Field::path("measurement"),
+                ],
                 noise,
             ),
         ],
@@ -234,7 +246,9 @@ pub fn run(
         let (law, (level, seed)) = (idx[0], settings[idx[1]]);
         let case: Case = mp.case.parse()?;
         let Some(level_slot) = NOISE_LEVELS.iter().position(|&x| x == level) else {
-            return Err(Error::invalid(format!("noise study: level {level} is not one of {NOISE_LEVELS:?}")));
+            return Err(Error::invalid(format!(
+                "noise study: level {level} is not one of {NOISE_LEVELS:?}"
+            )));
         };
         seeds_per_level.entry(level.to_bits()).or_default().insert(seed);
         let slot = 1 + GAIN_FACTORS.len() + level_slot;
@@ -264,7 +278,6 @@ pub fn run(
     let seeds = seeds_per_level.values().map(|s| s.len() as u64).max().unwrap_or(0);
     Ok(Comparison { laws, rows, maps, conditioning, grid, noise_grid, seeds })
 }
-
 
 /// The results table, one row per law × case × setting.
 pub fn frame(rows: &[Row]) -> polars::prelude::PolarsResult<polars::prelude::DataFrame> {
@@ -297,4 +310,3 @@ pub fn frame(rows: &[Row]) -> polars::prelude::PolarsResult<polars::prelude::Dat
         f("p90_final_error", rows.iter().map(|r| r.p90_final_error).collect()),
     ])
 }
-

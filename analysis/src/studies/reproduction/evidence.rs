@@ -111,7 +111,9 @@ fn case_evidence(s: &Scenario, sweep: &Sweep, grid: &Grid) -> Result<CaseEvidenc
         .points
         .iter()
         .filter(|p| (p.i == 0 || p.i == grid.beta1.n - 1) && (p.j == 0 || p.j == grid.beta2.n - 1))
-        .max_by(|a, b| trench.distance(&a.theta0, &star).total_cmp(&trench.distance(&b.theta0, &star)))
+        .max_by(|a, b| {
+            trench.distance(&a.theta0, &star).total_cmp(&trench.distance(&b.theta0, &star))
+        })
         .expect("a grid has corners");
     let far_corner_percentile = corner
         .outcome
@@ -152,7 +154,10 @@ fn spectral_evidence(traj: &Trajectory) -> Result<(f64, f64, Option<f64>, f64, f
     };
     let late_to_early = sum_where(&|t| t >= 15.0) / sum_where(&|t| t <= 10.0);
     let (kmax, emax) =
-        energy.iter().enumerate().fold((0, 0.0), |acc, (k, &e)| if e > acc.1 { (k, e) } else { acc });
+        energy
+            .iter()
+            .enumerate()
+            .fold((0, 0.0), |acc, (k, &e)| if e > acc.1 { (k, e) } else { acc });
     let decay = (kmax..energy.len()).find(|&k| energy[k] < 0.1 * emax).map(|k| sp.times_s[k]);
     let (l11, l21) = (rms(&entry(0, 0)), rms(&entry(1, 0)));
     let (g12, g22) = (rms(&entry(0, 1)), rms(&entry(1, 1)));

@@ -110,7 +110,13 @@ pub fn sensitivity_study(grid: usize) -> Result<Study> {
 }
 
 /// Spacing × direction of a centred pair on the two parabolic-flow cases, with `convention`.
-fn calibration_study(name: &str, spacings: &[f64], angles: &[f64], grid: usize, convention: Convention) -> Result<Study> {
+fn calibration_study(
+    name: &str,
+    spacings: &[f64],
+    angles: &[f64],
+    grid: usize,
+    convention: Convention,
+) -> Result<Study> {
     Study::new(
         name,
         paper_bases(&[Case::ParabolicConstant, Case::ParabolicSinusoidal]),
@@ -127,7 +133,13 @@ fn calibration_study(name: &str, spacings: &[f64], angles: &[f64], grid: usize, 
 /// The coarse calibration: spacing 0.05–1.5 m in 5-cm steps, direction 0–355° in 5° steps.
 pub fn coarse_calibration_study(grid: usize, convention: Convention) -> Result<Study> {
     let angles: Vec<f64> = (0..72).map(|k| 5.0 * k as f64).collect();
-    calibration_study("repro-calibration", &decimal_steps(0.05, 0.05, 30, 2), &angles, grid, convention)
+    calibration_study(
+        "repro-calibration",
+        &decimal_steps(0.05, 0.05, 30, 2),
+        &angles,
+        grid,
+        convention,
+    )
 }
 
 /// The rudder pair and convention a study member sets (fields the member leaves alone keep the
@@ -139,7 +151,8 @@ fn member_setting(st: &Study, m: usize, default: Convention) -> Result<(RudderPa
         None => default,
     };
     let num = |f: PairField| st.value(m, &Field::RudderPair(f)).and_then(study::field::number);
-    let centre = match st.value(m, &Field::RudderPair(PairField::Centre)).and_then(|v| v.as_array()) {
+    let centre = match st.value(m, &Field::RudderPair(PairField::Centre)).and_then(|v| v.as_array())
+    {
         Some(a) if a.len() == 2 => [
             study::field::number(&a[0]).ok_or_else(|| here("centre must be numbers"))?,
             study::field::number(&a[1]).ok_or_else(|| here("centre must be numbers"))?,
@@ -204,7 +217,8 @@ pub struct Calibration {
 /// Distance of the two parabolic-flow means from the paper's; `None` if a parabolic estimate
 /// fails, which contradicts claim 3 and so is not a fit.
 fn objective(summaries: &BTreeMap<Case, Summary>) -> Option<(f64, f64, f64)> {
-    let (a, b) = (summaries.get(&Case::ParabolicConstant)?, summaries.get(&Case::ParabolicSinusoidal)?);
+    let (a, b) =
+        (summaries.get(&Case::ParabolicConstant)?, summaries.get(&Case::ParabolicSinusoidal)?);
     if a.converged < a.points || b.converged < b.points {
         return None;
     }
@@ -238,7 +252,8 @@ fn best_member(st: &Study, convention: Convention) -> Result<(Option<Fit>, usize
 /// distance of the two parabolic-flow means from the paper's.
 pub fn calibrate(grid: &Grid, convention: Convention) -> Result<Option<Calibration>> {
     let n = grid.beta1.n;
-    let (Some((g0, _)), n_coarse) = best_member(&coarse_calibration_study(n, convention)?, convention)?
+    let (Some((g0, _)), n_coarse) =
+        best_member(&coarse_calibration_study(n, convention)?, convention)?
     else {
         return Ok(None);
     };
@@ -256,7 +271,9 @@ pub fn calibrate(grid: &Grid, convention: Convention) -> Result<Option<Calibrati
 }
 
 /// The sensitivity scan as a tidy table: one row per pair × convention × case.
-pub fn sensitivity_frame(scan: &[ScanPoint]) -> polars::prelude::PolarsResult<polars::prelude::DataFrame> {
+pub fn sensitivity_frame(
+    scan: &[ScanPoint],
+) -> polars::prelude::PolarsResult<polars::prelude::DataFrame> {
     use polars::prelude::*;
     let rows: Vec<(&ScanPoint, Case)> =
         scan.iter().flat_map(|p| p.summaries.keys().map(move |&k| (p, k))).collect();
@@ -265,7 +282,10 @@ pub fn sensitivity_frame(scan: &[ScanPoint]) -> polars::prelude::PolarsResult<po
             "convention".into(),
             rows.iter().map(|(p, _)| convention_name(p.convention)).collect::<Vec<_>>(),
         ),
-        Column::new("placement".into(), rows.iter().map(|(p, _)| p.placement.as_str()).collect::<Vec<_>>()),
+        Column::new(
+            "placement".into(),
+            rows.iter().map(|(p, _)| p.placement.as_str()).collect::<Vec<_>>(),
+        ),
         Column::new(
             "spacing_m".into(),
             rows.iter().map(|(p, _)| (p.pair.spacing_m * 1e6).round() / 1e6).collect::<Vec<_>>(),
@@ -275,6 +295,9 @@ pub fn sensitivity_frame(scan: &[ScanPoint]) -> polars::prelude::PolarsResult<po
             "converged_fraction".into(),
             rows.iter().map(|(p, k)| p.summaries[k].converged_fraction()).collect::<Vec<_>>(),
         ),
-        Column::new("mean_s".into(), rows.iter().map(|(p, k)| p.summaries[k].mean_s).collect::<Vec<_>>()),
+        Column::new(
+            "mean_s".into(),
+            rows.iter().map(|(p, k)| p.summaries[k].mean_s).collect::<Vec<_>>(),
+        ),
     ])
 }
