@@ -7,7 +7,10 @@ use plotters::prelude::*;
 use super::common::{case_title, colour_bar, draw_cells, nice_ceiling, plot_err, viridis, FONT};
 use super::FigureSpec;
 use crate::error::{Error, Result};
-use crate::io::data::read_table;
+use crate::io::data::{read_table, Table};
+use drifter::plane::V2;
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 
 /// Fill of points that did not converge within the horizon (hatched, so that it differs from
 /// every colour of the scale in greyscale as well).
@@ -133,46 +136,81 @@ fn draw_map(spec: &FigureSpec, data: &Path, out: &Path, trench: bool) -> Result<
         .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 7, BLACK.filled())))
         .map_err(plot_err)?;
     if trench {
-        let dir = t
-            .meta("trench direction")
-            .ok_or_else(|| Error::invalid("sweep table has no trench direction"))?;
-        let v: Vec<f64> = dir.split(", ").filter_map(|x| x.parse().ok()).collect();
-        if v.len() != 2 {
-            return Err(Error::invalid(format!("bad trench direction `{dir}`")));
-        }
-        // Clip the line through Θ* to the map (plotters would clamp each end point to the
-        // border separately, which turns the line).
-        let (x0, x1, y0, y1) = (lo1 - h1 / 2.0, hi1 + h1 / 2.0, lo2 - h2 / 2.0, hi2 + h2 / 2.0);
-        let mut lo = f64::NEG_INFINITY;
-        let mut hi = f64::INFINITY;
-        for (p, d, a, b) in [(star.x, v[0], x0, x1), (star.y, v[1], y0, y1)] {
-            if d.abs() > 1e-12 {
-                let (ta, tb) = ((a - p) / d, (b - p) / d);
-                lo = lo.max(ta.min(tb));
-                hi = hi.min(ta.max(tb));
-            }
-        }
-        let ends =
-            [(star.x + lo * v[0], star.y + lo * v[1]), (star.x + hi * v[0], star.y + hi * v[1])];
-        chart
-            .plotting_area()
-            .draw(&PathElement::new(ends.to_vec(), WHITE.stroke_width(4)))
-            .map_err(plot_err)?;
-        chart
-            .plotting_area()
-            .draw(&PathElement::new(ends.to_vec(), RGBColor(0xD6, 0x27, 0x28).stroke_width(2)))
-            .map_err(plot_err)?;
-        title
-            .draw(&PathElement::new(
-                vec![(LEGEND_X - 6, 52), (LEGEND_X + 6, 52)],
-                RGBColor(0xD6, 0x27, 0x28).stroke_width(2),
-            ))
-            .map_err(plot_err)?;
-        title
-            .draw(&Text::new("trench predicted from M(30 s)", (LEGEND_X + 12, 46), (FONT, 13)))
-            .map_err(plot_err)?;
+        draw_trench(
+            chart.plotting_area(),
+            &title,
+            &t,
+            &star,
+            [lo1 - h1 / 2.0, hi1 + h1 / 2.0, lo2 - h2 / 2.0, hi2 + h2 / 2.0],
+        )?;
     }
-    // Legend, in the header so that it covers no data.
+    header_legend(&title, &star, &outcome, horizon)?;
+    colour_bar(&bar_area, vmax, "convergence time t₁ (s)")?;
+    root.present().map_err(plot_err)
+}
+
+fn minmax(v: &[f64]) -> (f64, f64) {
+    v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)))
+}
+
+fn count_distinct(v: &[f64]) -> usize {
+    let mut s: Vec<f64> = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s.dedup();
+    s.len()
+}
+
+/// The trench line through `Θ*` from the table's provenance, clipped to the map's `bounds`
+/// (`[β1 lo, β1 hi, β2 lo, β2 hi]`), and its legend entry in the header.
+fn draw_trench(
+    area: &DrawingArea<SVGBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    title: &DrawingArea<SVGBackend<'_>, Shift>,
+    t: &Table,
+    star: &V2,
+    bounds: [f64; 4],
+) -> Result<()> {
+    let dir = t
+        .meta("trench direction")
+        .ok_or_else(|| Error::invalid("sweep table has no trench direction"))?;
+    let v: Vec<f64> = dir.split(", ").filter_map(|x| x.parse().ok()).collect();
+    if v.len() != 2 {
+        return Err(Error::invalid(format!("bad trench direction `{dir}`")));
+    }
+    // Clip the line through Θ* to the map (plotters would clamp each end point to the
+    // border separately, which turns the line).
+    let [x0, x1, y0, y1] = bounds;
+    let mut lo = f64::NEG_INFINITY;
+    let mut hi = f64::INFINITY;
+    for (p, d, a, b) in [(star.x, v[0], x0, x1), (star.y, v[1], y0, y1)] {
+        if d.abs() > 1e-12 {
+            let (ta, tb) = ((a - p) / d, (b - p) / d);
+            lo = lo.max(ta.min(tb));
+            hi = hi.min(ta.max(tb));
+        }
+    }
+    let ends = [(star.x + lo * v[0], star.y + lo * v[1]), (star.x + hi * v[0], star.y + hi * v[1])];
+    area.draw(&PathElement::new(ends.to_vec(), WHITE.stroke_width(4))).map_err(plot_err)?;
+    area.draw(&PathElement::new(ends.to_vec(), RGBColor(0xD6, 0x27, 0x28).stroke_width(2)))
+        .map_err(plot_err)?;
+    title
+        .draw(&PathElement::new(
+            vec![(LEGEND_X - 6, 52), (LEGEND_X + 6, 52)],
+            RGBColor(0xD6, 0x27, 0x28).stroke_width(2),
+        ))
+        .map_err(plot_err)?;
+    title
+        .draw(&Text::new("trench predicted from M(30 s)", (LEGEND_X + 12, 46), (FONT, 13)))
+        .map_err(plot_err)?;
+    Ok(())
+}
+
+/// The legend in the header, so that it covers no data.
+fn header_legend(
+    title: &DrawingArea<SVGBackend<'_>, Shift>,
+    star: &V2,
+    outcome: &[String],
+    horizon: f64,
+) -> Result<()> {
     let legend_font = (FONT, 13);
     let mut x = LEGEND_X;
     title.draw(&TriangleMarker::new((x, 15), 6, BLACK.filled())).map_err(plot_err)?;
@@ -207,17 +245,5 @@ fn draw_map(spec: &FigureSpec, data: &Path, out: &Path, trench: bool) -> Result<
             .map_err(plot_err)?;
         title.draw(&Text::new("integration failed", (x + 12, y), legend_font)).map_err(plot_err)?;
     }
-    colour_bar(&bar_area, vmax, "convergence time t₁ (s)")?;
-    root.present().map_err(plot_err)
-}
-
-fn minmax(v: &[f64]) -> (f64, f64) {
-    v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)))
-}
-
-fn count_distinct(v: &[f64]) -> usize {
-    let mut s: Vec<f64> = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    s.dedup();
-    s.len()
+    Ok(())
 }

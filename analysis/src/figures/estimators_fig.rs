@@ -152,22 +152,7 @@ pub fn draw_summary(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     };
     let cols: Vec<&str> = Case::ALL.iter().map(|c| c.name()).collect();
     let root = SVGBackend::new(out, (1560, 980)).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_err)?;
-    let (head, body) = root.split_vertically(50);
-    head.draw(&Text::new(
-        "Estimator comparison on the paper's four cases (eq (27), 30-s rule)",
-        (20, 12),
-        (FONT, 20).into_font().style(FontStyle::Bold),
-    ))
-    .map_err(plot_err)?;
-    let (body, foot) = body.split_vertically(840);
-    foot.draw(&Text::new(
-        "* fewer than 10 % of the points entered the ball; the mean is over those points only. \
-         Noisy: sampled at 10 Hz with the GNSS/IMU noise of src/measurement.rs.",
-        (20, 4),
-        (FONT, 13),
-    ))
-    .map_err(plot_err)?;
+    let body = summary_frame(&root)?;
     let rows = body.split_evenly((2, 1));
     for (r, noisy) in [false, true].into_iter().enumerate() {
         rows[r]
@@ -314,4 +299,27 @@ pub fn draw_conditioning(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK));
     draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     root.present().map_err(plot_err)
+}
+
+/// The summary figure's title and footnote; returns the area between them.
+fn summary_frame<'a>(
+    root: &DrawingArea<SVGBackend<'a>, Shift>,
+) -> Result<DrawingArea<SVGBackend<'a>, Shift>> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let (head, body) = root.split_vertically(50);
+    head.draw(&Text::new(
+        "Estimator comparison on the paper's four cases (eq (27), 30-s rule)",
+        (20, 12),
+        (FONT, 20).into_font().style(FontStyle::Bold),
+    ))
+    .map_err(plot_err)?;
+    let (body, foot) = body.split_vertically(840);
+    foot.draw(&Text::new(
+        "* fewer than 10 % of the points entered the ball; the mean is over those points only. \
+         Noisy: sampled at 10 Hz with the GNSS/IMU noise of src/measurement.rs.",
+        (20, 4),
+        (FONT, 13),
+    ))
+    .map_err(plot_err)?;
+    Ok(body)
 }
