@@ -1,5 +1,5 @@
 //! The plane both the drifter and the river live in: 2-vectors, the rotation of eq (1) and the
-//! planar cross product. The model ([`crate::model`]) and the flows ([`crate::flow`]) import
+//! planar cross product. The drifter model and the flows both import
 //! these; neither imports the other for them.
 
 use nalgebra::{Matrix2, Vector2};

@@ -19,7 +19,7 @@
 //!   gives `b`), read out linearly: `Θ = C(s) z` ([`Estimator::estimate`]).
 //!
 //! Then `Θ(t) = M(t) Θ0 + c(t)` for every `Θ0`, which the superposition sweep engine uses
-//! (`crate::sweep`). A law that does not fit this shape (projection, dead zones, resets
+//! (the sweep module). A law that does not fit this shape (projection, dead zones, resets
 //! triggered by `ε`) must say so through [`Estimator::is_affine_in_initial_estimate`], and the
 //! superposition engine refuses it.
 //!

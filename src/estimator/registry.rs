@@ -3,8 +3,8 @@
 //!
 //! [`for_each_law!`](crate::for_each_law) holds the list. From it come the scenario's
 //! [`EstimatorConfig`] (one variant per law, tagged by the law's name in TOML), its delegating
-//! methods, and the dispatch macro `with_estimator!` that fixes each law's state dimension at
-//! compile time. Adding a law therefore touches three files: its own module (the equations,
+//! methods, and (in the simulation layer) the dispatch macro `with_estimator!` that fixes each
+//! law's state dimension at compile time. Adding a law therefore touches three files: its own module (the equations,
 //! `impl Estimator`, `impl Law`), the `pub mod` line of `estimator/mod.rs`, and one line of the
 //! list below. Everything else (tables, figures, the `drifter laws` listing, the Makefile and
 //! the estimator comparison) reads the list.
@@ -112,41 +112,4 @@ impl EstimatorConfig {
     pub fn by_name(name: &str) -> Option<EstimatorConfig> {
         Self::all_defaults().into_iter().find(|e| e.name() == name)
     }
-}
-
-/// Calls `$body` with `$est` bound to the scenario's estimator and the const items `$lit` and
-/// `$sup` set to the integrated dimensions of the literal closed loop and of its superposed
-/// form (`crate::sweep::Superposed`). Stable Rust cannot compute these dimensions from a generic
-/// type, so the dispatch is generated from the list of [`for_each_law!`](crate::for_each_law).
-#[macro_export]
-macro_rules! with_estimator {
-    ($config:expr, $est:ident, $lit:ident, $sup:ident, $body:expr) => {
-        $crate::for_each_law!(with_estimator_arms { $config, $est, $lit, $sup, $body })
-    };
-}
-
-#[macro_export]
-#[doc(hidden)]
-macro_rules! with_estimator_arms {
-    ({ $config:expr, $est:ident, $lit:ident, $sup:ident, $body:expr } $($variant:ident : $ty:ty),* $(,)?) => {{
-        match $config {
-            $(
-                $crate::estimator::EstimatorConfig::$variant($est) => {
-                    #[allow(dead_code)]
-                    const $lit: usize = $crate::simulate::integrated_dim(
-                        $crate::simulate::SIGNALS_DIM
-                            + <$ty as $crate::estimator::Estimator>::SIGNAL_DIM
-                            + <$ty as $crate::estimator::Estimator>::AFFINE_DIM,
-                    );
-                    #[allow(dead_code)]
-                    const $sup: usize = $crate::simulate::integrated_dim(
-                        $crate::simulate::SIGNALS_DIM
-                            + <$ty as $crate::estimator::Estimator>::SIGNAL_DIM
-                            + 3 * <$ty as $crate::estimator::Estimator>::AFFINE_DIM,
-                    );
-                    $body
-                }
-            )*
-        }
-    }};
 }

@@ -23,6 +23,43 @@ pub const fn integrated_dim(closed_loop_dim: usize) -> usize {
     closed_loop_dim + 1
 }
 
+/// Calls `$body` with `$est` bound to the scenario's estimator and the const items `$lit` and
+/// `$sup` set to the integrated dimensions of the literal closed loop and of its superposed
+/// form (the sweep's `Superposed`). Stable Rust cannot compute these dimensions from a generic
+/// type, so the dispatch is generated from the list of [`for_each_law!`](crate::for_each_law).
+#[macro_export]
+macro_rules! with_estimator {
+    ($config:expr, $est:ident, $lit:ident, $sup:ident, $body:expr) => {
+        $crate::for_each_law!(with_estimator_arms { $config, $est, $lit, $sup, $body })
+    };
+}
+
+#[macro_export]
+#[doc(hidden)]
+macro_rules! with_estimator_arms {
+    ({ $config:expr, $est:ident, $lit:ident, $sup:ident, $body:expr } $($variant:ident : $ty:ty),* $(,)?) => {{
+        match $config {
+            $(
+                $crate::estimator::EstimatorConfig::$variant($est) => {
+                    #[allow(dead_code)]
+                    const $lit: usize = $crate::simulate::integrated_dim(
+                        $crate::simulate::SIGNALS_DIM
+                            + <$ty as $crate::estimator::Estimator>::SIGNAL_DIM
+                            + <$ty as $crate::estimator::Estimator>::AFFINE_DIM,
+                    );
+                    #[allow(dead_code)]
+                    const $sup: usize = $crate::simulate::integrated_dim(
+                        $crate::simulate::SIGNALS_DIM
+                            + <$ty as $crate::estimator::Estimator>::SIGNAL_DIM
+                            + 3 * <$ty as $crate::estimator::Estimator>::AFFINE_DIM,
+                    );
+                    $body
+                }
+            )*
+        }
+    }};
+}
+
 /// Why a simulation could not be completed.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {

@@ -2,7 +2,7 @@
 //! the maps of Figs 3–6, with the gain sensitivity and under measurement noise. Everything is
 //! computed with the superposition engine (the signals do not depend on `Θ`, with or without
 //! noise); the core's tests check it against the literal engine for every law. The report
-//! ([`crate::report::estimators`]) and tables are written by `drifter estimators`.
+//! (`report::estimators`) and tables are written by `drifter estimators`.
 //!
 //! # Fair gains
 //!

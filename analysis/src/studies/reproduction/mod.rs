@@ -1,6 +1,6 @@
 //! The reproduction study: which undisclosed choices reproduce the paper's numbers, and which of
 //! its claims hold under them. Everything here calls the core's engines; the report
-//! ([`crate::report::reproduction`]) and its data tables are written by `drifter reproduce`.
+//! (`report::reproduction`) and its data tables are written by `drifter reproduce`.
 //!
 //! | module | role |
 //! |---|---|
