@@ -167,6 +167,15 @@ impl Estimator for ConcurrentLearning {
 impl Law for ConcurrentLearning {
     const LABEL: &'static str = "concurrent learning";
 
+    const REFERENCE: &'static str = "Chowdhary & Johnson 2010 (form); recording rule ours (Φ only)";
+
+    fn constants(&self) -> String {
+        format!(
+            "p = {}, ϵ = {}, checks every {} s",
+            self.capacity, self.novelty, self.recording_period_s
+        )
+    }
+
     fn defaults() -> Self {
         Self::defaults()
     }

@@ -224,6 +224,13 @@ impl Estimator for FiniteTimeDrem {
 impl Law for Drem {
     const LABEL: &'static str = "DREM";
 
+    const REFERENCE: &'static str =
+        "Aranovskiy et al. 2017 (form); normalisation ours; M = w I checked by a test";
+
+    fn constants(&self) -> String {
+        format!("ρ = {:e}, a = {} 1/s", self.rho, self.forgetting_1_s)
+    }
+
     fn defaults() -> Self {
         Drem::defaults()
     }
@@ -248,6 +255,13 @@ impl Law for Drem {
 
 impl Law for FiniteTimeDrem {
     const LABEL: &'static str = "finite-time DREM";
+
+    const REFERENCE: &'static str =
+        "Yi & Ortega 2022 (form); exactness after the gate checked by a test";
+
+    fn constants(&self) -> String {
+        format!("ρ = {:e}, μ_c = {}", self.rho, self.clip)
+    }
 
     fn defaults() -> Self {
         FiniteTimeDrem::defaults()

@@ -97,6 +97,13 @@ impl Estimator for HighOrderTuner {
 impl Law for HighOrderTuner {
     const LABEL: &'static str = "high-order tuner";
 
+    const REFERENCE: &'static str =
+        "reconstructed, not verbatim; Lyapunov bound checked by a property test";
+
+    fn constants(&self) -> String {
+        format!("β = {} 1/s, μ = {}", self.beta_1_s, self.mu)
+    }
+
     fn defaults() -> Self {
         Self::defaults()
     }

@@ -83,6 +83,12 @@ impl Estimator for Kreisselmeier {
 impl Law for Kreisselmeier {
     const LABEL: &'static str = "Kreisselmeier (integral)";
 
+    const REFERENCE: &'static str = "Ioannou & Sun §4.3.5 (form); V̇ ≤ 0 checked along trajectories";
+
+    fn constants(&self) -> String {
+        format!("a = {} 1/s", self.forgetting_1_s)
+    }
+
     fn defaults() -> Self {
         Self::defaults()
     }

@@ -92,6 +92,12 @@ impl Estimator for LeastSquares {
 impl Law for LeastSquares {
     const LABEL: &'static str = "least squares, forgetting";
 
+    const REFERENCE: &'static str = "Ioannou & Sun §4.3.6; closed form for β = 0 checked by a test";
+
+    fn constants(&self) -> String {
+        format!("β = {} 1/s, R0 = {:e}, smooth bound", self.forgetting_1_s, self.gain_bound)
+    }
+
     fn defaults() -> Self {
         Self::defaults()
     }

@@ -67,6 +67,12 @@ impl Estimator for Longitudinal {
 impl Law for Longitudinal {
     const LABEL: &'static str = "longitudinal output only";
 
+    const REFERENCE: &'static str = "the paper's Section 5 suggestion, eq (18) with one output";
+
+    fn constants(&self) -> String {
+        "output y₂ only".into()
+    }
+
     fn defaults() -> Self {
         Self::defaults()
     }

@@ -129,6 +129,12 @@ impl Estimator for NormalizedGradient {
 impl Law for NormalizedGradient {
     const LABEL: &'static str = "normalized gradient (paper)";
 
+    const REFERENCE: &'static str = "the paper, eqs (16)–(20)";
+
+    fn constants(&self) -> String {
+        "Frobenius norm in k²".into()
+    }
+
     fn defaults() -> Self {
         Self::eq24()
     }

@@ -18,6 +18,10 @@ use crate::validate::FieldError;
 pub trait Law: Estimator + Copy {
     /// Readable name for figures and tables, e.g. `DREM`.
     const LABEL: &'static str;
+    /// What the equations were checked against (the literature, a closed form, a test).
+    const REFERENCE: &'static str;
+    /// The constants other than the main gain, in words, e.g. `β = 1 1/s`.
+    fn constants(&self) -> String;
     /// The documented defaults (the gain that multiplies the regressor information is the
     /// paper's `Γ = 5·10⁵` of eq (24) in every law).
     fn defaults() -> Self;
@@ -78,6 +82,16 @@ macro_rules! define_estimator_config {
             /// Readable name for figures and tables.
             pub fn label(&self) -> &'static str {
                 match self { $(EstimatorConfig::$variant(_) => <$ty as Law>::LABEL,)* }
+            }
+
+            /// What the law's equations were checked against ([`Law::REFERENCE`]).
+            pub fn reference(&self) -> &'static str {
+                match self { $(EstimatorConfig::$variant(_) => <$ty as Law>::REFERENCE,)* }
+            }
+
+            /// The constants other than the main gain ([`Law::constants`]).
+            pub fn constants(&self) -> String {
+                match self { $(EstimatorConfig::$variant(e) => e.constants(),)* }
             }
 
             /// The law's main gain ([`Law::main_gain`]).

@@ -116,7 +116,7 @@ pub fn estimators(cmd: Estimators) -> Result<()> {
     let bytes = tables::csv_with_provenance(&mut frame, &prov)?;
     tables::write(&cmd.csv, &bytes)?;
     tables::write(&cmd.data.join(paths::ESTIMATORS_SUMMARY_FILE), &bytes)?;
-    tables::write(&cmd.report, report::estimators::report(&study).as_bytes())?;
+    tables::write(&cmd.report, report::estimators::report(&study)?.as_bytes())?;
     note(&format!("estimator comparison in {:.1} s", start.elapsed().as_secs_f64()));
     Ok(())
 }
