@@ -38,10 +38,13 @@ DRAW_COMMON := analysis/src/figures/mod.rs analysis/src/figures/common.rs analys
 SWEEPS := $(CASES:%=$(DATA)/sweep-%.csv)
 TRAJECTORIES := $(CASES:%=$(DATA)/trajectory-%.csv)
 
-# The laws of the estimator comparison, as `drifter laws` lists them from the core's one list
-# of laws; analysis/tests/registry.rs fails if the two differ.
-LAWS := normalized-gradient least-squares high-order-tuner drem finite-time-drem kreisselmeier \
-	concurrent-learning longitudinal normalized-gradient-post-processed
+# The laws of the estimator comparison come from the binary (`drifter laws`, which reads the
+# core's one list of laws) through a generated fragment; make builds it first and restarts.
+# Goals that draw nothing (test, lint, bench) do not need it.
+LAWS_MK ?= target/laws.mk
+ifneq ($(filter-out test lint bench ci all build,$(or $(MAKECMDGOALS),all)),)
+-include $(LAWS_MK)
+endif
 ESTIMATOR_MAPS := $(foreach l,$(LAWS),$(foreach c,$(CASES),estimators-$(l)-$(c)))
 ESTIMATOR_DATA := $(ESTIMATOR_MAPS:%=$(DATA)/%.csv) $(CASES:%=$(DATA)/estimators-conditioning-%.csv) \
 	$(DATA)/estimators-summary.csv
@@ -57,7 +60,7 @@ FIGURES := $(FIG)/fig2-flow-profile.svg \
 	$(ESTIMATOR_FIGURES)
 
 .PHONY: all test figures figures-quick bench lint ci check-engines build reproduction estimators \
-	slurm-check studies
+	slurm-check studies study-files
 
 all: test
 
@@ -78,6 +81,10 @@ figures: $(FIGURES) $(SUMMARY)/summary.csv $(REPORT) $(SUMMARY)/estimators.csv $
 
 figures-quick:
 	$(MAKE) figures GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED= REPORT=results/quick/REPRODUCTION.md ESTIMATORS_REPORT=results/quick/ESTIMATORS.md NOISE_GRID=11
+
+$(LAWS_MK): $(CORE_SRC) | build
+	@mkdir -p $(dir $@)
+	echo "LAWS := $$($(DRIFTER) laws | tr '\n' ' ')" > $@
 
 # ---- compute stage: data tables from the scenario presets
 $(DATA)/sweep-%.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
@@ -149,6 +156,11 @@ $(SUMMARY)/summary.csv: $(SWEEPS) analysis/src/studies/summary.rs | build
 check-engines: build
 	$(DRIFTER) check-engines --grid 101 --out results/engine-agreement.md
 	$(DRIFTER) refine --grid 101 --factor 10 --out results/numerical-convergence.md
+
+# ---- the built-in studies written out as study files (for clusters); a test checks they match
+study-files: build
+	@for s in repro-sensitivity repro-calibration estimators-noise; do \
+		$(DRIFTER) study export $$s --out analysis/studies/$$s.toml || exit 1; done
 
 # ---- studies at scale
 STUDIES := $(wildcard analysis/studies/*.toml)

@@ -4,9 +4,20 @@
 use std::path::Path;
 use std::process::Command;
 
+/// `make` with `args`, its list of laws taken from this test's own binary (`drifter laws`), so
+/// that the dry run neither builds nor writes anything.
 fn make(args: &[&str]) -> String {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let out = Command::new("make").current_dir(&root).args(args).output().expect("make runs");
+    let laws =
+        Command::new(env!("CARGO_BIN_EXE_drifter")).arg("laws").output().expect("drifter runs");
+    let names =
+        String::from_utf8(laws.stdout).unwrap().split_whitespace().collect::<Vec<_>>().join(" ");
+    let mk = std::env::temp_dir().join(format!("drifter-laws-{}.mk", std::process::id()));
+    std::fs::write(&mk, format!("LAWS := {names}\n")).unwrap();
+    let mk = mk.to_str().unwrap().to_string();
+    let mut all = vec![format!("LAWS_MK={mk}"), "-o".into(), mk];
+    all.extend(args.iter().map(|a| a.to_string()));
+    let out = Command::new("make").current_dir(&root).args(&all).output().expect("make runs");
     assert!(out.status.success(), "make {args:?}: {}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8(out.stdout).unwrap()
 }

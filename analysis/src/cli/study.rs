@@ -40,6 +40,15 @@ pub enum Action {
         #[arg(required = true)]
         shards: Vec<PathBuf>,
     },
+    /// Write a built-in study of `make figures` (repro-sensitivity, repro-calibration,
+    /// estimators-noise) as a study file, to run it with `study run` or on a cluster.
+    Export {
+        /// The built-in study's name.
+        name: String,
+        /// Output TOML file (`-` for standard output).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Print the number of members and rows, and each shard's members for --shards N.
     Plan {
         /// The study file.
@@ -64,6 +73,16 @@ fn parse_shard(text: &str) -> Result<(usize, usize)> {
 pub fn exec(action: Action) -> Result<()> {
     match action {
         Action::Plan { study, shards } => plan(&Study::load(&study)?, shards),
+        Action::Export { name, out } => {
+            let st = drifter_analysis::studies::builtin(&name)?;
+            let text = format!(
+                "# The built-in study `{name}` of `make figures`, written by `drifter study export {name}`\n\
+                 # (`make study-files`); do not edit: the pipeline builds this study in code, and a test\n\
+                 # checks that this file still matches it. Run it with `drifter study run` or on Slurm.\n{}",
+                st.to_toml()?
+            );
+            drifter_analysis::io::tables::write(&out, text.as_bytes())
+        }
         Action::Run { study, out_dir, shard, force } => {
             run(&Study::load(&study)?, &out_dir, shard.as_deref(), force)
         }

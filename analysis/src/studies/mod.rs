@@ -5,3 +5,26 @@ pub mod engines;
 pub mod estimators;
 pub mod reproduction;
 pub mod summary;
+
+use crate::error::{Error, Result};
+use crate::study::Study;
+
+/// The studies `make figures` runs, by name, for writing out as study files (to run them on a
+/// cluster): `repro-sensitivity`, `repro-calibration` (the coarse stage, rigid-body) and
+/// `estimators-noise`, each on its default grid.
+pub fn builtin(name: &str) -> Result<Study> {
+    match name {
+        "repro-sensitivity" => reproduction::scan::sensitivity_study(101),
+        "repro-calibration" => {
+            reproduction::scan::coarse_calibration_study(101, drifter::model::Convention::RigidBody)
+        }
+        "estimators-noise" => Ok(estimators::noise_study(21)?.0),
+        other => Err(Error::invalid(format!(
+            "unknown built-in study `{other}`; the built-in studies are {}",
+            BUILTIN.join(", ")
+        ))),
+    }
+}
+
+/// Names of the built-in studies.
+pub const BUILTIN: [&str; 3] = ["repro-sensitivity", "repro-calibration", "estimators-noise"];

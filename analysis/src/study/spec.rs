@@ -316,3 +316,78 @@ fn axis(k: usize, a: &AxisSpec) -> Result<Axis> {
     let name = a.name.clone().unwrap_or_else(|| texts.join("+"));
     Ok(Axis { name, fields, values })
 }
+
+/// An axis as a study file writes it.
+#[derive(Serialize)]
+struct AxisOut<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    name: Option<&'a str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    field: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fields: Option<Vec<String>>,
+    values: Vec<toml::Value>,
+}
+
+/// A study file as written.
+#[derive(Serialize)]
+struct StudyOut<'a> {
+    name: &'a str,
+    base: &'a str,
+    cases: Vec<Case>,
+    grid: usize,
+    band: f64,
+    axis: Vec<AxisOut<'a>>,
+}
+
+impl Study {
+    /// The study as a study file (TOML) that [`Study::load`] reads back to the same study
+    /// (same fingerprint). Only studies on `paper` bases can be written.
+    pub fn to_toml(&self) -> Result<String> {
+        let cases = self
+            .bases
+            .iter()
+            .map(|(label, s)| {
+                let c: Case = label.parse()?;
+                if *s != Scenario::paper(c) {
+                    return Err(Error::invalid(format!(
+                        "study {}: base `{label}` is not the paper preset; only paper bases can be written",
+                        self.name
+                    )));
+                }
+                Ok(c)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let axis = self
+            .axes
+            .iter()
+            .map(|a| {
+                let texts: Vec<String> = a.fields.iter().map(Field::text).collect();
+                if texts.len() == 1 {
+                    AxisOut {
+                        name: (a.name != texts[0]).then_some(a.name.as_str()),
+                        field: Some(texts[0].clone()),
+                        fields: None,
+                        values: a.values.iter().map(|v| v[0].clone()).collect(),
+                    }
+                } else {
+                    AxisOut {
+                        name: (a.name != texts.join("+")).then_some(a.name.as_str()),
+                        field: None,
+                        fields: Some(texts),
+                        values: a.values.iter().map(|v| toml::Value::Array(v.clone())).collect(),
+                    }
+                }
+            })
+            .collect();
+        let out = StudyOut {
+            name: &self.name,
+            base: "paper",
+            cases,
+            grid: self.grid,
+            band: self.band,
+            axis,
+        };
+        toml::to_string(&out).map_err(|e| Error::invalid(format!("study {}: {e}", self.name)))
+    }
+}
