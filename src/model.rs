@@ -101,6 +101,7 @@ pub struct Rudder {
     /// Area `A_i` in m² (Table 1: 0.105 and 0.095).
     pub area_m2: f64,
     /// Centre `r_{i,c}^1` in the body frame Σ1, in metres. The paper does not give it.
+    #[serde(deserialize_with = "crate::validate::exactly")]
     pub centre_body_m: [f64; 2],
 }
 

@@ -53,8 +53,10 @@ impl From<FieldError> for ScenarioError {
 #[serde(deny_unknown_fields)]
 pub struct InitialState {
     /// `p⁰(0)`, m. Section 4: `[0, 0]`.
+    #[serde(deserialize_with = "crate::validate::exactly")]
     pub position_m: [f64; 2],
     /// `ṗ⁰(0)`, m/s. Section 4: `[0, 0]`.
+    #[serde(deserialize_with = "crate::validate::exactly")]
     pub velocity_m_s: [f64; 2],
     /// `θ(0)`, rad. The paper does not state it. `0` aligns the body's second axis with the
     /// river, so that the rudder angles of eq (26) (`π/2 ∓ 0.1` from the first body axis) meet
@@ -208,6 +210,7 @@ pub struct Scenario {
     /// `Θ0` for a single simulation (sweeps replace it). The paper does not show single runs;
     /// the default is the grid corner `(−4.7, −4.3)` of eqs (22)–(23), the farthest point from
     /// `Θ*` on the grid's diagonal.
+    #[serde(deserialize_with = "crate::validate::exactly")]
     pub initial_estimate: [f64; 2],
     /// Eq (27) and the 30-s rule.
     pub convergence: ConvergenceCriterion,

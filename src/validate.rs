@@ -70,3 +70,37 @@ pub fn same_len(field: &str, got: usize, want: usize) -> Result<(), FieldError> 
         invalid(field, format!("needs one entry per rudder ({want}), got {got}"))
     }
 }
+
+/// Deserialises a fixed-length list of numbers, refusing any other length (serde's arrays
+/// would drop extra entries silently). Use as `#[serde(deserialize_with = "exactly")]`.
+pub fn exactly<'de, D, const N: usize>(d: D) -> Result<[f64; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    use serde::de::{Error, SeqAccess, Visitor};
+    struct Exactly<const N: usize>;
+    impl<'de, const N: usize> Visitor<'de> for Exactly<N> {
+        type Value = [f64; N];
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            write!(f, "a list of exactly {N} numbers")
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<[f64; N], A::Error> {
+            let mut out = [0.0; N];
+            for (k, slot) in out.iter_mut().enumerate() {
+                *slot = seq.next_element()?.ok_or_else(|| A::Error::invalid_length(k, &self))?;
+            }
+            let mut extra = 0;
+            while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                extra += 1;
+                if extra > 1_000 {
+                    break;
+                }
+            }
+            if extra > 0 {
+                return Err(A::Error::invalid_length(N + extra, &self));
+            }
+            Ok(out)
+        }
+    }
+    d.deserialize_seq(Exactly::<N>)
+}

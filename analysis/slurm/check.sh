@@ -10,6 +10,11 @@
 #   4. runs the same study unsharded with `drifter study run` and compares CSV and Parquet;
 #   5. stops the daemons it started and removes the folder (also on failure).
 #
+# Cleanup touches only what this script started: the two jobs it submitted (by their ids, and
+# only once its own throw-away configuration is in place, so a SLURM_CONF that points at a real
+# cluster is never used to cancel anything), and the daemons it started (by their pid files).
+# The daemons run as the invoking user (SlurmUser and SlurmdUser root: CI runs as root).
+#
 # Usage: analysis/slurm/check.sh [STUDY.toml] [N]   (default: analysis/studies/slurm-check.toml, 4)
 # Expects target/debug/drifter to be built (`make build`).
 set -euo pipefail
@@ -32,9 +37,14 @@ fi
 
 work=$(mktemp -d /tmp/drifter-slurm.XXXXXX)
 started_munge=""
+own_conf=""
+job_ids=""
 cleanup() {
     local rc=$?
-    if [ -n "${SLURM_CONF:-}" ]; then scancel --quiet --user="$(id -un)" 2>/dev/null || true; fi
+    if [ -n "$own_conf" ] && [ -n "$job_ids" ]; then
+        # shellcheck disable=SC2086
+        SLURM_CONF="$own_conf" scancel --quiet $job_ids 2>/dev/null || true
+    fi
     for pidfile in "$work/slurmd.pid" "$work/slurmctld.pid"; do
         [ -f "$pidfile" ] && kill "$(cat "$pidfile")" 2>/dev/null || true
     done
@@ -96,6 +106,7 @@ NodeName=localhost NodeAddr=127.0.0.1 CPUs=$cpus State=UNKNOWN
 PartitionName=check Nodes=localhost Default=YES MaxTime=60 State=UP
 CONF
 export SLURM_CONF=$work/slurm.conf
+own_conf=$SLURM_CONF
 slurmctld -f "$SLURM_CONF"
 slurmd -f "$SLURM_CONF" -N localhost
 for _ in $(seq 100); do
@@ -111,6 +122,8 @@ cd "$root"
 ids=$(DRIFTER="$drifter" analysis/slurm/submit.sh "$study" "$out" "$n")
 echo "slurm-check: $ids"
 merge_id=${ids##* }
+array_id=$(sed -n 's/^array job \([0-9]*\).*/\1/p' <<<"$ids")
+job_ids="$array_id $merge_id"
 deadline=$((SECONDS + 600))
 while squeue -h -j "$merge_id" 2>/dev/null | grep -q .; do
     [ $SECONDS -lt $deadline ] || { echo "slurm-check: merge job did not finish in 600 s" >&2; exit 1; }

@@ -5,7 +5,8 @@
 #   analysis/slurm/submit.sh analysis/studies/repro-sensitivity.toml results/studies 16
 #
 # Prints the array's and the merge's job ids. Extra sbatch options (partition, account, time
-# limit) can be given in SBATCH_OPTS, e.g. SBATCH_OPTS="--partition=short --time=00:30:00".
+# limit) can be given in SBATCH_OPTS, e.g. SBATCH_OPTS="--partition=short --time=00:30:00";
+# SBATCH_OPTS is split on spaces (deliberately unquoted), so an option value cannot contain one.
 set -euo pipefail
 study=${1:?usage: submit.sh STUDY.toml OUT_DIR N}
 out=${2:?usage: submit.sh STUDY.toml OUT_DIR N}

@@ -62,6 +62,7 @@ impl RegressorNorm {
 #[serde(deny_unknown_fields)]
 pub struct NormalizedGradient {
     /// Diagonal of `Γ` (eq (24): `5·10⁵ I₂`). Both entries must be positive.
+    #[serde(deserialize_with = "crate::validate::exactly")]
     pub gain_diagonal: [f64; 2],
     /// Norm used in `k² = 1 + ‖Φ‖²`, eq (19).
     #[serde(default)]

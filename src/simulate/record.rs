@@ -31,6 +31,27 @@ pub struct Sample {
     pub epsilon: V2,
 }
 
+impl Sample {
+    /// True if every recorded number is finite.
+    pub fn is_finite(&self) -> bool {
+        let p = &self.plant;
+        [p.position.x, p.position.y, p.velocity.x, p.velocity.y, p.heading, p.angular_velocity]
+            .iter()
+            .chain(&self.rudder_angles)
+            .chain(self.y.iter())
+            .chain(self.phi.iter())
+            .chain(self.theta.iter())
+            .chain(self.theta_rate.iter())
+            .chain(self.epsilon.iter())
+            .all(|v| v.is_finite())
+            // Norms of the record (e.g. ‖Θ − Θ*‖) must be finite too.
+            && self.theta.norm().is_finite()
+            && self.theta_rate.norm().is_finite()
+            && self.epsilon.norm().is_finite()
+            && self.phi.norm().is_finite()
+    }
+}
+
 /// A recorded simulation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
@@ -64,7 +85,7 @@ fn record<E: Estimator, const D: usize>(
 ) -> Result<Trajectory, SimError> {
     let x0 = initial_state::<E, D>(scenario, cl.estimator, theta0);
     let horizon = scenario.convergence.horizon_s;
-    let (samples, stats) =
+    let (samples, stats): (Vec<Sample>, _) =
         integrate(cl, x0, &scenario.integrator, horizon, StopRule::AtHorizon, |ts, xs| {
             ts.iter()
                 .zip(xs)
@@ -86,5 +107,21 @@ fn record<E: Estimator, const D: usize>(
                 })
                 .collect()
         })?;
+    // The state can stay finite while a derived quantity overflows (e.g. Φᵀ Θ for a huge Θ0);
+    // such a record is a failure, not a table of infinities.
+    if let Some(bad) = samples.iter().find(|x: &&Sample| !x.is_finite()) {
+        return Err(SimError::NonFinite {
+            time_s: bad.t,
+            state: format!(
+                "Θ = ({:e}, {:e}), Θ̇ = ({:e}, {:e}), ε = ({:e}, {:e})",
+                bad.theta.x,
+                bad.theta.y,
+                bad.theta_rate.x,
+                bad.theta_rate.y,
+                bad.epsilon.x,
+                bad.epsilon.y
+            ),
+        });
+    }
     Ok(Trajectory { samples, theta_star: cl.drifter.theta_star(), stats })
 }

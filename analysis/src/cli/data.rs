@@ -8,7 +8,7 @@ use drifter_analysis::io::{markdown, tables};
 use drifter_analysis::studies::summary;
 use drifter_analysis::{figures, Error, Result};
 
-use super::output::emit_table;
+use super::output::{emit_table, refuse_overwriting_inputs};
 
 /// Write the parabolic and uniform flow speeds across the river (data of Fig 2).
 #[derive(Args)]
@@ -41,6 +41,12 @@ pub struct Figure {
 
 /// Runs `figure`.
 pub fn figure(cmd: Figure) -> Result<()> {
+    let inputs: Vec<PathBuf> = figures::registry()
+        .into_iter()
+        .filter(|f| f.id == cmd.id)
+        .flat_map(|f| f.inputs.into_iter().map(|i| cmd.data.join(i)))
+        .collect();
+    refuse_overwriting_inputs(&cmd.out, &inputs)?;
     figures::draw(&cmd.id, &cmd.data, &cmd.out)
 }
 
@@ -80,6 +86,9 @@ pub struct Summary {
 
 /// Runs `summary`.
 pub fn summary(cmd: Summary) -> Result<()> {
+    for out in [&cmd.out, &cmd.markdown] {
+        refuse_overwriting_inputs(out, &cmd.embed_into)?;
+    }
     let rows = summary::summarise(&cmd.data)?;
     let mut frame = summary::frame(&rows)?;
     let csv = tables::csv_with_provenance(&mut frame, &[])?;

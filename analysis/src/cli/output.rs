@@ -30,6 +30,9 @@ pub struct ScenarioArgs {
     /// Override the sign convention of eqs (2) and (6).
     #[arg(long, value_enum)]
     pub convention: Option<ConventionArg>,
+    /// Refuse to start if the run's memory estimate exceeds this many GiB.
+    #[arg(long, default_value_t = DEFAULT_MAX_MEMORY_GB)]
+    pub max_memory_gb: f64,
 }
 
 /// The sign convention of eqs (2) and (6).
@@ -174,4 +177,80 @@ pub fn note(text: &str) {
     if std::io::stderr().is_terminal() {
         eprintln!("{text}");
     }
+}
+
+/// Default limit on a run's estimated memory, GiB (a third of a 24-GiB machine).
+pub const DEFAULT_MAX_MEMORY_GB: f64 = 8.0;
+
+/// Bytes one integration keeps per output sample, an upper bound: the integrator's dense output
+/// (time and up to 160 states), the superposition basis sample and the recorded sample.
+pub const BYTES_PER_SAMPLE: f64 = 1536.0;
+
+/// Output samples of one integration of `s` (its horizon over its output interval).
+pub fn samples(s: &Scenario) -> f64 {
+    (s.convergence.horizon_s / s.integrator.output_interval_s).ceil() + 2.0
+}
+
+/// Estimated bytes of `concurrent` integrations of `s` at once.
+pub fn run_memory(s: &Scenario, concurrent: usize) -> (f64, String) {
+    let n = samples(s);
+    (
+        n * BYTES_PER_SAMPLE * concurrent as f64,
+        format!(
+            "{n:.0} samples per integration (horizon {} s / output interval {} s) × {BYTES_PER_SAMPLE} B × {concurrent} at once",
+            s.convergence.horizon_s, s.integrator.output_interval_s
+        ),
+    )
+}
+
+/// The largest [`run_memory`] over a study's members, with rayon's threads running at once.
+pub fn study_memory(st: &drifter_analysis::study::Study) -> (f64, String) {
+    let threads = rayon::current_num_threads();
+    let mut worst = (0.0, String::new());
+    for m in 0..st.members() {
+        for (label, _) in &st.bases {
+            if let Ok((s, _)) = st.member_scenario(m, label) {
+                let r = run_memory(&s, threads);
+                if r.0 > worst.0 {
+                    worst = (r.0, format!("member {m}, {label}: {}", r.1));
+                }
+            }
+        }
+    }
+    worst
+}
+
+/// Refuses, before any allocation, a run whose estimate exceeds `limit_gb`.
+pub fn check_memory(estimate: &(f64, String), limit_gb: f64) -> Result<()> {
+    let gib = estimate.0 / f64::from(1u32 << 30);
+    if !(limit_gb.is_finite() && limit_gb > 0.0) {
+        return Err(Error::invalid(format!("--max-memory-gb must be positive, got {limit_gb}")));
+    }
+    if gib > limit_gb {
+        return Err(Error::invalid(format!(
+            "this run needs an estimated {gib:.1} GiB ({}), above the limit of {limit_gb} GiB; shorten convergence.horizon_s, coarsen integrator.output_interval_s, or raise the limit with --max-memory-gb",
+            estimate.1
+        )));
+    }
+    Ok(())
+}
+
+/// Refuses an output path that is one of the inputs (the same file, by canonical path).
+pub fn refuse_overwriting_inputs<'a>(
+    out: &Path,
+    inputs: impl IntoIterator<Item = &'a PathBuf>,
+) -> Result<()> {
+    if out.as_os_str() == "-" {
+        return Ok(());
+    }
+    let Ok(o) = out.canonicalize() else { return Ok(()) };
+    for i in inputs {
+        if i.canonicalize().is_ok_and(|c| c == o) {
+            return Err(Error::invalid(format!(
+                "the output {} is also an input; choose another output path",
+                out.display()
+            )));
+        }
+    }
+    Ok(())
 }

@@ -8,7 +8,9 @@ use drifter::simulate::simulate_from;
 use drifter_analysis::io::tables;
 use drifter_analysis::{Error, Result};
 
-use super::output::{emit_table, note, ScenarioArgs};
+use super::output::{
+    check_memory, emit_table, note, refuse_overwriting_inputs, run_memory, ScenarioArgs,
+};
 
 /// Simulate one initial estimate and write the time series (state, φ, y, Φ, Θ, ε) as CSV.
 #[derive(Args)]
@@ -33,6 +35,9 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         s.integrator.output_interval_s = dt;
         s.validate().map_err(|e| Error::invalid(format!("--sample-interval: {e}")))?;
     }
+    refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
+    check_memory(&run_memory(&s, 1), cmd.scenario.max_memory_gb)?;
+    tables::check_writable(&cmd.out)?;
     let theta0 = match cmd.theta0.as_deref() {
         None => s.initial_estimate(),
         Some([b1, b2]) if b1.is_finite() && b2.is_finite() => V2::new(*b1, *b2),

@@ -7,7 +7,11 @@ use clap::Subcommand;
 use drifter_analysis::study::{self, Outputs, Study};
 use drifter_analysis::{Error, Result};
 
-use super::output::Progress;
+use drifter_analysis::io::tables;
+
+use super::output::{
+    check_memory, refuse_overwriting_inputs, study_memory, Progress, DEFAULT_MAX_MEMORY_GB,
+};
 
 /// What to do with a study file.
 #[derive(Subcommand)]
@@ -27,6 +31,9 @@ pub enum Action {
         /// Re-run even if the output is already there and belongs to this study.
         #[arg(long)]
         force: bool,
+        /// Refuse to start if the run's memory estimate exceeds this many GiB.
+        #[arg(long, default_value_t = DEFAULT_MAX_MEMORY_GB)]
+        max_memory_gb: f64,
     },
     /// Merge shard files into OUT_DIR/NAME.csv and OUT_DIR/NAME.parquet; refuses missing,
     /// duplicate or foreign shards.
@@ -83,8 +90,8 @@ pub fn exec(action: Action) -> Result<()> {
             );
             drifter_analysis::io::tables::write(&out, text.as_bytes())
         }
-        Action::Run { study, out_dir, shard, force } => {
-            run(&Study::load(&study)?, &out_dir, shard.as_deref(), force)
+        Action::Run { study, out_dir, shard, force, max_memory_gb } => {
+            run(&Study::load(&study)?, &study, &out_dir, shard.as_deref(), force, max_memory_gb)
         }
         Action::Merge { study, out_dir, shards } => {
             let st = Study::load(&study)?;
@@ -97,9 +104,9 @@ pub fn exec(action: Action) -> Result<()> {
                         .map_err(|source| Error::Read { path: p.clone(), source })
                 })
                 .collect::<Result<Vec<_>>>()?;
+            check_outputs(&out, std::iter::once(&study).chain(&shards))?;
             let (csv, parquet) = study::merge(&st, &texts)?;
-            study::write(&out.csv, &csv)?;
-            study::write(&out.parquet, &parquet)?;
+            study::write_outputs(&st, &out, &csv, &parquet)?;
             eprintln!("{}: merged {} shards into {}", st.name, shards.len(), out.csv.display());
             Ok(())
         }
@@ -126,7 +133,24 @@ fn plan(st: &Study, shards: Option<usize>) -> Result<()> {
     Ok(())
 }
 
-fn run(st: &Study, out_dir: &std::path::Path, shard: Option<&str>, force: bool) -> Result<()> {
+/// Refuses outputs that are one of the inputs, and checks that every output can be written.
+fn check_outputs<'a>(out: &Outputs, inputs: impl IntoIterator<Item = &'a PathBuf>) -> Result<()> {
+    let inputs: Vec<&PathBuf> = inputs.into_iter().collect();
+    for o in [&out.csv, &out.parquet, &out.manifest] {
+        refuse_overwriting_inputs(o, inputs.iter().copied())?;
+        tables::check_writable(o)?;
+    }
+    Ok(())
+}
+
+fn run(
+    st: &Study,
+    study_file: &PathBuf,
+    out_dir: &std::path::Path,
+    shard: Option<&str>,
+    force: bool,
+    max_memory_gb: f64,
+) -> Result<()> {
     let out = Outputs::new(st, out_dir);
     let (k, n) = match shard {
         Some(t) => parse_shard(t)?,
@@ -136,9 +160,7 @@ fn run(st: &Study, out_dir: &std::path::Path, shard: Option<&str>, force: bool) 
     let done = if shard.is_some() {
         study::shard_done(st, &shard_path, k, n)
     } else {
-        std::fs::read_to_string(&out.csv)
-            .is_ok_and(|t| t.contains(&format!("# fingerprint: {}\n", st.fingerprint)))
-            && out.parquet.exists()
+        study::whole_run_done(st, &out)
     };
     if done && !force {
         eprintln!(
@@ -149,6 +171,12 @@ fn run(st: &Study, out_dir: &std::path::Path, shard: Option<&str>, force: bool) 
         return Ok(());
     }
     let rows = st.shard_members(k, n).len() * st.bases.len();
+    if shard.is_some() {
+        tables::check_writable(&shard_path)?;
+    } else {
+        check_outputs(&out, std::iter::once(study_file))?;
+    }
+    check_memory(&study_memory(st), max_memory_gb)?;
     let bar = Progress::new(rows, "member × case runs", &format!("{} {k}/{n}", st.name));
     let start = Instant::now();
     let text = study::run_shard(st, k, n, &|d, _| bar.set(d))?;
@@ -157,8 +185,7 @@ fn run(st: &Study, out_dir: &std::path::Path, shard: Option<&str>, force: bool) 
         study::write(&shard_path, text.as_bytes())?;
     } else {
         let (csv, parquet) = study::merge(st, &[("whole run".into(), text)])?;
-        study::write(&out.csv, &csv)?;
-        study::write(&out.parquet, &parquet)?;
+        study::write_outputs(st, &out, &csv, &parquet)?;
     }
     eprintln!(
         "{} {k}/{n}: {rows} member × case rows in {:.1} s",

@@ -8,7 +8,10 @@ use drifter::sweep::{superposition_basis, sweep, Engine, Grid};
 use drifter_analysis::io::tables;
 use drifter_analysis::Result;
 
-use super::output::{check_grid, emit_table, grid_text, note, Progress, ScenarioArgs};
+use super::output::{
+    check_grid, check_memory, emit_table, grid_text, note, refuse_overwriting_inputs, run_memory,
+    Progress, ScenarioArgs,
+};
 
 /// How the map is computed.
 #[derive(Clone, Copy, ValueEnum)]
@@ -44,6 +47,10 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         EngineArg::Superposition => Engine::Superposition,
         EngineArg::Literal => Engine::Literal,
     };
+    refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
+    let concurrent = if engine == Engine::Literal { rayon::current_num_threads() } else { 1 };
+    check_memory(&run_memory(&s, concurrent), cmd.scenario.max_memory_gb)?;
+    tables::check_writable(&cmd.out)?;
     let bar = match engine {
         Engine::Literal => Progress::new(g.len(), "points", &s.name),
         Engine::Superposition => Progress::new(0, "points", &s.name).hidden(),
@@ -53,17 +60,21 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     bar.finish();
     let elapsed = start.elapsed();
     let mut frame = tables::sweep_frame(&result)?;
-    // The trench predicted from M at the horizon, for overlays.
-    let trench = superposition_basis(&s)?.trench(s.convergence.horizon_s);
+    // The trench predicted from M at the horizon, for overlays. A literal map is kept even if
+    // the superposition basis fails; the file then says why it has no trench.
+    let trench = match superposition_basis(&s) {
+        Ok(b) => {
+            let t = b.trench(s.convergence.horizon_s);
+            ("trench direction", format!("{}, {}", t.fast.x, t.fast.y))
+        }
+        Err(e) if engine == Engine::Literal => ("trench", format!("not available: {e}")),
+        Err(e) => return Err(e.into()),
+    };
     emit_table(
         &cmd.out,
         &mut frame,
         &s,
-        &[
-            ("trench direction", format!("{}, {}", trench.fast.x, trench.fast.y)),
-            ("engine", engine.name().to_string()),
-            ("grid", grid_text(&g)),
-        ],
+        &[trench, ("engine", engine.name().to_string()), ("grid", grid_text(&g))],
     )?;
     let sm = result.summary();
     note(&format!(

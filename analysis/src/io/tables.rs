@@ -149,15 +149,96 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         }
         None => Path::new("."),
     };
+    remove_stale_temporaries(dir);
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let mut tmp = tempfile::Builder::new()
-        .prefix(&format!(".drifter-{name}."))
+        .prefix(&format!(".drifter-{name}.{}.{}.", host(), std::process::id()))
         .suffix(".tmp")
         .tempfile_in(dir)?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;
     Ok(())
+}
+
+/// Temporary files of this tool's pattern older than this are left-overs of a killed run
+/// whatever machine wrote them: a write takes milliseconds (every table is complete in memory
+/// before it is written), so no live run keeps one this long.
+pub const STALE_TEMPORARY: std::time::Duration = std::time::Duration::from_secs(600);
+
+/// This machine's host name (for the temporary files' names), or `host`.
+fn host() -> String {
+    fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().replace(['.', '/'], "_"))
+        .ok()
+        .filter(|h| !h.is_empty())
+        .unwrap_or_else(|| "host".into())
+}
+
+/// Removes the temporary files of killed runs from `dir`: `.drifter-NAME.HOST.PID.*.tmp` files
+/// written on this host by a process that no longer runs, and any of the pattern last modified
+/// more than [`STALE_TEMPORARY`] ago (a run on another machine sharing the folder). Live runs'
+/// files, here or elsewhere, are left alone.
+pub fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = fs::read_dir(dir) else { return };
+    let here = host();
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !(name.starts_with(".drifter-") && name.ends_with(".tmp")) {
+            continue;
+        }
+        let old = e
+            .metadata()
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age > STALE_TEMPORARY);
+        // NAME may hold dots; HOST and PID are the two fields before the random part.
+        let parts: Vec<&str> = name.trim_end_matches(".tmp").rsplitn(4, '.').collect();
+        let dead_here = match parts.as_slice() {
+            [_, pid, h, _] => {
+                *h == here
+                    && pid.parse::<u32>().is_ok_and(|p| {
+                        p != std::process::id() && !Path::new(&format!("/proc/{p}")).exists()
+                    })
+            }
+            _ => false,
+        };
+        if old || dead_here {
+            let _ = fs::remove_file(e.path());
+        }
+    }
+}
+
+/// Checks, before any work, that `path` can be written: its folder exists or can be made, and a
+/// temporary file can be created in it (and is removed again). `-` (standard output) passes.
+pub fn check_writable(path: &Path) -> Result<()> {
+    if path.as_os_str() == "-" {
+        return Ok(());
+    }
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let err = |source| Error::Write { path: path.to_path_buf(), source };
+    fs::create_dir_all(dir).map_err(err)?;
+    tempfile::Builder::new()
+        .prefix(".drifter-check.")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(err)?;
+    if path.is_dir() {
+        return Err(Error::Write {
+            path: path.to_path_buf(),
+            source: std::io::Error::other("it is a folder"),
+        });
+    }
+    Ok(())
+}
+
+/// A content checksum (FNV-1a 64 of the bytes), as 16 hex digits.
+pub fn checksum(bytes: &[u8]) -> String {
+    use std::hash::Hasher;
+    let mut h = fnv::FnvHasher::default();
+    h.write(bytes);
+    format!("{:016x}", h.finish())
 }
 
 /// [`write_atomically`], naming the file in the error.

@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::io::tables;
+use crate::io::tables::{self, checksum};
 
 use polars::prelude::*;
 
@@ -19,6 +19,7 @@ pub fn shard_file_name(study: &Study, k: usize, n: usize) -> String {
 /// Header of a shard file.
 #[derive(Debug, Clone, PartialEq)]
 struct ShardHeader {
+    checksum: Option<String>,
     study: String,
     fingerprint: String,
     k: usize,
@@ -41,6 +42,7 @@ fn shard_header(text: &str, origin: &str) -> Result<ShardHeader> {
         .and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?)))
         .ok_or_else(|| Error::invalid(format!("{origin}: bad `shard` line")))?;
     Ok(ShardHeader {
+        checksum: meta.get("checksum").map(|c| c.to_string()),
         study: get("study")?.to_string(),
         fingerprint: get("fingerprint")?.to_string(),
         k,
@@ -87,8 +89,12 @@ pub fn merge(study: &Study, shards: &[(String, String)]) -> Result<(Vec<u8>, Vec
     }
     let mut frames = Vec::new();
     for ((origin, text), h) in shards.iter().zip(&headers) {
-        let body: String =
-            text.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect();
+        let body = body_of(text);
+        if h.checksum.as_deref() != Some(checksum(body.as_bytes()).as_str()) {
+            return Err(Error::invalid(format!(
+                "{origin}: its rows do not match the checksum in its header (edited or damaged; re-run the shard)"
+            )));
+        }
         let df = CsvReadOptions::default()
             .with_has_header(true)
             .with_schema(Some(std::sync::Arc::new(schema(study))))
@@ -123,6 +129,8 @@ pub struct Outputs {
     pub csv: PathBuf,
     /// `DIR/NAME.parquet`.
     pub parquet: PathBuf,
+    /// `DIR/NAME.manifest`: written last, commits the CSV and Parquet as one unit.
+    pub manifest: PathBuf,
     /// `DIR/shards/`.
     pub shards: PathBuf,
 }
@@ -133,6 +141,7 @@ impl Outputs {
         Outputs {
             csv: dir.join(format!("{}.csv", study.name)),
             parquet: dir.join(format!("{}.parquet", study.name)),
+            manifest: dir.join(format!("{}.manifest", study.name)),
             shards: dir.join("shards"),
         }
     }
@@ -149,7 +158,46 @@ pub fn shard_done(study: &Study, path: &Path, k: usize, n: usize) -> bool {
 
 fn merge_rows_ok(study: &Study, text: &str, k: usize, n: usize) -> bool {
     let rows = text.lines().filter(|l| !l.starts_with('#')).count().saturating_sub(1);
+    let sum = shard_header(text, "").ok().and_then(|h| h.checksum);
     rows == study.shard_members(k, n).len() * study.bases.len()
+        && sum.as_deref() == Some(checksum(body_of(text).as_bytes()).as_str())
+}
+
+/// The CSV part of a shard file (every line that is not a `#` comment).
+fn body_of(text: &str) -> String {
+    text.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect()
+}
+
+/// Writes a whole run's CSV and Parquet, then the manifest that commits them as one unit: the
+/// study's fingerprint and both files' checksums. A run counts as done only if the manifest
+/// matches both files ([`whole_run_done`]).
+pub fn write_outputs(study: &Study, out: &Outputs, csv: &[u8], parquet: &[u8]) -> Result<()> {
+    let _ = std::fs::remove_file(&out.manifest);
+    tables::write(&out.csv, csv)?;
+    tables::write(&out.parquet, parquet)?;
+    let manifest = format!(
+        "fingerprint = \"{}\"\ncsv = \"{}\"\nparquet = \"{}\"\n",
+        study.fingerprint,
+        checksum(csv),
+        checksum(parquet)
+    );
+    tables::write(&out.manifest, manifest.as_bytes())
+}
+
+/// True if the manifest of `out` names this study and matches its CSV and Parquet files.
+pub fn whole_run_done(study: &Study, out: &Outputs) -> bool {
+    let read = |p: &Path| std::fs::read(p).ok();
+    let (Some(m), Some(csv), Some(pq)) = (read(&out.manifest), read(&out.csv), read(&out.parquet))
+    else {
+        return false;
+    };
+    let expected = format!(
+        "fingerprint = \"{}\"\ncsv = \"{}\"\nparquet = \"{}\"\n",
+        study.fingerprint,
+        checksum(&csv),
+        checksum(&pq)
+    );
+    m == expected.as_bytes()
 }
 
 /// Writes bytes atomically, naming the file in the error.

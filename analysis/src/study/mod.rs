@@ -50,7 +50,9 @@ mod spec;
 mod table;
 
 pub use field::{Field, PairField, RudderPair};
-pub use merge::{merge, shard_done, shard_file_name, write, Outputs};
+pub use merge::{
+    merge, shard_done, shard_file_name, whole_run_done, write, write_outputs, Outputs,
+};
 pub use run::{run_pools, run_rows, run_shard, MemberPool};
 pub use spec::{paper_bases, Axis, Study};
 pub use table::MemberRow;

@@ -10,6 +10,7 @@ use super::metrics::{evaluate, Pool};
 use super::spec::Study;
 use super::table::{rows_frame, MemberRow};
 use crate::error::{Error, Result};
+use crate::io::tables::checksum;
 
 /// One member × base result with every grid point's data.
 #[derive(Debug, Clone)]
@@ -80,14 +81,17 @@ pub fn run_shard(
 ) -> Result<String> {
     let members = study.shard_members(k, n);
     let rows = run_rows(study, k, n, progress)?;
+    let mut frame = rows_frame(study, &rows)?;
+    let mut body = Vec::new();
+    CsvWriter::new(&mut body).include_header(true).finish(&mut frame)?;
+    let body = String::from_utf8(body).map_err(|e| Error::invalid(e.to_string()))?;
     let mut text = String::new();
     let _ = writeln!(text, "# drifter study shard");
     let _ = writeln!(text, "# study: {}", study.name);
     let _ = writeln!(text, "# fingerprint: {}", study.fingerprint);
     let _ = writeln!(text, "# shard: {k}/{n}");
     let _ = writeln!(text, "# members: {}", members.len());
-    let mut frame = rows_frame(study, &rows)?;
-    let mut bytes = text.into_bytes();
-    CsvWriter::new(&mut bytes).include_header(true).finish(&mut frame)?;
-    String::from_utf8(bytes).map_err(|e| Error::invalid(e.to_string()))
+    let _ = writeln!(text, "# checksum: {}", checksum(body.as_bytes()));
+    text.push_str(&body);
+    Ok(text)
 }

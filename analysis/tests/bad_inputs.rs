@@ -1,0 +1,291 @@
+//! Bad inputs as a careful user would try them: every one ends with a documented exit code, a
+//! message that names the field, flag or file, and no output written or changed.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn drifter(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_drifter"))
+        .args(args)
+        .output()
+        .expect("the drifter binary runs")
+}
+
+/// A fresh folder for one test.
+fn folder(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("drifter-bad-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn paper_toml() -> String {
+    String::from_utf8(drifter(&["scenario", "--case", "parabolic-constant"]).stdout).unwrap()
+}
+
+/// Runs `args`, expecting exit `code`, a message containing every one of `needles`, and no
+/// file at `out`.
+fn refused(args: &[&str], code: i32, needles: &[&str], out: &Path) {
+    let o = drifter(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(code), "{args:?}: {err}");
+    assert!(err.starts_with("drifter: "), "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: message lacks `{n}`: {err}");
+    }
+    assert!(!out.exists(), "{args:?} wrote {}", out.display());
+}
+
+#[test]
+fn bad_scenario_files_name_the_field_and_the_file_and_write_nothing() {
+    let dir = folder("scenario");
+    let base = paper_toml();
+    let out = dir.join("out.csv");
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "unknown-key",
+            base.replace("[physical]\n", "[physical]\nadded_mas_kg = 3.0\n"),
+            vec!["added_mas_kg"],
+        ),
+        (
+            "wrong-type",
+            base.replace("added_mass_kg = 15.0", "added_mass_kg = \"heavy\""),
+            vec!["added_mass_kg"],
+        ),
+        (
+            "missing-section",
+            base.replace("[filter]\nlambda1 = 1.0\nlambda2 = 1.0\n", ""),
+            vec!["filter"],
+        ),
+        (
+            "duplicate-key",
+            base.replace("[physical]\n", "[physical]\nadded_mass_kg = 3.0\n"),
+            vec!["added_mass_kg"],
+        ),
+        (
+            "unknown-law",
+            base.replace("law = \"normalized-gradient\"", "law = \"magic\""),
+            vec!["magic"],
+        ),
+        (
+            "unknown-profile",
+            base.replace("profile = \"parabolic\"", "profile = \"tidal\""),
+            vec!["tidal"],
+        ),
+        (
+            "long-estimate",
+            base.replace(
+                "initial_estimate = [-4.7, -4.3]",
+                "initial_estimate = [-4.7, -4.3, 99.0]",
+            ),
+            vec!["initial_estimate", "exactly 2"],
+        ),
+        (
+            "long-position",
+            base.replace("position_m = [0.0, 0.0]", "position_m = [0.0, 0.0, 7.0]"),
+            vec!["position_m", "exactly 2"],
+        ),
+        (
+            "short-centre",
+            base.replace("centre_body_m = [-0.265, 0.0]", "centre_body_m = [-0.265]"),
+            vec!["centre_body_m"],
+        ),
+        ("empty", String::new(), vec!["missing field"]),
+        (
+            "negative-mass",
+            base.replace("added_mass_kg = 15.0", "added_mass_kg = -15.0"),
+            vec!["physical.added_mass_kg"],
+        ),
+        (
+            "huge-array",
+            base.replace(
+                "angles_rad = [1.4707963267948965, 1.6707963267948966]",
+                &format!("angles_rad = [{}]", vec!["1.0"; 100_000].join(", ")),
+            ),
+            vec!["input.angles_rad"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, &text).unwrap();
+        let mut needles = needles;
+        let file_text = file.display().to_string();
+        needles.push(&file_text);
+        let args = [
+            "sweep",
+            "--scenario",
+            file.to_str().unwrap(),
+            "--grid",
+            "3",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        refused(&args, 1, &needles, &out);
+    }
+}
+
+#[test]
+fn bad_flags_are_refused_with_the_flag_named() {
+    let dir = folder("flags");
+    let out = dir.join("out.csv");
+    let o = out.to_str().unwrap();
+    refused(&["sweep"], 2, &["--out"], &out);
+    refused(
+        &["sweep", "--case", "uniform-constant", "--scenario", "x.toml", "--out", o],
+        2,
+        &["--scenario", "--case"],
+        &out,
+    );
+    refused(&["sweep", "--grid", "0", "--out", o], 1, &["--grid"], &out);
+    refused(&["simulate", "--theta0", "1", "--out", o], 1, &["--theta0"], &out);
+    refused(&["simulate", "--theta0", "1e300,1e300", "--out", o], 1, &["non-finite"], &out);
+    refused(
+        &["simulate", "--sample-interval", "1e-9", "--out", o],
+        1,
+        &["GiB", "--max-memory-gb"],
+        &out,
+    );
+    refused(&["sweep", "--case", "parabolic", "--out", o], 1, &["parabolic"], &out);
+}
+
+#[test]
+fn runs_too_large_for_memory_are_refused_before_they_start() {
+    let dir = folder("memory");
+    let out = dir.join("out.csv");
+    let base = paper_toml();
+    for (name, text) in [
+        ("long-horizon", base.replace("horizon_s = 30.0", "horizon_s = 100000.0")),
+        ("fine-output", base.replace("output_interval_s = 0.001", "output_interval_s = 1e-12")),
+    ] {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, &text).unwrap();
+        let args =
+            ["simulate", "--scenario", file.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        refused(&args, 1, &["GiB", "--max-memory-gb"], &out);
+    }
+    // Through a study axis, too.
+    let study = dir.join("long.toml");
+    std::fs::write(
+        &study,
+        "name = \"long\"\ncases = [\"parabolic-constant\"]\ngrid = 3\n[[axis]]\nfield = \"convergence.horizon_s\"\nvalues = [30.0, 100000.0]\n",
+    )
+    .unwrap();
+    let out_dir = dir.join("study-out");
+    let args = ["study", "run", study.to_str().unwrap(), "--out-dir", out_dir.to_str().unwrap()];
+    refused(&args, 1, &["GiB", "member 1"], &out_dir.join("long.csv"));
+}
+
+#[test]
+fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
+    let dir = folder("same");
+    let file = dir.join("in.toml");
+    let text = paper_toml();
+    std::fs::write(&file, &text).unwrap();
+    let o = drifter(&[
+        "sweep",
+        "--scenario",
+        file.to_str().unwrap(),
+        "--grid",
+        "3",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("also an input"), "{err}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), text);
+}
+
+#[test]
+fn an_unwritable_output_is_found_before_the_work() {
+    let dir = folder("unwritable");
+    let blocker = dir.join("not-a-folder");
+    std::fs::write(&blocker, "x").unwrap();
+    let out = blocker.join("out.csv");
+    let start = std::time::Instant::now();
+    let args = ["sweep", "--engine", "literal", "--grid", "41", "--out", out.to_str().unwrap()];
+    refused(&args, 1, &["cannot write", "out.csv"], &out);
+    // A 41² literal sweep takes seconds; the refusal comes first.
+    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+}
+
+#[test]
+fn an_edited_shard_is_refused_by_merge_and_rerun_by_run() {
+    let dir = folder("shard");
+    let study = dir.join("small.toml");
+    std::fs::write(
+        &study,
+        "name = \"small\"\ncases = [\"parabolic-constant\"]\ngrid = 5\n[[axis]]\nfield = \"geometry.spacing_m\"\nvalues = [0.4, 0.53, 0.7]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let (s, o) = (study.to_str().unwrap(), out.to_str().unwrap());
+    for k in ["1/2", "2/2"] {
+        assert!(drifter(&["study", "run", s, "--out-dir", o, "--shard", k]).status.success());
+    }
+    let shard = out.join("shards/small.shard-1-of-2.csv");
+    let text = std::fs::read_to_string(&shard).unwrap();
+    let last = text.lines().last().unwrap();
+    let edited_line = last.replacen(",1.0,", ",0.5,", 1);
+    assert_ne!(edited_line, last, "the test expects a converged fraction of 1.0 to edit");
+    std::fs::write(&shard, text.replace(last, &edited_line)).unwrap();
+    let shards =
+        [out.join("shards/small.shard-1-of-2.csv"), out.join("shards/small.shard-2-of-2.csv")];
+    let mut args = vec!["study", "merge", s, "--out-dir", o];
+    args.extend(shards.iter().map(|p| p.to_str().unwrap()));
+    refused(&args, 1, &["small.shard-1-of-2.csv", "checksum"], &out.join("small.csv"));
+    // `study run --shard` does not take the edited shard as done.
+    let o2 = drifter(&["study", "run", s, "--out-dir", o, "--shard", "1/2"]);
+    assert!(!String::from_utf8_lossy(&o2.stderr).contains("already done"));
+    assert_eq!(std::fs::read_to_string(&shard).unwrap(), text);
+}
+
+#[test]
+fn a_whole_run_counts_as_done_only_with_a_matching_manifest() {
+    let dir = folder("manifest");
+    let study = dir.join("tiny.toml");
+    std::fs::write(&study, "name = \"tiny\"\ncases = [\"uniform-constant\"]\ngrid = 3\n").unwrap();
+    let out = dir.join("out");
+    let (s, o) = (study.to_str().unwrap(), out.to_str().unwrap());
+    assert!(drifter(&["study", "run", s, "--out-dir", o]).status.success());
+    let again = drifter(&["study", "run", s, "--out-dir", o]);
+    assert!(String::from_utf8_lossy(&again.stderr).contains("already done"));
+    // A Parquet file from elsewhere (or half a commit) is not "done".
+    std::fs::write(out.join("tiny.parquet"), b"not parquet").unwrap();
+    let third = drifter(&["study", "run", s, "--out-dir", o]);
+    assert!(!String::from_utf8_lossy(&third.stderr).contains("already done"));
+    assert_ne!(std::fs::read(out.join("tiny.parquet")).unwrap(), b"not parquet");
+}
+
+/// Kills a literal sweep at spread-out instants 20 times: the target is always absent or the
+/// previous complete file, and the next complete run leaves no temporary file behind.
+#[test]
+fn a_killed_run_never_leaves_a_partial_target_or_stale_temporaries() {
+    let dir = folder("kill");
+    let out = dir.join("map.csv");
+    let o = out.to_str().unwrap();
+    let args =
+        ["sweep", "--engine", "literal", "--case", "uniform-constant", "--grid", "9", "--out", o];
+    let first = std::time::Instant::now();
+    assert!(drifter(&args).status.success());
+    let full = first.elapsed();
+    let reference = std::fs::read(&out).unwrap();
+    for k in 0..20u32 {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_drifter")).args(args).spawn().unwrap();
+        // Spread the kills over the whole run, the write at its end included.
+        std::thread::sleep(full.mul_f64(0.05 * f64::from(k) + 0.02 * f64::from(k % 3)));
+        let _ = child.kill();
+        let _ = child.wait();
+        let now = std::fs::read(&out).unwrap();
+        assert_eq!(now, reference, "kill {k}: the target changed");
+    }
+    assert!(drifter(&args).status.success());
+    let left: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
+}
