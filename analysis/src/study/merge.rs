@@ -90,15 +90,10 @@ pub fn merge(study: &Study, shards: &[(String, String)]) -> Result<(Vec<u8>, Vec
     let mut frames = Vec::new();
     for ((origin, text), h) in shards.iter().zip(&headers) {
         let body = body_of(text);
-        if h.checksum.as_deref() != Some(checksum(body.as_bytes()).as_str()) {
-            return Err(Error::invalid(format!(
-                "{origin}: its rows do not match the checksum in its header (edited or damaged; re-run the shard)"
-            )));
-        }
         let df = CsvReadOptions::default()
             .with_has_header(true)
             .with_schema(Some(std::sync::Arc::new(schema(study))))
-            .into_reader_with_file_handle(std::io::Cursor::new(body.into_bytes()))
+            .into_reader_with_file_handle(std::io::Cursor::new(body.clone().into_bytes()))
             .finish()
             .map_err(|e| Error::invalid(format!("{origin}: {e}")))?;
         let expected = study.shard_members(h.k, n).len() * study.bases.len();
@@ -106,6 +101,11 @@ pub fn merge(study: &Study, shards: &[(String, String)]) -> Result<(Vec<u8>, Vec
             return Err(Error::invalid(format!(
                 "{origin}: {} rows, expected {expected} (an incomplete shard)",
                 df.height()
+            )));
+        }
+        if h.checksum.as_deref() != Some(checksum(body.as_bytes()).as_str()) {
+            return Err(Error::invalid(format!(
+                "{origin}: its rows do not match the checksum in its header (edited or damaged; re-run the shard)"
             )));
         }
         frames.push(df);
