@@ -28,7 +28,7 @@ REPORT ?= analysis/REPRODUCTION.md
 ESTIMATORS_REPORT ?= analysis/ESTIMATORS.md
 NOISE_GRID ?= 21
 
-# The pipeline binary shares the test build (workspace code optimised), so CI compiles once.
+# The pipeline binary is the test build's (workspace code optimised), so CI compiles once.
 DRIFTER := target/debug/drifter
 
 CASES := parabolic-constant parabolic-sinusoidal uniform-constant uniform-sinusoidal
@@ -74,8 +74,10 @@ lint:
 bench:
 	$(CARGO) bench --workspace
 
+# The binary is built by the same command as the tests (`cargo test --workspace --no-run`):
+# one feature set, one profile, so `make figures` then `make test` compiles every crate once.
 build:
-	$(CARGO) build --profile test -p drifter-analysis
+	$(CARGO) test --workspace --no-run
 
 figures: $(FIGURES) $(SUMMARY)/summary.csv $(REPORT) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT)
 

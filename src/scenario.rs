@@ -67,6 +67,19 @@ pub struct InitialState {
     pub angular_velocity_rad_s: f64,
 }
 
+/// Bounds of the grid of initial estimates for convergence maps (eqs (22)–(23) give the
+/// paper's), `[lo, hi]` per parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridBounds {
+    /// `β1_0` from `lo` to `hi`.
+    #[serde(deserialize_with = "crate::validate::exactly")]
+    pub beta1: [f64; 2],
+    /// `β2_0` from `lo` to `hi`.
+    #[serde(deserialize_with = "crate::validate::exactly")]
+    pub beta2: [f64; 2],
+}
+
 /// The convergence test of eq (27) and the failure rule of Section 4.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -214,6 +227,13 @@ pub struct Scenario {
     pub initial_estimate: [f64; 2],
     /// Eq (27) and the 30-s rule.
     pub convergence: ConvergenceCriterion,
+    /// The grid of initial estimates of this scenario's maps. The paper gives eqs (22)–(23),
+    /// a box of ±0.5 around its `Θ*`; when the key is absent (as in the presets) a scenario
+    /// whose `Θ*` is the paper's uses exactly that box, and any other scenario the box
+    /// `Θ*_i ± max(0.5, 0.125 |Θ*_i|)` around its own `Θ*` (the paper's half-width, widened in
+    /// proportion for larger drag), so that `Θ*` always lies inside its map.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<GridBounds>,
     /// Numerical integration.
     pub integrator: IntegratorConfig,
 }
@@ -263,6 +283,7 @@ impl Scenario {
             measurement: Measurement::Exact,
             initial_estimate: [-4.7, -4.3],
             convergence: ConvergenceCriterion { threshold: 0.01, horizon_s: 30.0 },
+            grid: None,
             integrator: IntegratorConfig {
                 method: Method::Dop853,
                 rtol: 1e-10,
@@ -383,6 +404,14 @@ impl Scenario {
             multiple_of("measurement.rate_hz", m.period_s(), self.integrator.output_interval_s)?;
         }
         all_finite("initial_estimate", &self.initial_estimate)?;
+        if let Some(g) = &self.grid {
+            for (name, [lo, hi]) in [("grid.beta1", g.beta1), ("grid.beta2", g.beta2)] {
+                all_finite(name, &[lo, hi])?;
+                if lo >= hi {
+                    return invalid(name, format!("lo must be below hi, got [{lo}, {hi}]"));
+                }
+            }
+        }
         positive("convergence.threshold", self.convergence.threshold)?;
         positive("convergence.horizon_s", self.convergence.horizon_s)?;
         let g = &self.integrator;

@@ -20,7 +20,8 @@ fn folder(test: &str) -> PathBuf {
 }
 
 fn paper_toml() -> String {
-    String::from_utf8(drifter(&["scenario", "--case", "parabolic-constant"]).stdout).unwrap()
+    let args = ["scenario", "--case", "parabolic-constant", "--name", "test-drifter"];
+    String::from_utf8(drifter(&args).stdout).unwrap()
 }
 
 /// Runs `args`, expecting exit `code`, a message containing every one of `needles`, and no
@@ -123,6 +124,26 @@ fn bad_scenario_files_name_the_field_and_the_file_and_write_nothing() {
         ];
         refused(&args, 1, &needles, &out);
     }
+}
+
+#[test]
+fn an_edited_preset_must_carry_its_own_name() {
+    let dir = folder("name");
+    let preset =
+        String::from_utf8(drifter(&["scenario", "--case", "uniform-constant"]).stdout).unwrap();
+    let file = dir.join("edited.toml");
+    std::fs::write(&file, preset.replace("area_m2 = 0.105", "area_m2 = 0.2")).unwrap();
+    let out = dir.join("out.csv");
+    let args = [
+        "sweep",
+        "--scenario",
+        file.to_str().unwrap(),
+        "--grid",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    refused(&args, 1, &["paper/uniform-constant", "reserved", "edited.toml"], &out);
 }
 
 #[test]

@@ -136,3 +136,44 @@ fn simulate_writes_every_sample_with_units_in_the_header() {
     assert!(rows[0].starts_with("t_s,p1_m,p2_m,v1_m_s,v2_m_s,heading_rad"));
     assert_eq!(rows.len(), 1 + 30_001);
 }
+
+#[test]
+fn map_of_an_edited_drifter_contains_its_own_theta_star() {
+    let args = ["scenario", "--case", "parabolic-constant", "--name", "big-rudder"];
+    let text = String::from_utf8(drifter(&args, &[]).stdout).unwrap();
+    let file = tmp("big-rudder.toml");
+    // A first rudder of 0.2 m² gives Θ* = (−8.0, −3.8), outside the paper's box of eqs (22)–(23).
+    std::fs::write(&file, text.replacen("area_m2 = 0.105", "area_m2 = 0.2", 1)).unwrap();
+    let (svg, csv) = (tmp("big-rudder.svg"), tmp("big-rudder.csv"));
+    let o = drifter(
+        &[
+            "map",
+            "--scenario",
+            file.to_str().unwrap(),
+            "--grid",
+            "5",
+            "--out",
+            svg.to_str().unwrap(),
+            "--data",
+            csv.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("big-rudder") && err.contains("inside the map"), "{err}");
+    let table = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<f64>> = table
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .map(|l| l.split(',').skip(2).take(2).map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let (lo1, hi1) = rows.iter().fold((f64::MAX, f64::MIN), |(a, b), r| (a.min(r[0]), b.max(r[0])));
+    let (lo2, hi2) = rows.iter().fold((f64::MAX, f64::MIN), |(a, b), r| (a.min(r[1]), b.max(r[1])));
+    assert!(lo1 < -8.0 && -8.0 < hi1, "β1 box [{lo1}, {hi1}]");
+    assert!(lo2 < -3.8 && -3.8 < hi2, "β2 box [{lo2}, {hi2}]");
+    let drawing = std::fs::read_to_string(&svg).unwrap();
+    assert!(drawing.contains("big-rudder"), "the map is titled from the scenario's name");
+    assert!(!drawing.contains("outside this map"));
+}

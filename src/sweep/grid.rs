@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::plane::V2;
-use crate::scenario::ScenarioError;
+use crate::scenario::{Case, Scenario, ScenarioError};
 
 /// One axis of the grid: `n` evenly spaced values from `lo` to `hi` inclusive.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -53,6 +53,32 @@ impl Grid {
     /// True if the grid has no points.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// The grid of `scenario`'s maps with `n` points per axis: its `grid` bounds, or the
+    /// paper's (eqs (22)–(23)) for the paper's `Θ*`, or a box around its own `Θ*` (see
+    /// [`Scenario::grid`]).
+    pub fn for_scenario(scenario: &Scenario, n: usize) -> Grid {
+        let axis = |[lo, hi]: [f64; 2]| Axis { lo, hi, n };
+        if let Some(b) = &scenario.grid {
+            return Grid { beta1: axis(b.beta1), beta2: axis(b.beta2) };
+        }
+        let star = scenario.theta_star();
+        let paper = Scenario::paper(Case::ParabolicConstant).theta_star();
+        if (star - paper).norm() < 1e-9 {
+            return Grid::paper(n);
+        }
+        let half = |x: f64| 0.5f64.max(0.125 * x.abs());
+        Grid {
+            beta1: axis([star.x - half(star.x), star.x + half(star.x)]),
+            beta2: axis([star.y - half(star.y), star.y + half(star.y)]),
+        }
+    }
+
+    /// True if `theta` lies inside the grid's box.
+    pub fn contains(&self, theta: &V2) -> bool {
+        (self.beta1.lo..=self.beta1.hi).contains(&theta.x)
+            && (self.beta2.lo..=self.beta2.hi).contains(&theta.y)
     }
 
     /// Indices `(i, j)` and `Θ0` of point `k`.

@@ -3,6 +3,7 @@
 
 mod data;
 mod engines;
+mod map;
 mod output;
 mod scenario;
 mod simulate;
@@ -23,6 +24,9 @@ use drifter_analysis::Result;
                   flag); 2 the command line itself is invalid."
 )]
 pub struct Cli {
+    /// No one-line results and no progress bars (for scripts); errors are still printed.
+    #[arg(long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -35,6 +39,8 @@ enum Command {
     Simulate(simulate::Cmd),
     /// Convergence time over the grid of initial estimates of eqs (22)–(23), as CSV.
     Sweep(sweep::Cmd),
+    /// Sweep and draw the convergence map of any scenario (your own drifter) in one command.
+    Map(map::Cmd),
     /// Write the parabolic and uniform flow speeds across the river (data of Fig 2).
     FlowProfile(data::FlowProfile),
     /// Draw one figure of the registry from the data folder.
@@ -65,7 +71,9 @@ enum Command {
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
+    output::QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
     match cli.command {
+        Command::Map(c) => map::exec(c),
         Command::Scenario(c) => scenario::exec(c),
         Command::Simulate(c) => simulate::exec(c),
         Command::Sweep(c) => sweep::exec(c),

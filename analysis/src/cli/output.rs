@@ -45,6 +45,14 @@ pub enum ConventionArg {
 }
 
 impl ConventionArg {
+    /// Kebab-case name, as in scenario files.
+    pub fn kebab(self) -> &'static str {
+        match self {
+            ConventionArg::AsPrinted => "as-printed",
+            ConventionArg::RigidBody => "rigid-body",
+        }
+    }
+
     /// The core's convention.
     pub fn convention(self) -> Convention {
         match self {
@@ -73,12 +81,40 @@ impl ScenarioArgs {
                 Scenario::paper(self.case.parse::<Case>()?)
             }
         };
+        s.validate()?;
+        if let Some(path) = &self.scenario {
+            reserved_name(&s).map_err(|e| e.in_file(path))?;
+        }
         if let Some(c) = self.convention {
+            if s.convention != c.convention() && is_preset_name(&s.name) {
+                // An edited preset says so in its name.
+                s.name = format!("{}/{}", s.name, c.kebab());
+            }
             s.convention = c.convention();
         }
-        s.validate()?;
         Ok(s)
     }
+}
+
+/// A scenario file may carry a preset's name (`paper/CASE`) only if it is that preset, so that
+/// no output of an edited drifter is labelled as the paper's case.
+fn reserved_name(s: &Scenario) -> Result<()> {
+    if !is_preset_name(&s.name) {
+        return Ok(());
+    }
+    let case = s.name.trim_start_matches("paper/");
+    if case.parse::<Case>().is_ok_and(|c| Scenario::paper(c) == *s) {
+        return Ok(());
+    }
+    Err(Error::invalid(format!(
+        "`name = \"{}\"` is reserved for the unedited preset, and this scenario differs from it; give your drifter its own name (e.g. `drifter scenario --case {case} --name my-drifter`)",
+        s.name
+    )))
+}
+
+/// True for exactly the name of a preset, `paper/CASE`.
+fn is_preset_name(name: &str) -> bool {
+    name.strip_prefix("paper/").is_some_and(|c| c.parse::<Case>().is_ok())
 }
 
 /// Refuses a grid size outside `min..=MAX_GRID`, naming the flag.
@@ -127,15 +163,19 @@ pub struct Progress(Option<ProgressBar>);
 impl Progress {
     /// A bar titled `message`.
     pub fn new(len: usize, unit: &str, message: &str) -> Progress {
-        if !std::io::stderr().is_terminal() {
+        if quiet() || !std::io::stderr().is_terminal() {
             return Progress(None);
         }
         let bar = ProgressBar::new(len as u64);
         bar.set_style(
             ProgressStyle::with_template(&format!(
-                "{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit}, {{per_sec}}, ETA {{eta}}"
+                "{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit}, {{rate}}, ETA {{eta}}"
             ))
             .expect("valid template")
+            .with_key("rate", |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let r = s.per_sec();
+                let _ = if r >= 10.0 { write!(w, "{r:.0}/s") } else { write!(w, "{r:.2}/s") };
+            })
             .progress_chars("=> "),
         );
         bar.set_message(message.to_string());
@@ -172,9 +212,23 @@ impl Progress {
     }
 }
 
+/// Set by `--quiet`: no one-line results and no progress bars.
+pub static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+fn quiet() -> bool {
+    QUIET.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// A command's one-line result on standard error (always, unless `--quiet`).
+pub fn one_line(text: &str) {
+    if !quiet() {
+        eprintln!("{text}");
+    }
+}
+
 /// A line on standard error, on a terminal only.
 pub fn note(text: &str) {
-    if std::io::stderr().is_terminal() {
+    if !quiet() && std::io::stderr().is_terminal() {
         eprintln!("{text}");
     }
 }

@@ -9,7 +9,7 @@ use drifter_analysis::io::tables;
 use drifter_analysis::{Error, Result};
 
 use super::output::{
-    check_memory, emit_table, note, refuse_overwriting_inputs, run_memory, ScenarioArgs,
+    check_memory, emit_table, one_line, refuse_overwriting_inputs, run_memory, ScenarioArgs,
 };
 
 /// Simulate one initial estimate and write the time series (state, φ, y, Φ, Θ, ε) as CSV.
@@ -52,6 +52,22 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         &s,
         &[("theta0", format!("{}, {}", theta0.x, theta0.y)), ("outcome", outcome.to_string())],
     )?;
-    note(&format!("{}: {outcome}; {} samples", s.name, traj.samples.len()));
+    let result = match &outcome {
+        drifter::simulate::Outcome::Converged { .. } => outcome.to_string(),
+        _ => {
+            let last = traj.samples.last().map(|x| (x.theta - traj.theta_star).norm());
+            format!(
+                "{outcome}; ‖Θ − Θ*‖ at {} s: {:.3e}",
+                s.convergence.horizon_s,
+                last.unwrap_or(f64::NAN)
+            )
+        }
+    };
+    one_line(&format!(
+        "{}: {result}; {} samples in {}",
+        s.name,
+        traj.samples.len(),
+        cmd.out.display()
+    ));
     Ok(())
 }

@@ -9,8 +9,8 @@ use drifter_analysis::io::tables;
 use drifter_analysis::Result;
 
 use super::output::{
-    check_grid, check_memory, emit_table, grid_text, note, refuse_overwriting_inputs, run_memory,
-    Progress, ScenarioArgs,
+    check_grid, check_memory, emit_table, grid_text, one_line, refuse_overwriting_inputs,
+    run_memory, Progress, ScenarioArgs,
 };
 
 /// How the map is computed.
@@ -20,6 +20,16 @@ pub enum EngineArg {
     Superposition,
     /// One full simulation per grid point.
     Literal,
+}
+
+impl EngineArg {
+    /// The core's engine.
+    pub fn engine(self) -> Engine {
+        match self {
+            EngineArg::Superposition => Engine::Superposition,
+            EngineArg::Literal => Engine::Literal,
+        }
+    }
 }
 
 /// Convergence time over the grid of initial estimates of eqs (22)–(23), as CSV.
@@ -42,11 +52,8 @@ pub struct Cmd {
 pub fn exec(cmd: Cmd) -> Result<()> {
     check_grid("--grid", cmd.grid, 1)?;
     let s = cmd.scenario.load()?;
-    let g = Grid::paper(cmd.grid);
-    let engine = match cmd.engine {
-        EngineArg::Superposition => Engine::Superposition,
-        EngineArg::Literal => Engine::Literal,
-    };
+    let g = Grid::for_scenario(&s, cmd.grid);
+    let engine = cmd.engine.engine();
     refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
     let concurrent = if engine == Engine::Literal { rayon::current_num_threads() } else { 1 };
     check_memory(&run_memory(&s, concurrent), cmd.scenario.max_memory_gb)?;
@@ -77,12 +84,14 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         &[trench, ("engine", engine.name().to_string()), ("grid", grid_text(&g))],
     )?;
     let sm = result.summary();
-    note(&format!(
-        "{}: {} of {} points converged, mean {} ({} engine, {:.3} s)",
+    one_line(&format!(
+        "{}: {} of {} points converged ({:.1} %), mean {}, median {} ({} engine, {:.1} s)",
         s.name,
         sm.converged,
         sm.points,
-        sm.mean_s.map_or("n/a".into(), |m| format!("{m:.3} s")),
+        100.0 * sm.converged_fraction(),
+        sm.mean_s.map_or("–".into(), |m| format!("{m:.3} s")),
+        sm.median_s.map_or("–".into(), |m| format!("{m:.3} s")),
         engine.name(),
         elapsed.as_secs_f64()
     ));

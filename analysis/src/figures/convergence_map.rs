@@ -34,6 +34,36 @@ pub fn draw_with_trench(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()
 fn draw_map(spec: &FigureSpec, data: &Path, out: &Path, trench: bool) -> Result<()> {
     let case = spec.case.ok_or_else(|| Error::invalid("convergence map without a case"))?;
     let t = read_table(&data.join(&spec.inputs[0]))?;
+    // Maps of the estimator comparison name their law (provenance key `estimator`).
+    let heading = match t.meta("estimator") {
+        Some(law) => format!("{law} · {}", case.name()),
+        None => format!(
+            "Fig {}{} · {}",
+            case.paper_figure(),
+            if trench { " + trench" } else { "" },
+            case_title(case)
+        ),
+    };
+    draw_table(&t, &heading, out, trench)
+}
+
+/// The title of a map of any scenario: its name, flow and input.
+pub fn scenario_title(s: &drifter::scenario::Scenario) -> String {
+    use drifter::flow::FlowConfig;
+    use drifter::input::InputConfig;
+    let flow = match s.flow {
+        FlowConfig::Parabolic(_) => "parabolic flow",
+        FlowConfig::Uniform(_) => "uniform flow",
+    };
+    let input = match s.input {
+        InputConfig::Constant(_) => "constant rudders",
+        InputConfig::Sinusoidal(_) => "sinusoidal rudders",
+    };
+    format!("{} · {flow}, {input}", s.name)
+}
+
+/// Draws the convergence map of sweep table `t` under `heading`, with the trench if `trench`.
+pub fn draw_table(t: &Table, heading: &str, out: &Path, trench: bool) -> Result<()> {
     let b1 = t.f64s_dense("beta1_0")?;
     let b2 = t.f64s_dense("beta2_0")?;
     let time = t.f64s("convergence_time_s")?;
@@ -66,16 +96,6 @@ fn draw_map(spec: &FigureSpec, data: &Path, out: &Path, trench: bool) -> Result<
     root.fill(&WHITE).map_err(plot_err)?;
     let (title, body) = root.split_vertically(60);
     let title = title.margin(0, 0, 0, 0);
-    // Maps of the estimator comparison name their law (provenance key `estimator`).
-    let heading = match t.meta("estimator") {
-        Some(law) => format!("{law} · {}", case.name()),
-        None => format!(
-            "Fig {}{} · {}",
-            case.paper_figure(),
-            if trench { " + trench" } else { "" },
-            case_title(case)
-        ),
-    };
     title
         .draw(&Text::new(heading, (20, 8), (FONT, 20).into_font().style(FontStyle::Bold)))
         .map_err(plot_err)?;
@@ -129,22 +149,28 @@ fn draw_map(spec: &FigureSpec, data: &Path, out: &Path, trench: bool) -> Result<
             }
         },
     )?;
-    chart
-        .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 9, WHITE.filled())))
-        .map_err(plot_err)?;
-    chart
-        .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 7, BLACK.filled())))
-        .map_err(plot_err)?;
+    // Θ* outside the map is said in the legend, never drawn on the edge.
+    let inside = (lo1 - h1 / 2.0..=hi1 + h1 / 2.0).contains(&star.x)
+        && (lo2 - h2 / 2.0..=hi2 + h2 / 2.0).contains(&star.y);
+    if inside {
+        chart
+            .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 9, WHITE.filled())))
+            .map_err(plot_err)?;
+        chart
+            .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 7, BLACK.filled())))
+            .map_err(plot_err)?;
+    }
     if trench {
         draw_trench(
             chart.plotting_area(),
             &title,
-            &t,
+            t,
             &star,
             [lo1 - h1 / 2.0, hi1 + h1 / 2.0, lo2 - h2 / 2.0, hi2 + h2 / 2.0],
         )?;
     }
-    header_legend(&title, &star, &outcome, horizon)?;
+    let paper = t.scenario.name.starts_with("paper/");
+    header_legend(&title, &star, inside, paper, &outcome, horizon)?;
     colour_bar(&bar_area, vmax, "convergence time t₁ (s)")?;
     root.present().map_err(plot_err)
 }
@@ -208,19 +234,22 @@ fn draw_trench(
 fn header_legend(
     title: &DrawingArea<SVGBackend<'_>, Shift>,
     star: &V2,
+    inside: bool,
+    paper: bool,
     outcome: &[String],
     horizon: f64,
 ) -> Result<()> {
     let legend_font = (FONT, 13);
     let mut x = LEGEND_X;
-    title.draw(&TriangleMarker::new((x, 15), 6, BLACK.filled())).map_err(plot_err)?;
-    title
-        .draw(&Text::new(
-            format!("true Θ* = ({:.1}, {:.1}), eq (21)", star.x, star.y),
-            (x + 12, 8),
-            legend_font,
-        ))
-        .map_err(plot_err)?;
+    let text = match (inside, paper) {
+        (true, true) => format!("true Θ* = ({:.1}, {:.1}), eq (21)", star.x, star.y),
+        (true, false) => format!("true Θ* = ({:.2}, {:.2})", star.x, star.y),
+        (false, _) => format!("Θ* = ({:.2}, {:.2}) lies outside this map", star.x, star.y),
+    };
+    if inside {
+        title.draw(&TriangleMarker::new((x, 15), 6, BLACK.filled())).map_err(plot_err)?;
+    }
+    title.draw(&Text::new(text, (x + 12, 8), legend_font)).map_err(plot_err)?;
     x = LEGEND_X;
     let y = 27;
     if outcome.iter().any(|o| o == "not-converged") {

@@ -21,6 +21,7 @@ use crate::error::{Error, Result};
 use crate::paths::{self, sweep_file, trajectory_file, FLOW_PROFILE_FILE, SENSITIVITY_FILE};
 
 pub use common::register_fonts;
+pub use convergence_map::{draw_table as draw_map_table, scenario_title};
 
 /// How a figure is drawn: from the data folder to the output file.
 pub type Draw = fn(&FigureSpec, &Path, &Path) -> Result<()>;

@@ -47,7 +47,7 @@ pub fn run_pools(
             if let Some(eta) = study.post_processor_gate(m)? {
                 basis = basis.finite_time_post_processed(eta);
             }
-            let (pool, _) = evaluate(&basis, &s, &Grid::paper(grid), study.band);
+            let (pool, _) = evaluate(&basis, &s, &Grid::for_scenario(&s, grid), study.band);
             progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, jobs.len());
             Ok(MemberPool { member: m, case: label.to_string(), grid, pool })
         })
