@@ -7,7 +7,7 @@ use clap::Args;
 use drifter::scenario::GridBounds;
 use drifter::sweep::{superposition_basis, sweep, Engine, Grid};
 use drifter_analysis::figures;
-use drifter_analysis::io::data::Table;
+use drifter_analysis::io::data::{Columns, Table};
 use drifter_analysis::io::tables;
 use drifter_analysis::{Error, Result};
 
@@ -79,7 +79,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         emit_table(data, &mut frame.clone(), &s, &provenance)?;
     }
     let table = Table {
-        frame,
+        columns: Columns { frame },
         scenario: s.clone(),
         provenance: provenance.iter().map(|(k, v)| (k.to_string(), v.clone())).collect(),
     };

@@ -12,7 +12,7 @@ use drifter_analysis::studies::estimators::{self as est, conditioning};
 use drifter_analysis::studies::reproduction;
 use drifter_analysis::{paths, Result};
 
-use super::output::{check_grid, emit_table, grid_text, note, Progress};
+use super::output::{check_grid, emit_table, grid_text, one_line, Progress};
 
 /// The reproduction study: sensitivity scan, calibration, claims, trench; writes the report
 /// and the scan table.
@@ -33,7 +33,12 @@ pub struct Reproduce {
 pub fn reproduce(cmd: Reproduce) -> Result<()> {
     check_grid("--grid", cmd.grid, 2)?;
     let start = Instant::now();
-    let study = reproduction::run(&Grid::paper(cmd.grid))?;
+    let bar = Progress::new(reproduction::STAGES.len(), "stages", "reproduction study");
+    let study = reproduction::run(&Grid::paper(cmd.grid), &|k| {
+        bar.set(k);
+        bar.message(reproduction::STAGES[k]);
+    })?;
+    bar.finish();
     let mut frame = reproduction::scan::sensitivity_frame(&study.scan)?;
     let grid = cmd.grid;
     emit_table(
@@ -43,7 +48,17 @@ pub fn reproduce(cmd: Reproduce) -> Result<()> {
         &[("study", format!("sensitivity scan, {grid} x {grid} grid, superposition engine"))],
     )?;
     tables::write(&cmd.report, report::reproduction::report(&study)?.as_bytes())?;
-    note(&format!("reproduction study in {:.1} s", start.elapsed().as_secs_f64()));
+    let claims = reproduction::claims::judge(&study.preset);
+    let held = claims
+        .iter()
+        .filter(|v| v.finding.status == reproduction::claims::Status::Reproduced)
+        .count();
+    one_line(&format!(
+        "reproduction study: {held} of {} claims reproduced under the paper preset; report {} ({:.1} s)",
+        claims.len(),
+        cmd.report.display(),
+        start.elapsed().as_secs_f64()
+    ));
     Ok(())
 }
 
@@ -117,6 +132,12 @@ pub fn estimators(cmd: Estimators) -> Result<()> {
     tables::write(&cmd.csv, &bytes)?;
     tables::write(&cmd.data.join(paths::ESTIMATORS_SUMMARY_FILE), &bytes)?;
     tables::write(&cmd.report, report::estimators::report(&study)?.as_bytes())?;
-    note(&format!("estimator comparison in {:.1} s", start.elapsed().as_secs_f64()));
+    one_line(&format!(
+        "estimator comparison: {} laws × 4 cases, {} table rows; report {} ({:.1} s)",
+        study.laws.len(),
+        study.rows.len(),
+        cmd.report.display(),
+        start.elapsed().as_secs_f64()
+    ));
     Ok(())
 }

@@ -56,6 +56,15 @@ pub enum Action {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Draw the standard figures of a study's table (OUT_DIR/NAME.csv, from `study run` or
+    /// `study merge`): each metric against each varied axis, per case, into OUT_DIR/plots/.
+    Plot {
+        /// The study file.
+        study: PathBuf,
+        /// The folder of the study's outputs.
+        #[arg(long)]
+        out_dir: PathBuf,
+    },
     /// Print the number of members and rows, and each shard's members for --shards N.
     Plan {
         /// The study file.
@@ -80,6 +89,38 @@ fn parse_shard(text: &str) -> Result<(usize, usize)> {
 pub fn exec(action: Action) -> Result<()> {
     match action {
         Action::Plan { study, shards } => plan(&Study::load(&study)?, shards),
+        Action::Plot { study, out_dir } => {
+            let st = Study::load(&study)?;
+            let out = Outputs::new(&st, &out_dir);
+            let table = drifter_analysis::io::data::read_study_table(&out.csv)?;
+            let axes: Vec<String> = st
+                .axes
+                .iter()
+                .filter(|a| a.values.len() > 1)
+                .flat_map(|a| {
+                    a.fields.iter().map(move |f| {
+                        if a.fields.len() == 1 {
+                            a.name.clone()
+                        } else {
+                            format!("{}.{}", a.name, f.text())
+                        }
+                    })
+                })
+                .collect();
+            drifter_analysis::figures::register_fonts();
+            let dir = out_dir.join("plots");
+            std::fs::create_dir_all(&dir)
+                .map_err(|source| Error::Write { path: dir.clone(), source })?;
+            let files =
+                drifter_analysis::figures::study_plot::draw_all(&table, &st.name, &axes, &dir)?;
+            super::output::one_line(&format!(
+                "{}: {} figures in {}",
+                st.name,
+                files.len(),
+                dir.display()
+            ));
+            Ok(())
+        }
         Action::Export { name, out } => {
             let st = drifter_analysis::studies::builtin(&name)?;
             let text = format!(
@@ -122,13 +163,36 @@ fn plan(st: &Study, shards: Option<usize>) -> Result<()> {
         st.members() * st.bases.len(),
         st.fingerprint
     );
+    // The members' values, one row each (tab-separated, the axes' columns as in the table).
+    let mut head = vec!["member".to_string()];
+    for a in &st.axes {
+        for f in &a.fields {
+            head.push(if a.fields.len() == 1 {
+                a.name.clone()
+            } else {
+                format!("{}.{}", a.name, f.text())
+            });
+        }
+    }
     if let Some(n) = shards {
         if n == 0 {
             return Err(Error::invalid("--shards must be at least 1"));
         }
-        for k in 1..=n {
-            println!("shard {k}/{n}: members {:?}", st.shard_members(k, n));
+        head.push("shard".into());
+    }
+    println!("{}", head.join("\t"));
+    for m in 0..st.members() {
+        let mut row = vec![m.to_string()];
+        for (a, v) in st.axes.iter().zip(st.member_indices(m)) {
+            row.extend(a.values[v].iter().map(|x| match x {
+                toml::Value::String(t) => t.clone(),
+                other => other.to_string(),
+            }));
         }
+        if let Some(n) = shards {
+            row.push(format!("{}/{n}", m % n + 1));
+        }
+        println!("{}", row.join("\t"));
     }
     Ok(())
 }

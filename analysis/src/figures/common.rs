@@ -74,13 +74,15 @@ pub fn colour_bar<DB: DrawingBackend>(
     })
 }
 
-/// `x` rounded up to a "nice" number for a colour-bar maximum.
+/// The colour-bar maximum for data whose largest value is `x`: the smallest of 1, 1.2, 1.5, 2,
+/// 2.5, 3, 4, 5, 6, 7, 8, 9 and 10 times a power of ten at or above `x` (8.17 s → 9 s), so the
+/// bar ends within 25 % of the data and on a round number.
 pub fn nice_ceiling(x: f64) -> f64 {
     if x <= 0.0 || !x.is_finite() {
         return 1.0;
     }
     let p = 10f64.powf(x.log10().floor());
-    for m in [1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0] {
+    for m in [1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0] {
         if m * p >= x {
             return m * p;
         }

@@ -154,10 +154,10 @@ pub fn draw_table(t: &Table, heading: &str, out: &Path, trench: bool) -> Result<
         && (lo2 - h2 / 2.0..=hi2 + h2 / 2.0).contains(&star.y);
     if inside {
         chart
-            .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 9, WHITE.filled())))
+            .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 14, WHITE.filled())))
             .map_err(plot_err)?;
         chart
-            .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 7, BLACK.filled())))
+            .draw_series(std::iter::once(TriangleMarker::new((star.x, star.y), 11, BLACK.filled())))
             .map_err(plot_err)?;
     }
     if trench {

@@ -61,7 +61,11 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         ))
         .map_err(plot_err)?
         .label(format!("uniform ({uniform:.2} m/s)"))
-        .legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], BLACK.stroke_width(2)));
+        .legend(|(a, b)| {
+            EmptyElement::at((a, b))
+                + PathElement::new(vec![(0, 0), (8, 0)], BLACK.stroke_width(2))
+                + PathElement::new(vec![(12, 0), (20, 0)], BLACK.stroke_width(2))
+        });
     draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(plot_err)
 }

@@ -11,6 +11,7 @@ mod estimators_fig;
 mod flow_profile;
 mod sensitivity_fig;
 mod spectra_fig;
+pub mod study_plot;
 mod trajectory_fig;
 
 use std::path::Path;

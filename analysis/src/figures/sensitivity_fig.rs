@@ -3,13 +3,14 @@
 
 use std::path::Path;
 
-use drifter::scenario::Case;
+use drifter::scenario::{Case, Scenario};
 use plotters::prelude::*;
 
 use super::common::{case_title, plot_err, FONT};
 use super::FigureSpec;
 use crate::error::Result;
 use crate::io::data::read_table;
+use crate::studies::summary::paper_mean_s;
 
 const PLACEMENT_COLOURS: [RGBColor; 4] = [
     RGBColor(0x1F, 0x77, 0xB4),
@@ -54,8 +55,26 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         title.draw(&Text::new(p.clone(), (x + 30, 41), (FONT, 14))).map_err(plot_err)?;
         x += 60 + 9 * p.len() as i32;
     }
+    // Line style = convention, drawn as the series draw them.
+    let grey = BLACK.stroke_width(2);
+    title.draw(&PathElement::new(vec![(x + 20, 48), (x + 44, 48)], grey)).map_err(plot_err)?;
+    title.draw(&Text::new("rigid-body J", (x + 50, 41), (FONT, 14))).map_err(plot_err)?;
+    for (a, b) in [(x + 150, x + 156), (x + 160, x + 166), (x + 170, x + 174)] {
+        title.draw(&PathElement::new(vec![(a, 48), (b, 48)], grey)).map_err(plot_err)?;
+    }
+    title.draw(&Text::new("J as printed", (x + 180, 41), (FONT, 14))).map_err(plot_err)?;
+    let preset_spacing = {
+        let p = Scenario::paper(Case::ParabolicConstant);
+        (p.rudders[1].centre() - p.rudders[0].centre()).norm()
+    };
     title
-        .draw(&Text::new("solid: rigid-body J;  dashed: J as printed", (x + 20, 41), (FONT, 14)))
+        .draw(&Text::new(
+            format!(
+                "dotted: the preset's {preset_spacing:.2}-m spacing; grey dashes: the paper's mean (Figs 3, 4)"
+            ),
+            (x + 290, 41),
+            (FONT, 14),
+        ))
         .map_err(plot_err)?;
     let areas = body.split_evenly((2, 4));
     for (ci, c) in Case::ALL.iter().enumerate() {
@@ -81,7 +100,24 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
                 .axis_desc_style((FONT, 13))
                 .draw()
                 .map_err(plot_err)?;
-            for (k, p) in placements.iter().enumerate() {
+            // The preset's spacing, and the paper's reported means where it gives one.
+            let dotted = BLACK.mix(0.6).stroke_width(1);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(preset_spacing, ylo), (preset_spacing, yhi)],
+                    2,
+                    3,
+                    dotted,
+                ))
+                .map_err(plot_err)?;
+            if let (0, Some(m)) = (row, paper_mean_s(*c)) {
+                let grey = RGBColor(0x80, 0x80, 0x80).stroke_width(2);
+                chart
+                    .draw_series(DashedLineSeries::new([(s0, m), (s1, m)], 8, 5, grey))
+                    .map_err(plot_err)?;
+            }
+            // Later placements first, with wider lines, so that coinciding curves stay visible.
+            for (k, p) in placements.iter().enumerate().rev() {
                 for convention in ["rigid-body", "as-printed"] {
                     let pts: Vec<(f64, f64)> = (0..spacing.len())
                         .filter(|&i| case[i] == c.name() && place[i] == *p && conv[i] == convention)
@@ -91,9 +127,10 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
                         })
                         .collect();
                     let colour = PLACEMENT_COLOURS[k % 4];
+                    let width = 2 + 2 * (k as u32 % 2);
                     if convention == "rigid-body" {
                         chart
-                            .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
+                            .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(width)))
                             .map_err(plot_err)?;
                     } else {
                         chart
@@ -101,15 +138,33 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
                                 pts.clone(),
                                 6,
                                 4,
-                                colour.stroke_width(2),
+                                colour.stroke_width(width),
                             ))
                             .map_err(plot_err)?;
                     }
-                    chart
-                        .draw_series(
-                            pts.iter().map(|&(x, y)| Circle::new((x, y), 3, colour.filled())),
-                        )
+                    // A marker shape per placement, too.
+                    for &(x, y) in &pts {
+                        match k % 4 {
+                            0 => {
+                                chart.plotting_area().draw(&Circle::new((x, y), 3, colour.filled()))
+                            }
+                            1 => chart.plotting_area().draw(&TriangleMarker::new(
+                                (x, y),
+                                5,
+                                colour.filled(),
+                            )),
+                            2 => chart.plotting_area().draw(&Cross::new(
+                                (x, y),
+                                4,
+                                colour.stroke_width(2),
+                            )),
+                            _ => chart.plotting_area().draw(
+                                &(EmptyElement::at((x, y))
+                                    + Rectangle::new([(-3, -3), (3, 3)], colour.filled())),
+                            ),
+                        }
                         .map_err(plot_err)?;
+                    }
                 }
             }
         }

@@ -64,25 +64,27 @@ fn panel<DB: DrawingBackend>(
     )
 }
 
-/// `Φ₂₂` for the four cases, 2 × 2, one colour scale.
+/// `Φ₂₂` for the four cases, 2 × 2, each panel on its own colour scale (the peaks differ by a
+/// factor of five between cases, so a shared scale leaves three panels nearly uniform);
+/// `fig7-spectra-all` compares sizes on one scale.
 pub fn draw_phi22(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let spectra = spectra_of(data, spec, "Phi22")?;
-    let vmax = nice_ceiling(spectra.iter().map(|(_, s)| s.max()).fold(0.0, f64::max));
     let root = SVGBackend::new(out, (1200, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let (title, body) = root.split_vertically(50);
     title
         .draw(&Text::new(
-            "Fig 7 · amplitude spectrum of Φ₂₂ in sliding 10-s windows",
+            "Fig 7 · amplitude spectrum of Φ₂₂ in sliding 10-s windows (each panel on its own scale)",
             (20, 12),
             (FONT, 20).into_font().style(FontStyle::Bold),
         ))
         .map_err(plot_err)?;
-    let (grid, bar) = body.split_horizontally(1080);
-    for ((case, s), area) in spectra.iter().zip(grid.split_evenly((2, 2))) {
-        panel(&area, s, vmax, case_title(*case), 14)?;
+    for ((case, s), area) in spectra.iter().zip(body.split_evenly((2, 2))) {
+        let vmax = nice_ceiling(s.max());
+        let (plot, bar) = area.split_horizontally(500);
+        panel(&plot, s, vmax, case_title(*case), 14)?;
+        colour_bar(&bar, vmax, "amplitude of Φ₂₂ (m²/s²)")?;
     }
-    colour_bar(&bar, vmax, "amplitude of Φ₂₂ (m²/s²)")?;
     root.present().map_err(plot_err)
 }
 

@@ -124,7 +124,11 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     ))
     .map_err(plot_err)?
     .label("water at p⁰")
-    .legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], BLACK.stroke_width(2)));
+    .legend(|(a, b)| {
+        EmptyElement::at((a, b))
+            + PathElement::new(vec![(0, 0), (8, 0)], BLACK.stroke_width(2))
+            + PathElement::new(vec![(12, 0), (20, 0)], BLACK.stroke_width(2))
+    });
     draw_legend(&mut c, SeriesLabelPosition::LowerRight)?;
 
     // (d) estimates against the true values.
@@ -149,7 +153,11 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         ))
         .map_err(plot_err)?
         .label(format!("true {name} = {truth:.1}"))
-        .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], colour.stroke_width(1)));
+        .legend(move |(a, b)| {
+            EmptyElement::at((a, b))
+                + PathElement::new(vec![(0, 0), (8, 0)], colour.stroke_width(1))
+                + PathElement::new(vec![(12, 0), (20, 0)], colour.stroke_width(1))
+        });
     }
     draw_legend(&mut c, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(plot_err)

@@ -7,10 +7,16 @@ use polars::prelude::*;
 
 use crate::error::{Error, Result};
 
+/// Columns of a table read back, by name.
+pub struct Columns {
+    /// The rows.
+    pub frame: DataFrame,
+}
+
 /// A table written by the `drifter` CLI and the scenario its provenance records.
 pub struct Table {
     /// The rows.
-    pub frame: DataFrame,
+    pub columns: Columns,
     /// The scenario that produced them.
     pub scenario: Scenario,
     /// `key: value` provenance lines other than the scenario TOML.
@@ -44,10 +50,24 @@ pub fn read_table(path: &Path) -> Result<Table> {
         .try_into_reader_with_file_path(Some(path.to_path_buf()))
         .and_then(|r| r.finish())
         .map_err(|e| Error::data(path, e.to_string()))?;
-    Ok(Table { frame, scenario, provenance })
+    Ok(Table { columns: Columns { frame }, scenario, provenance })
+}
+
+impl std::ops::Deref for Table {
+    type Target = Columns;
+    fn deref(&self) -> &Columns {
+        &self.columns
+    }
 }
 
 impl Table {
+    /// A provenance value.
+    pub fn meta(&self, key: &str) -> Option<&str> {
+        self.provenance.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+    }
+}
+
+impl Columns {
     /// A float column; nulls become `None`.
     pub fn f64s(&self, name: &str) -> Result<Vec<Option<f64>>> {
         let c = self.frame.column(name)?;
@@ -68,9 +88,15 @@ impl Table {
         let c = self.frame.column(name)?;
         Ok(c.str()?.iter().map(|s| s.unwrap_or_default().to_string()).collect())
     }
+}
 
-    /// A provenance value.
-    pub fn meta(&self, key: &str) -> Option<&str> {
-        self.provenance.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
-    }
+/// Reads a study table (`drifter study run` or `merge`): `#` comment lines, then the rows.
+pub fn read_study_table(path: &Path) -> Result<Columns> {
+    let frame = CsvReadOptions::default()
+        .with_has_header(true)
+        .map_parse_options(|p| p.with_comment_prefix(Some("#")))
+        .try_into_reader_with_file_path(Some(path.to_path_buf()))
+        .and_then(|r| r.finish())
+        .map_err(|e| Error::data(path, e.to_string()))?;
+    Ok(Columns { frame })
 }

@@ -35,16 +35,32 @@ pub struct Reproduction {
     pub calibrated: Option<(RudderPair, Evidence)>,
 }
 
-/// Runs the whole study.
-pub fn run(grid: &Grid) -> Result<Reproduction> {
+/// The stages of [`run`], in order, for progress reports.
+pub const STAGES: [&str; 5] = [
+    "sensitivity scan",
+    "calibration, rigid-body",
+    "calibration, as printed",
+    "evidence, paper preset",
+    "evidence, calibrated pair",
+];
+
+/// Runs the whole study; `stage(k)` is called as stage `k` of [`STAGES`] begins.
+pub fn run(grid: &Grid, stage: &dyn Fn(usize)) -> Result<Reproduction> {
+    stage(0);
     let scan = sensitivity(grid)?;
     let calibration: Vec<(Convention, Option<Calibration>)> =
         [Convention::RigidBody, Convention::AsPrinted]
             .into_iter()
-            .map(|c| calibrate(grid, c).map(|cal| (c, cal)))
+            .enumerate()
+            .map(|(k, c)| {
+                stage(1 + k);
+                calibrate(grid, c).map(|cal| (c, cal))
+            })
             .collect::<Result<_>>()?;
+    stage(3);
     let preset_cases = Case::ALL.iter().map(|&c| (c, Scenario::paper(c))).collect();
     let preset = evidence(&preset_cases, grid)?;
+    stage(4);
     let calibrated = match &calibration[0].1 {
         Some(cal) => Some((cal.pair, evidence(&cases(&cal.pair, Convention::RigidBody), grid)?)),
         None => None,
