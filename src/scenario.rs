@@ -296,7 +296,16 @@ impl Scenario {
 
     /// Reads a scenario from TOML and validates it.
     pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        let de =
+            toml::Deserializer::parse(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        // The dotted path of the offending field (e.g. `rudders[1].area_m2`) leads the message.
+        let s: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            ScenarioError::Parse(match path.as_str() {
+                "" | "." => e.inner().to_string(),
+                p => format!("field `{p}`: {}", e.inner()),
+            })
+        })?;
         s.validate()?;
         Ok(s)
     }

@@ -52,7 +52,7 @@ fn bad_scenario_files_name_the_field_and_the_file_and_write_nothing() {
         (
             "wrong-type",
             base.replace("added_mass_kg = 15.0", "added_mass_kg = \"heavy\""),
-            vec!["added_mass_kg"],
+            vec!["physical.added_mass_kg"],
         ),
         (
             "missing-section",
@@ -90,7 +90,7 @@ fn bad_scenario_files_name_the_field_and_the_file_and_write_nothing() {
         (
             "short-centre",
             base.replace("centre_body_m = [-0.265, 0.0]", "centre_body_m = [-0.265]"),
-            vec!["centre_body_m"],
+            vec!["rudders[0].centre_body_m"],
         ),
         ("empty", String::new(), vec!["missing field"]),
         (

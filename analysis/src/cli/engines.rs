@@ -98,10 +98,16 @@ pub fn refine(cmd: Refine) -> Result<()> {
         return Err(Error::invalid(format!("--factor must be a finite number ≥ 1, got {factor}")));
     }
     let (scenarios, grid) = cmd.cases.cases()?;
+    let bar = Progress::new(scenarios.len(), "cases", "refined tolerances");
     let rows = scenarios
         .iter()
-        .map(|s| engines::refine(s, &grid, factor))
+        .enumerate()
+        .map(|(k, s)| {
+            bar.set(k);
+            engines::refine(s, &grid, factor)
+        })
         .collect::<std::result::Result<Vec<_>, _>>()?;
+    bar.finish();
     let frame = engines::refinement_frame(&rows)?;
     let i = &scenarios[0].integrator;
     write_markdown(
