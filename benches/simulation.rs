@@ -1,5 +1,6 @@
 //! Cost of the core: one right-hand-side evaluation, one recorded 30-s paper simulation, and one
-//! convergence-time run that stops once the outcome is decided. All inputs are the library's
+//! convergence-time run that stops once the outcome is decided, and the Fisher information
+//! along one 30-s trajectory. All inputs are the library's
 //! own `paper` presets.
 
 use std::hint::black_box;
@@ -59,5 +60,20 @@ fn convergence(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rhs, trajectory, convergence);
+fn information(c: &mut Criterion) {
+    use drifter::identifiability::{fisher, Measured};
+    use drifter::measurement::Sampled;
+    let mut g = c.benchmark_group("fisher/30 s at 10 Hz, every quantity");
+    g.sampling_mode(SamplingMode::Flat).sample_size(10).measurement_time(Duration::from_secs(4));
+    for case in Case::ALL {
+        let s = Scenario::paper(case);
+        let noise = Sampled::gnss_imu(0);
+        g.bench_with_input(BenchmarkId::from_parameter(case.name()), &s, |b, s| {
+            b.iter(|| fisher(black_box(s), &noise, Measured::ALL, 30.0).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, rhs, trajectory, convergence, information);
 criterion_main!(benches);

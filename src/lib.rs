@@ -48,6 +48,7 @@
 pub mod estimator;
 pub mod filter;
 pub mod flow;
+pub mod identifiability;
 pub mod input;
 pub mod measurement;
 pub mod model;

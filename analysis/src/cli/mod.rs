@@ -1,6 +1,7 @@
 //! The command line: one module per command (or small family of commands), each declaring its
 //! flags and running them; [`output`] holds what they share.
 
+mod crlb;
 mod data;
 mod engines;
 mod map;
@@ -41,6 +42,8 @@ enum Command {
     Sweep(sweep::Cmd),
     /// Sweep and draw the convergence map of any scenario (your own drifter) in one command.
     Map(map::Cmd),
+    /// The Cramér–Rao bound on Θ against record length for a scenario's sampled, noisy record.
+    Crlb(crlb::Cmd),
     /// Write the parabolic and uniform flow speeds across the river (data of Fig 2).
     FlowProfile(data::FlowProfile),
     /// Draw one figure of the registry from the data folder.
@@ -74,6 +77,7 @@ pub fn run(cli: Cli) -> Result<()> {
     output::QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
     match cli.command {
         Command::Map(c) => map::exec(c),
+        Command::Crlb(c) => crlb::exec(c),
         Command::Scenario(c) => scenario::exec(c),
         Command::Simulate(c) => simulate::exec(c),
         Command::Sweep(c) => sweep::exec(c),

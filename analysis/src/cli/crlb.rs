@@ -1,0 +1,136 @@
+//! `drifter crlb`: how well the sampled, noisy record of a scenario can determine `Θ` at all.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use drifter::identifiability::{crlb, fisher, sqrt_trace_crlb, Measured};
+use drifter::measurement::{Measurement, Sampled};
+use drifter_analysis::{Error, Result};
+use polars::prelude::{Column, DataFrame};
+
+use super::output::{emit_table, one_line, refuse_overwriting_inputs, ScenarioArgs};
+
+/// The Cramér–Rao bound on Θ against record length: Fisher information of the sampled, noisy
+/// measurement from the forward sensitivities of the plant (src/identifiability.rs).
+#[derive(Args)]
+pub struct Cmd {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Multiply the noise standard deviations by this (the scenario's sampled measurement, or
+    /// the GNSS/IMU defaults of src/measurement.rs if it has none).
+    #[arg(long, default_value_t = 1.0)]
+    noise_factor: f64,
+    /// Samples per second (default: the measurement's rate).
+    #[arg(long)]
+    rate_hz: Option<f64>,
+    /// Measured quantities, comma-separated: position, velocity, heading, turn-rate.
+    #[arg(long, value_delimiter = ',', default_value = "position,velocity,heading,turn-rate")]
+    measured: Vec<String>,
+    /// Record length, s (default: the scenario's horizon).
+    #[arg(long)]
+    horizon: Option<f64>,
+    /// Output CSV: t_s, the information's entries, the bound per parameter and √tr CRLB.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn measured(names: &[String]) -> Result<Measured> {
+    let mut m = Measured { position: false, velocity: false, heading: false, turn_rate: false };
+    for n in names {
+        match n.as_str() {
+            "position" => m.position = true,
+            "velocity" => m.velocity = true,
+            "heading" => m.heading = true,
+            "turn-rate" => m.turn_rate = true,
+            other => {
+                return Err(Error::invalid(format!(
+                    "--measured: unknown quantity `{other}`; choose from position, velocity, heading, turn-rate"
+                )))
+            }
+        }
+    }
+    Ok(m)
+}
+
+/// Runs the command.
+pub fn exec(cmd: Cmd) -> Result<()> {
+    let s = cmd.scenario.load()?;
+    refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
+    let mut noise = match s.measurement {
+        Measurement::Sampled(m) => m,
+        Measurement::Exact => Sampled::gnss_imu(0),
+    };
+    if !(cmd.noise_factor.is_finite() && cmd.noise_factor >= 0.0) {
+        return Err(Error::invalid(format!(
+            "--noise-factor must be ≥ 0, got {}",
+            cmd.noise_factor
+        )));
+    }
+    noise = noise.scaled(cmd.noise_factor);
+    if let Some(r) = cmd.rate_hz {
+        if !(r.is_finite() && r > 0.0 && r <= 1000.0) {
+            return Err(Error::invalid(format!("--rate-hz must be in (0, 1000], got {r}")));
+        }
+        noise.rate_hz = r;
+    }
+    let horizon = cmd.horizon.unwrap_or(s.convergence.horizon_s);
+    if !(horizon.is_finite() && horizon > 0.0 && horizon * noise.rate_hz <= 1e7) {
+        return Err(Error::invalid(format!(
+            "--horizon must be positive with at most 10⁷ samples, got {horizon} s at {} Hz",
+            noise.rate_hz
+        )));
+    }
+    let which = measured(&cmd.measured)?;
+    let rec = fisher(&s, &noise, which, horizon).map_err(|e| Error::invalid(e.to_string()))?;
+    let bound = |k: usize, i: usize| crlb(&rec.information[k]).map(|c| c[(i, i)].sqrt());
+    let n = rec.t.len();
+    let mut frame = DataFrame::new_infer_height(vec![
+        Column::new("t_s".into(), rec.t.clone()),
+        Column::new(
+            "fisher_11".into(),
+            rec.information.iter().map(|f| f[(0, 0)]).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "fisher_12".into(),
+            rec.information.iter().map(|f| f[(0, 1)]).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "fisher_22".into(),
+            rec.information.iter().map(|f| f[(1, 1)]).collect::<Vec<_>>(),
+        ),
+        Column::new("crlb_beta1".into(), (0..n).map(|k| bound(k, 0)).collect::<Vec<_>>()),
+        Column::new("crlb_beta2".into(), (0..n).map(|k| bound(k, 1)).collect::<Vec<_>>()),
+        Column::new(
+            "sqrt_trace_crlb".into(),
+            rec.information.iter().map(sqrt_trace_crlb).collect::<Vec<_>>(),
+        ),
+    ])?;
+    let setting = format!(
+        "{} at {} Hz, noise × {} (σ {} m, {} m/s, {} rad, {} rad/s)",
+        which.name(),
+        noise.rate_hz,
+        cmd.noise_factor,
+        noise.position_sigma_m,
+        noise.velocity_sigma_m_s,
+        noise.heading_sigma_rad,
+        noise.angular_velocity_sigma_rad_s
+    );
+    emit_table(&cmd.out, &mut frame, &s, &[("measurement", setting.clone())])?;
+    let first_below = |x: f64| {
+        rec.t
+            .iter()
+            .zip(&rec.information)
+            .find(|(_, f)| sqrt_trace_crlb(f).is_some_and(|b| b < x))
+            .map_or("never".to_string(), |(t, _)| format!("{t:.1} s"))
+    };
+    let last = rec.information.last().copied().unwrap_or_default();
+    one_line(&format!(
+        "{}: √tr CRLB = {} at {horizon} s ({setting}); below 0.1 from {}, below 0.01 from {}",
+        s.name,
+        sqrt_trace_crlb(&last)
+            .map_or("unbounded (singular information)".into(), |b| format!("{b:.3e}")),
+        first_below(0.1),
+        first_below(0.01)
+    ));
+    Ok(())
+}

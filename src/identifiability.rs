@@ -1,0 +1,457 @@
+//! How much the sampled, noisy measurement says about `Θ`: forward sensitivities of the plant,
+//! the Fisher information of the record and the Cramér–Rao bound.
+//!
+//! `Θ = (β_1, β_2)` stands for the rudder areas: by eq (7), `A_i = −2 m β_i / (c_d ρ)`. The
+//! areas enter eq (9) through `β_i` and eq (6) directly, so both accelerations are linear in
+//! `Θ`, with `g_i` the regressor column of eq (10) and `ρ_i = R(θ) r_i` the rudder's offset:
+//!
+//! ```text
+//! p̈ = Σ_i β_i g_i                                   (9)
+//! θ̈ = (m / I) Σ_i β_i g_iᵀ K ρ_i                     (6) with A_i from (7)
+//! ```
+//!
+//! For the plant state `x = (p, ṗ, θ, ω)` with `ẋ = f(t, x; Θ)` and a known initial state, the
+//! sensitivity `S = ∂x/∂Θ` (6 × 2) obeys the forward sensitivity equations
+//!
+//! ```text
+//! Ṡ = (∂f/∂x) S + ∂f/∂Θ,     S(0) = 0
+//! ```
+//!
+//! integrated together with the plant. `∂f/∂Θ` is the pair of columns above; `(∂f/∂x) S` is
+//! taken as a central directional difference of `f` along each column of `S` (two extra pairs
+//! of right-hand sides, no Jacobian of the `|sin α|` drag to write out).
+//!
+//! A measurement `z_k = H x(t_k) + v_k` at the instants `t_k = k/rate` (`H` picks the measured
+//! quantities, `v_k ~ N(0, R)`, `R` diagonal with the [`Sampled`] standard deviations) has the
+//! Fisher information `F(t) = Σ_{t_k ≤ t} S_kᵀ Hᵀ R⁻¹ H S_k` about `Θ`, and every unbiased
+//! estimator's covariance is at least `F⁻¹` (the Cramér–Rao bound). `√tr F⁻¹` is the smallest
+//! RMS error in `Θ` any unbiased estimator can reach from the record.
+//!
+//! References: Ljung, *System Identification* (1999), §7.4 and §9.3 (sensitivities, the
+//! Cramér–Rao bound); Kay, *Fundamentals of Statistical Signal Processing: Estimation Theory*
+//! (1993), ch. 3.
+
+use nalgebra::{DMatrix, DVector, Matrix2, SVector};
+use ode_solvers::{Dop853, OutputType, System};
+use thiserror::Error;
+
+use crate::input::RudderInput;
+use crate::measurement::Sampled;
+use crate::model::PlantState;
+use crate::plane::V2;
+use crate::scenario::{Scenario, ScenarioError};
+
+/// Which measured quantities the record holds (a subset of the sampled measurement).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Measured {
+    /// Both position components.
+    pub position: bool,
+    /// Both velocity components.
+    pub velocity: bool,
+    /// The heading.
+    pub heading: bool,
+    /// The turn rate.
+    pub turn_rate: bool,
+}
+
+impl Measured {
+    /// Every quantity of [`Sampled`].
+    pub const ALL: Measured =
+        Measured { position: true, velocity: true, heading: true, turn_rate: true };
+
+    /// Rows of the plant state that are measured, each with its noise standard deviation.
+    pub fn rows(&self, noise: &Sampled) -> Vec<(usize, f64)> {
+        let mut rows = Vec::new();
+        if self.position {
+            rows.extend([(0, noise.position_sigma_m), (1, noise.position_sigma_m)]);
+        }
+        if self.velocity {
+            rows.extend([(2, noise.velocity_sigma_m_s), (3, noise.velocity_sigma_m_s)]);
+        }
+        if self.heading {
+            rows.push((4, noise.heading_sigma_rad));
+        }
+        if self.turn_rate {
+            rows.push((5, noise.angular_velocity_sigma_rad_s));
+        }
+        rows
+    }
+
+    /// A short name, e.g. `position+velocity`.
+    pub fn name(&self) -> String {
+        let parts: Vec<&str> = [
+            (self.position, "position"),
+            (self.velocity, "velocity"),
+            (self.heading, "heading"),
+            (self.turn_rate, "turn-rate"),
+        ]
+        .iter()
+        .filter(|(on, _)| *on)
+        .map(|(_, n)| *n)
+        .collect();
+        parts.join("+")
+    }
+}
+
+/// Why the information could not be computed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum IdentifiabilityError {
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A measured quantity has zero noise: its information is unbounded.
+    #[error("the measured {0} has zero noise, so the information about Θ is unbounded; give it a positive standard deviation")]
+    ZeroNoise(&'static str),
+    /// No quantity is measured.
+    #[error("no quantity is measured")]
+    NothingMeasured,
+    /// The sensitivity integration failed.
+    #[error("sensitivity integration stopped at t = {time_s} s: {reason}")]
+    Integration {
+        /// When, s.
+        time_s: f64,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// A system `ẋ = f(t, x; Θ)` whose sensitivities can be integrated.
+pub trait ParametricSystem {
+    /// Number of states.
+    fn states(&self) -> usize;
+    /// Number of parameters.
+    fn parameters(&self) -> usize;
+    /// `f(t, x)` into `dx`.
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]);
+    /// `∂f/∂Θ` (states × parameters) at `(t, x)`.
+    fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64>;
+}
+
+/// The state and its sensitivity at one instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensitivitySample {
+    /// Time, s.
+    pub t: f64,
+    /// The state.
+    pub x: DVector<f64>,
+    /// `S = ∂x/∂Θ`.
+    pub s: DMatrix<f64>,
+}
+
+/// The augmented system `(x, vec S, τ)`; `τ` carries time (see `crate::simulate` on why).
+struct Augmented<'a, P: ParametricSystem>(&'a P);
+
+impl<P: ParametricSystem> System<f64, DVector<f64>> for Augmented<'_, P> {
+    fn system(&self, _t: f64, z: &DVector<f64>, dz: &mut DVector<f64>) {
+        let (n, p) = (self.0.states(), self.0.parameters());
+        let tau = z[n + n * p];
+        let x = &z.as_slice()[..n];
+        let mut fx = vec![0.0; n];
+        self.0.rhs(tau, x, &mut fx);
+        dz.as_mut_slice()[..n].copy_from_slice(&fx);
+        let d_theta = self.0.d_theta(tau, x);
+        let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
+        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+        for j in 0..p {
+            let col = &z.as_slice()[n + j * n..n + (j + 1) * n];
+            let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let out = &mut dz.as_mut_slice()[n + j * n..n + (j + 1) * n];
+            if norm == 0.0 {
+                for (o, i) in out.iter_mut().zip(0..n) {
+                    *o = d_theta[(i, j)];
+                }
+                continue;
+            }
+            // Directional difference along the column, with a step of √ε relative to the state.
+            let scale = x.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+            let h = 1.5e-8 * scale / norm;
+            for i in 0..n {
+                plus[i] = x[i] + h * col[i];
+                minus[i] = x[i] - h * col[i];
+            }
+            self.0.rhs(tau, &plus, &mut fp);
+            self.0.rhs(tau, &minus, &mut fm);
+            for i in 0..n {
+                out[i] = (fp[i] - fm[i]) / (2.0 * h) + d_theta[(i, j)];
+            }
+        }
+        dz[n + n * p] = 1.0;
+    }
+}
+
+/// Integrates `sys` from `x0` (with `S(0) = 0`) and samples `(x, S)` every `dt` up to `t_end`
+/// (the first sample at `t = 0`). DOP853 with the given tolerances; the integration runs half a
+/// sample past the end and keeps the samples up to it (see `crate::simulate`).
+pub fn integrate_sensitivities<P: ParametricSystem>(
+    sys: &P,
+    x0: &[f64],
+    dt: f64,
+    t_end: f64,
+    rtol: f64,
+    atol: f64,
+) -> Result<Vec<SensitivitySample>, IdentifiabilityError> {
+    let (n, p) = (sys.states(), sys.parameters());
+    let mut z0 = DVector::zeros(n + n * p + 1);
+    z0.as_mut_slice()[..n].copy_from_slice(x0);
+    let x_end = t_end + 0.5 * dt;
+    let mut stepper = Dop853::from_param(
+        Augmented(sys),
+        0.0,
+        x_end,
+        dt,
+        z0,
+        rtol,
+        atol,
+        0.9,
+        0.0,
+        0.333,
+        6.0, // safety, β, fac_min, fac_max: the crate's DOP853 defaults
+        x_end,
+        0.0,
+        1_000_000,
+        u32::MAX,
+        OutputType::Dense,
+    );
+    let result = stepper.integrate();
+    let keep = stepper.x_out().partition_point(|&t| t <= t_end + 1e-9 * dt);
+    if let Err(e) = result {
+        return Err(IdentifiabilityError::Integration {
+            time_s: stepper.x_out().last().copied().unwrap_or(0.0),
+            reason: e.to_string(),
+        });
+    }
+    let samples: Vec<SensitivitySample> = stepper.x_out()[..keep]
+        .iter()
+        .zip(&stepper.y_out()[..keep])
+        .map(|(&t, z)| SensitivitySample {
+            t,
+            x: DVector::from_column_slice(&z.as_slice()[..n]),
+            s: DMatrix::from_column_slice(n, p, &z.as_slice()[n..n + n * p]),
+        })
+        .collect();
+    if let Some(bad) =
+        samples.iter().find(|s| !(s.x.iter().chain(s.s.iter()).all(|v| v.is_finite())))
+    {
+        return Err(IdentifiabilityError::Integration {
+            time_s: bad.t,
+            reason: "non-finite value".into(),
+        });
+    }
+    Ok(samples)
+}
+
+/// The scenario's plant as a [`ParametricSystem`] in `Θ` (the rudder areas through eq (7)).
+pub struct DrifterPlant<'a> {
+    scenario: &'a Scenario,
+    drifter: crate::model::Drifter,
+}
+
+impl<'a> DrifterPlant<'a> {
+    /// The plant of `scenario` at its own `Θ*`.
+    pub fn new(scenario: &'a Scenario) -> Result<Self, ScenarioError> {
+        scenario.validate()?;
+        Ok(DrifterPlant { scenario, drifter: scenario.drifter() })
+    }
+
+    fn state(x: &[f64]) -> PlantState {
+        PlantState {
+            position: V2::new(x[0], x[1]),
+            velocity: V2::new(x[2], x[3]),
+            heading: x[4],
+            angular_velocity: x[5],
+        }
+    }
+
+    /// The known initial state `(p, ṗ, θ, ω)(0)`.
+    pub fn initial_state(&self) -> [f64; 6] {
+        let i = &self.scenario.initial;
+        [
+            i.position_m[0],
+            i.position_m[1],
+            i.velocity_m_s[0],
+            i.velocity_m_s[1],
+            i.heading_rad,
+            i.angular_velocity_rad_s,
+        ]
+    }
+}
+
+impl ParametricSystem for DrifterPlant<'_> {
+    fn states(&self) -> usize {
+        6
+    }
+
+    fn parameters(&self) -> usize {
+        2
+    }
+
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        let s = Self::state(x);
+        let input = &self.scenario.input;
+        let phi = [input.angle(0, t), input.angle(1, t)];
+        let (p_ddot, theta_ddot, _) =
+            self.drifter.two_rudder_dynamics(&s, &self.scenario.flow, &phi);
+        dx.copy_from_slice(&[
+            s.velocity.x,
+            s.velocity.y,
+            p_ddot.x,
+            p_ddot.y,
+            s.angular_velocity,
+            theta_ddot,
+        ]);
+    }
+
+    /// Columns `(0, g_i, 0, (m/I) g_iᵀ K ρ_i)`.
+    fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64> {
+        let s = Self::state(x);
+        let input = &self.scenario.input;
+        let k = self.drifter.convention.matrix();
+        let p = &self.drifter.physical;
+        let mut out = DMatrix::zeros(6, 2);
+        for i in 0..2 {
+            let kin = self.drifter.rudder_kinematics(&s, &self.scenario.flow, i, input.angle(i, t));
+            let g = kin.regressor_column();
+            out[(2, i)] = g.x;
+            out[(3, i)] = g.y;
+            out[(5, i)] = p.added_mass_kg / p.added_inertia_kg_m2 * g.dot(&(k * kin.offset));
+        }
+        out
+    }
+}
+
+/// Cumulative Fisher information about `Θ` at every measurement instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FisherRecord {
+    /// Measurement instants, s (from one period on).
+    pub t: Vec<f64>,
+    /// `F(t_k)`, the information of the samples up to and including `t_k`.
+    pub information: Vec<Matrix2<f64>>,
+}
+
+impl FisherRecord {
+    /// `F` at the last instant at or before `t` (zero before the first sample).
+    pub fn at(&self, t: f64) -> Matrix2<f64> {
+        let k = self.t.partition_point(|&x| x <= t + 1e-9);
+        if k == 0 {
+            Matrix2::zeros()
+        } else {
+            self.information[k - 1]
+        }
+    }
+}
+
+/// The Cramér–Rao bound `F⁻¹`, or `None` if `F` is singular to working precision (its
+/// condition number above 10¹⁴): then some direction of `Θ` is not identifiable at all.
+pub fn crlb(f: &Matrix2<f64>) -> Option<Matrix2<f64>> {
+    let (lo, hi) = crate::estimator::symmetric_eigenvalues(f);
+    if !(lo > 0.0 && hi.is_finite() && hi / lo < 1e14) {
+        return None;
+    }
+    f.try_inverse()
+}
+
+/// `√tr F⁻¹`: the smallest RMS error of an unbiased estimate of `Θ` (`None` if singular).
+pub fn sqrt_trace_crlb(f: &Matrix2<f64>) -> Option<f64> {
+    crlb(f).map(|c| c.trace().sqrt())
+}
+
+/// The Fisher information about `Θ` of `scenario`'s plant measured with `noise` (its rate and
+/// standard deviations) in the quantities `measured`, up to `horizon_s`.
+pub fn fisher(
+    scenario: &Scenario,
+    noise: &Sampled,
+    measured: Measured,
+    horizon_s: f64,
+) -> Result<FisherRecord, IdentifiabilityError> {
+    let rows = measured.rows(noise);
+    if rows.is_empty() {
+        return Err(IdentifiabilityError::NothingMeasured);
+    }
+    if let Some(&(r, _)) = rows.iter().find(|(_, sigma)| *sigma <= 0.0) {
+        let name = ["position", "position", "velocity", "velocity", "heading", "turn rate"][r];
+        return Err(IdentifiabilityError::ZeroNoise(name));
+    }
+    let plant = DrifterPlant::new(scenario)?;
+    let dt = noise.period_s();
+    let i = &scenario.integrator;
+    let samples =
+        integrate_sensitivities(&plant, &plant.initial_state(), dt, horizon_s, i.rtol, i.atol)?;
+    Ok(accumulate(&samples[1.min(samples.len())..], &rows))
+}
+
+/// `F(t_k) = Σ_{j ≤ k} S_jᵀ Hᵀ R⁻¹ H S_j` for the given rows `(state index, σ)`.
+pub fn accumulate(samples: &[SensitivitySample], rows: &[(usize, f64)]) -> FisherRecord {
+    let mut f = Matrix2::zeros();
+    let mut out = FisherRecord {
+        t: Vec::with_capacity(samples.len()),
+        information: Vec::with_capacity(samples.len()),
+    };
+    for s in samples {
+        for &(r, sigma) in rows {
+            let row = SVector::<f64, 2>::new(s.s[(r, 0)], s.s[(r, 1)]);
+            f += row * row.transpose() / (sigma * sigma);
+        }
+        out.t.push(s.t);
+        out.information.push(f);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `ẋ = −a x`: `S = ∂x/∂a = −t x0 e^{−a t}` in closed form.
+    struct Decay {
+        a: f64,
+    }
+
+    impl ParametricSystem for Decay {
+        fn states(&self) -> usize {
+            1
+        }
+        fn parameters(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = -self.a * x[0];
+        }
+        fn d_theta(&self, _t: f64, x: &[f64]) -> DMatrix<f64> {
+            DMatrix::from_element(1, 1, -x[0])
+        }
+    }
+
+    #[test]
+    fn sensitivity_and_information_of_exponential_decay_match_their_closed_forms() {
+        let (a, x0, sigma) = (0.7, 2.0, 0.05);
+        let samples = integrate_sensitivities(&Decay { a }, &[x0], 0.1, 5.0, 1e-12, 1e-14).unwrap();
+        assert_eq!(samples.len(), 51);
+        let mut f = 0.0;
+        for s in &samples[1..] {
+            let exact = -s.t * x0 * (-a * s.t).exp();
+            approx::assert_relative_eq!(s.s[(0, 0)], exact, max_relative = 1e-8);
+            f += exact * exact / (sigma * sigma);
+        }
+        let last = samples.last().unwrap();
+        approx::assert_relative_eq!(last.t, 5.0, epsilon = 1e-12);
+        // The one-parameter Fisher information and its bound.
+        let mut padded = samples.clone();
+        for s in &mut padded {
+            s.s = DMatrix::from_row_slice(1, 2, &[s.s[(0, 0)], 0.0]);
+        }
+        let rec = accumulate(&padded[1..], &[(0, sigma)]);
+        approx::assert_relative_eq!(
+            rec.information.last().unwrap()[(0, 0)],
+            f,
+            max_relative = 1e-8
+        );
+    }
+
+    #[test]
+    fn a_singular_information_has_no_bound() {
+        assert!(crlb(&Matrix2::new(1.0, 1.0, 1.0, 1.0)).is_none());
+        assert!(crlb(&Matrix2::zeros()).is_none());
+        let c = crlb(&Matrix2::new(4.0, 0.0, 0.0, 1.0)).unwrap();
+        approx::assert_relative_eq!(c, Matrix2::new(0.25, 0.0, 0.0, 1.0));
+    }
+}

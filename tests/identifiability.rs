@@ -1,0 +1,83 @@
+//! Forward sensitivities `∂x/∂Θ` against central finite differences of whole simulations, and
+//! the Fisher information's basic laws.
+
+use drifter::identifiability::{
+    fisher, integrate_sensitivities, sqrt_trace_crlb, DrifterPlant, Measured,
+};
+use drifter::measurement::Sampled;
+use drifter::scenario::{Case, Scenario};
+
+/// Relative agreement the forward sensitivities must reach against finite differences: the
+/// difference quotient's own error (integration at rtol 1e-11 over a step of 1e-5 |β|) is
+/// about 1e-7.
+const SENSITIVITY_TOLERANCE: f64 = 1e-5;
+
+/// The scenario with `β_i` moved by `d` (through the rudder area, eq (7)).
+fn with_beta(s: &Scenario, i: usize, d: f64) -> Scenario {
+    let mut s = s.clone();
+    let p = s.physical;
+    s.rudders[i].area_m2 +=
+        -2.0 * p.added_mass_kg * d / (p.drag_coefficient * p.water_density_kg_m3);
+    s
+}
+
+fn states(s: &Scenario, dt: f64, t_end: f64) -> Vec<Vec<f64>> {
+    let plant = DrifterPlant::new(s).unwrap();
+    integrate_sensitivities(&plant, &plant.initial_state(), dt, t_end, 1e-11, 1e-13)
+        .unwrap()
+        .into_iter()
+        .map(|x| x.x.iter().copied().collect())
+        .collect()
+}
+
+#[test]
+fn sensitivities_match_central_differences_of_whole_simulations() {
+    for case in Case::ALL {
+        let s = Scenario::paper(case);
+        let (dt, t_end) = (0.5, 5.0);
+        let plant = DrifterPlant::new(&s).unwrap();
+        let sens = integrate_sensitivities(&plant, &plant.initial_state(), dt, t_end, 1e-11, 1e-13)
+            .unwrap();
+        let star = s.theta_star();
+        for (i, beta) in [star.x, star.y].into_iter().enumerate() {
+            let d = 1e-5 * beta.abs();
+            let (up, down) =
+                (states(&with_beta(&s, i, d), dt, t_end), states(&with_beta(&s, i, -d), dt, t_end));
+            for (k, sample) in sens.iter().enumerate().skip(1) {
+                let fd: Vec<f64> = (0..6).map(|r| (up[k][r] - down[k][r]) / (2.0 * d)).collect();
+                let col: Vec<f64> = (0..6).map(|r| sample.s[(r, i)]).collect();
+                let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
+                let err = col.iter().zip(&fd).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+                assert!(
+                    err <= SENSITIVITY_TOLERANCE * norm.max(1e-12),
+                    "{case}, β{}, t = {}: |S − FD| = {err:e} against |S| = {norm:e}",
+                    i + 1,
+                    sample.t
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn information_grows_with_time_and_falls_with_noise() {
+    let s = Scenario::paper(Case::ParabolicConstant);
+    let noise = Sampled::gnss_imu(0);
+    let rec = fisher(&s, &noise, Measured::ALL, 30.0).unwrap();
+    // Information only accumulates: every F(t_k) − F(t_{k−1}) is positive semi-definite.
+    for w in rec.information.windows(2) {
+        let d = w[1] - w[0];
+        assert!(
+            d[(0, 0)] >= -1e-9 * w[1][(0, 0)]
+                && d.determinant() >= -1e-9 * w[1].determinant().abs()
+        );
+    }
+    // Ten times the noise: a hundredth of the information, ten times the bound.
+    let louder = fisher(&s, &noise.scaled(10.0), Measured::ALL, 30.0).unwrap();
+    let (a, b) = (rec.information.last().unwrap(), louder.information.last().unwrap());
+    approx::assert_relative_eq!(*a, *b * 100.0, max_relative = 1e-9);
+    let (ba, bb) = (sqrt_trace_crlb(a).unwrap(), sqrt_trace_crlb(b).unwrap());
+    approx::assert_relative_eq!(bb, 10.0 * ba, max_relative = 1e-9);
+    // Zero noise is refused, not an infinite matrix.
+    assert!(fisher(&s, &noise.scaled(0.0), Measured::ALL, 30.0).is_err());
+}
