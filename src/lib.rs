@@ -51,6 +51,7 @@ pub mod flow;
 pub mod identifiability;
 pub mod input;
 pub mod measurement;
+pub mod mle;
 pub mod model;
 pub mod plane;
 pub mod scenario;

@@ -139,17 +139,7 @@ pub fn draw_summary(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let secs = |v: f64| format!("{v:.2} s");
     let percent = |v: f64| format!("{:.1} %", 100.0 * v);
     let plain = |v: f64| if v < 0.01 { format!("{v:.1e}") } else { format!("{v:.3}") };
-    let setting = |noisy: bool| {
-        if noisy {
-            format!(
-                "default noise (level {DEFAULT_NOISE}), {g}×{g} grid × {s} seeds",
-                g = grid[noisy_k],
-                s = seeds[noisy_k]
-            )
-        } else {
-            format!("noise-free, {g}×{g} grid", g = grid[exact_k])
-        }
-    };
+    let setting = |noisy: bool| setting_text(noisy, grid[noisy_k], seeds[noisy_k], grid[exact_k]);
     let cols: Vec<&str> = Case::ALL.iter().map(|c| c.name()).collect();
     let root = SVGBackend::new(out, (1560, 980)).into_drawing_area();
     let body = summary_frame(&root)?;
@@ -322,4 +312,16 @@ fn summary_frame<'a>(
     ))
     .map_err(plot_err)?;
     Ok(body)
+}
+
+/// The caption of a row of the summary: the noise setting and its grid.
+fn setting_text(noisy: bool, noisy_grid: f64, seeds: f64, exact_grid: f64) -> String {
+    if noisy {
+        format!(
+            "default noise (level {DEFAULT_NOISE}), {g}×{g} grid × {seeds} seeds",
+            g = noisy_grid
+        )
+    } else {
+        format!("noise-free, {g}×{g} grid", g = exact_grid)
+    }
 }

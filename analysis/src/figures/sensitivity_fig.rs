@@ -38,44 +38,11 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let root = SVGBackend::new(out, (1600, 820)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let (title, body) = root.split_vertically(70);
-    title
-        .draw(&Text::new(
-            "Reproduction study · sensitivity to rudder spacing, placement and the sign of J",
-            (20, 8),
-            (FONT, 20).into_font().style(FontStyle::Bold),
-        ))
-        .map_err(plot_err)?;
-    // Legend in the header: colour = placement, line style = convention.
-    let mut x = 20;
-    for (k, p) in placements.iter().enumerate() {
-        let c = PLACEMENT_COLOURS[k % 4];
-        title
-            .draw(&PathElement::new(vec![(x, 48), (x + 24, 48)], c.stroke_width(3)))
-            .map_err(plot_err)?;
-        title.draw(&Text::new(p.clone(), (x + 30, 41), (FONT, 14))).map_err(plot_err)?;
-        x += 60 + 9 * p.len() as i32;
-    }
-    // Line style = convention, drawn as the series draw them.
-    let grey = BLACK.stroke_width(2);
-    title.draw(&PathElement::new(vec![(x + 20, 48), (x + 44, 48)], grey)).map_err(plot_err)?;
-    title.draw(&Text::new("rigid-body J", (x + 50, 41), (FONT, 14))).map_err(plot_err)?;
-    for (a, b) in [(x + 150, x + 156), (x + 160, x + 166), (x + 170, x + 174)] {
-        title.draw(&PathElement::new(vec![(a, 48), (b, 48)], grey)).map_err(plot_err)?;
-    }
-    title.draw(&Text::new("J as printed", (x + 180, 41), (FONT, 14))).map_err(plot_err)?;
     let preset_spacing = {
         let p = Scenario::paper(Case::ParabolicConstant);
         (p.rudders[1].centre() - p.rudders[0].centre()).norm()
     };
-    title
-        .draw(&Text::new(
-            format!(
-                "dotted: the preset's {preset_spacing:.2}-m spacing; grey dashes: the paper's mean (Figs 3, 4)"
-            ),
-            (x + 290, 41),
-            (FONT, 14),
-        ))
-        .map_err(plot_err)?;
+    header(&title, &placements, preset_spacing)?;
     let areas = body.split_evenly((2, 4));
     for (ci, c) in Case::ALL.iter().enumerate() {
         for row in 0..2 {
@@ -170,4 +137,48 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         }
     }
     root.present().map_err(plot_err)
+}
+
+/// The title and the legend in the header: colour = placement, line style = convention, and
+/// the reference lines.
+fn header(
+    title: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    placements: &[String],
+    preset_spacing: f64,
+) -> Result<()> {
+    title
+        .draw(&Text::new(
+            "Reproduction study · sensitivity to rudder spacing, placement and the sign of J",
+            (20, 8),
+            (FONT, 20).into_font().style(FontStyle::Bold),
+        ))
+        .map_err(plot_err)?;
+    // Legend in the header: colour = placement, line style = convention.
+    let mut x = 20;
+    for (k, p) in placements.iter().enumerate() {
+        let c = PLACEMENT_COLOURS[k % 4];
+        title
+            .draw(&PathElement::new(vec![(x, 48), (x + 24, 48)], c.stroke_width(3)))
+            .map_err(plot_err)?;
+        title.draw(&Text::new(p.clone(), (x + 30, 41), (FONT, 14))).map_err(plot_err)?;
+        x += 60 + 9 * p.len() as i32;
+    }
+    // Line style = convention, drawn as the series draw them.
+    let grey = BLACK.stroke_width(2);
+    title.draw(&PathElement::new(vec![(x + 20, 48), (x + 44, 48)], grey)).map_err(plot_err)?;
+    title.draw(&Text::new("rigid-body J", (x + 50, 41), (FONT, 14))).map_err(plot_err)?;
+    for (a, b) in [(x + 150, x + 156), (x + 160, x + 166), (x + 170, x + 174)] {
+        title.draw(&PathElement::new(vec![(a, 48), (b, 48)], grey)).map_err(plot_err)?;
+    }
+    title.draw(&Text::new("J as printed", (x + 180, 41), (FONT, 14))).map_err(plot_err)?;
+    title
+        .draw(&Text::new(
+            format!(
+                "dotted: the preset's {preset_spacing:.2}-m spacing; grey dashes: the paper's mean (Figs 3, 4)"
+            ),
+            (x + 290, 41),
+            (FONT, 14),
+        ))
+        .map_err(plot_err)?;
+    Ok(())
 }

@@ -34,13 +34,29 @@
 //! in file order; members are numbered in row-major order over the axes (the last axis varies
 //! fastest).
 //!
+//! # Studies as values
+//!
+//! A study file is parsed into a [`Study`] whose axes hold typed [`Field`]s: a plain scenario
+//! key ([`Field::Path`], checked when the study is built), the grid size, a label, one parameter
+//! of the rudder pair ([`RudderPair`]) or the post-processor's gate. Rust callers (the
+//! reproduction study, the estimator comparison) build the same values with [`Study::new`],
+//! [`Axis::single`] and [`Axis::zipped`]; no text is written and parsed back.
+//! [`Study::to_toml`] writes a study as a file (`drifter study export`), and the fingerprint
+//! hashes the study's content, so a built study and its file have the same one.
+//!
+//! The engine (this module) is generic: it knows no particular study. Its parts import one
+//! way: `field` → `spec` → `table` → `run` → `merge`, with `metrics` beside them.
+//!
 //! # Shards
 //!
 //! `--shard K/N` runs members `m` with `m mod N = K − 1` and writes a shard file whose header
-//! records the study's fingerprint (a hash of the study file, the base scenario and the tool
-//! version) and `K/N`. Merging checks that every shard belongs to the same study and `N` and that
-//! each `K` occurs exactly once. A whole run and a merge build the final table by the same code
-//! from shard texts, so the final table is the same bytes whatever `N`.
+//! records the study's fingerprint (a hash of the study's content, the base scenarios and the
+//! tool version), `K/N` and a checksum of its rows. Merging checks that every shard belongs to
+//! the same study and `N`, that each `K` occurs exactly once and that its rows match their
+//! checksum. A whole run and a merge build the final table by the same code from shard texts,
+//! so the final table is the same bytes whatever `N`; the CSV and Parquet of a run are
+//! committed as one unit by a manifest written last (`NAME.manifest`), which the skip logic
+//! checks against both files.
 
 pub mod field;
 mod merge;

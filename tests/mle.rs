@@ -1,0 +1,66 @@
+//! The output-error maximum-likelihood fit: it recovers `Θ*` from noise-free records, and its
+//! 95 % confidence ellipse covers the truth as often as it claims under noise.
+
+use drifter::identifiability::Measured;
+use drifter::measurement::Sampled;
+use drifter::mle::{fit, simulate_record};
+use drifter::plane::V2;
+use drifter::scenario::{Case, Scenario};
+
+#[test]
+fn a_noise_free_record_gives_back_the_true_parameters() {
+    let s = Scenario::paper(Case::ParabolicConstant);
+    // Noise-free values, but a positive σ to weight the residuals.
+    let mut noise = Sampled::gnss_imu(0);
+    noise.position_sigma_m = 1e-9;
+    noise.velocity_sigma_m_s = 1e-9;
+    noise.heading_sigma_rad = 1e-9;
+    noise.angular_velocity_sigma_rad_s = 1e-9;
+    let mut record = simulate_record(&s, &noise, Measured::ALL, 10.0).unwrap();
+    record.noise = Sampled::gnss_imu(0);
+    let f = fit(&s, &record, &V2::new(-4.7, -4.3)).unwrap();
+    assert!(f.converged, "{}", f.termination);
+    approx::assert_relative_eq!(f.theta, s.theta_star(), epsilon = 1e-6);
+}
+
+/// χ² quantile with 2 degrees of freedom at 95 %: −2 ln 0.05.
+const CHI2_2_95: f64 = 5.991_464_547_107_979;
+
+/// Seeds of the coverage test, and the band the coverage must fall in: 95 % ± 2.3 binomial
+/// standard deviations (√(0.95 · 0.05 / 400) = 1.09 %), i.e. 92.5 – 97.5 %.
+const SEEDS: u64 = 400;
+
+#[test]
+fn the_95_percent_ellipse_covers_the_truth_in_92_5_to_97_5_percent_of_400_seeds() {
+    // Uniform flow with the sinusoidal input integrates fastest; 30 s at 10 Hz, every quantity,
+    // at the default GNSS/IMU noise, where the problem is close to linear (√tr CRLB ≈ 0.008).
+    let s = Scenario::paper(Case::UniformSinusoidal);
+    let star = s.theta_star();
+    let mut covered = 0;
+    let (mut sq_err, mut trace_bound) = (0.0, 0.0);
+    for seed in 0..SEEDS {
+        let record = simulate_record(&s, &Sampled::gnss_imu(seed), Measured::ALL, 30.0).unwrap();
+        let f = fit(&s, &record, &star).unwrap();
+        assert!(f.converged, "seed {seed}: {}", f.termination);
+        let c = f.covariance.expect("a regular information");
+        let e = f.theta - star;
+        sq_err += e.norm_squared();
+        trace_bound += c.trace();
+        let d2 = (e.transpose() * c.try_inverse().unwrap() * e)[(0, 0)];
+        if d2 <= CHI2_2_95 {
+            covered += 1;
+        }
+    }
+    let coverage = covered as f64 / SEEDS as f64;
+    // Efficiency: the Monte Carlo mean squared error against the mean bound. For a locally
+    // linear problem their ratio is 1 with a standard deviation of about √(2/(2·400)) = 5 %;
+    // the test allows three of them.
+    let ratio = sq_err / trace_bound;
+    eprintln!(
+        "coverage {coverage:.4} over {SEEDS} seeds; RMS error {:.3e} against √tr CRLB {:.3e} (MSE / tr CRLB = {ratio:.3})",
+        (sq_err / SEEDS as f64).sqrt(),
+        (trace_bound / SEEDS as f64).sqrt()
+    );
+    assert!((0.925..=0.975).contains(&coverage), "coverage {coverage} over {SEEDS} seeds");
+    assert!((0.85..=1.15).contains(&ratio), "MSE / tr CRLB = {ratio}");
+}
