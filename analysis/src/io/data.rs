@@ -44,13 +44,7 @@ pub fn read_table(path: &Path) -> Result<Table> {
     }
     let scenario = Scenario::from_toml_str(&toml)
         .map_err(|e| Error::data(path, format!("provenance scenario: {e}")))?;
-    let frame = CsvReadOptions::default()
-        .with_has_header(true)
-        .map_parse_options(|p| p.with_comment_prefix(Some("#")))
-        .try_into_reader_with_file_path(Some(path.to_path_buf()))
-        .and_then(|r| r.finish())
-        .map_err(|e| Error::data(path, e.to_string()))?;
-    Ok(Table { columns: Columns { frame }, scenario, provenance })
+    Ok(Table { columns: read_study_table(path)?, scenario, provenance })
 }
 
 impl std::ops::Deref for Table {
@@ -90,7 +84,8 @@ impl Columns {
     }
 }
 
-/// Reads a study table (`drifter study run` or `merge`): `#` comment lines, then the rows.
+/// Reads the rows of any table of the pipeline (`#` comment lines first), e.g. a study table
+/// of `drifter study run` or `merge`.
 pub fn read_study_table(path: &Path) -> Result<Columns> {
     let frame = CsvReadOptions::default()
         .with_has_header(true)
