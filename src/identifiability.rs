@@ -77,6 +77,20 @@ impl Measured {
         rows
     }
 
+    /// [`Measured::rows`], refused if nothing is measured or a measured quantity has zero noise
+    /// (its information would be unbounded).
+    pub fn checked_rows(&self, noise: &Sampled) -> Result<Vec<(usize, f64)>, IdentifiabilityError> {
+        let rows = self.rows(noise);
+        if rows.is_empty() {
+            return Err(IdentifiabilityError::NothingMeasured);
+        }
+        if let Some(&(r, _)) = rows.iter().find(|(_, sigma)| *sigma <= 0.0) {
+            let name = ["position", "position", "velocity", "velocity", "heading", "turn rate"][r];
+            return Err(IdentifiabilityError::ZeroNoise(name));
+        }
+        Ok(rows)
+    }
+
     /// A short name, e.g. `position+velocity`.
     pub fn name(&self) -> String {
         let parts: Vec<&str> = [
@@ -253,7 +267,8 @@ impl<'a> DrifterPlant<'a> {
         Ok(DrifterPlant { scenario, drifter: scenario.drifter() })
     }
 
-    fn state(x: &[f64]) -> PlantState {
+    /// The plant state stored as `(p, ṗ, θ, ω)` in `x`.
+    pub fn state(x: &[f64]) -> PlantState {
         PlantState {
             position: V2::new(x[0], x[1]),
             velocity: V2::new(x[2], x[3]),
@@ -363,14 +378,7 @@ pub fn fisher(
     measured: Measured,
     horizon_s: f64,
 ) -> Result<FisherRecord, IdentifiabilityError> {
-    let rows = measured.rows(noise);
-    if rows.is_empty() {
-        return Err(IdentifiabilityError::NothingMeasured);
-    }
-    if let Some(&(r, _)) = rows.iter().find(|(_, sigma)| *sigma <= 0.0) {
-        let name = ["position", "position", "velocity", "velocity", "heading", "turn rate"][r];
-        return Err(IdentifiabilityError::ZeroNoise(name));
-    }
+    let rows = measured.checked_rows(noise)?;
     let plant = DrifterPlant::new(scenario)?;
     let dt = noise.period_s();
     let i = &scenario.integrator;

@@ -23,7 +23,6 @@ use crate::identifiability::{
     integrate_sensitivities, DrifterPlant, IdentifiabilityError, Measured,
 };
 use crate::measurement::Sampled;
-use crate::model::PlantState;
 use crate::plane::V2;
 use crate::scenario::Scenario;
 
@@ -61,14 +60,7 @@ pub fn simulate_record(
     let mut rng = noise.noise();
     let mut record = Record { t: vec![], z: vec![], measured, noise: *noise };
     for s in samples.iter().skip(1) {
-        let x = &s.x;
-        let state = PlantState {
-            position: V2::new(x[0], x[1]),
-            velocity: V2::new(x[2], x[3]),
-            heading: x[4],
-            angular_velocity: x[5],
-        };
-        let m = rng.measure(&state);
+        let m = rng.measure(&DrifterPlant::state(s.x.as_slice()));
         record.t.push(s.t);
         record.z.push([
             m.position.x,
@@ -185,14 +177,7 @@ impl LeastSquaresProblem<f64, Dyn, U2> for Problem<'_> {
 /// Fits `Θ` to `record` by output-error maximum likelihood from `theta0`, the rest of
 /// `scenario` (flow, input, initial state, other constants) taken as known.
 pub fn fit(scenario: &Scenario, record: &Record, theta0: &V2) -> Result<Fit, IdentifiabilityError> {
-    let rows = record.measured.rows(&record.noise);
-    if rows.is_empty() {
-        return Err(IdentifiabilityError::NothingMeasured);
-    }
-    if let Some(&(r, _)) = rows.iter().find(|(_, sigma)| *sigma <= 0.0) {
-        let name = ["position", "position", "velocity", "velocity", "heading", "turn rate"][r];
-        return Err(IdentifiabilityError::ZeroNoise(name));
-    }
+    let rows = record.measured.checked_rows(&record.noise)?;
     let mut problem = Problem { scenario, record, rows, theta: *theta0, at: None, evaluations: 0 };
     problem.evaluate();
     let (problem, report) = LevenbergMarquardt::new().minimize(problem);

@@ -183,10 +183,7 @@ impl Progress {
     }
 
     /// No bar (for work that reports only once, at the end).
-    pub fn hidden(self) -> Progress {
-        if let Some(b) = &self.0 {
-            b.finish_and_clear();
-        }
+    pub fn none() -> Progress {
         Progress(None)
     }
 

@@ -60,7 +60,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     tables::check_writable(&cmd.out)?;
     let bar = match engine {
         Engine::Literal => Progress::new(g.len(), "points", &s.name),
-        Engine::Superposition => Progress::new(0, "points", &s.name).hidden(),
+        Engine::Superposition => Progress::none(),
     };
     let start = Instant::now();
     let result = sweep(&s, &g, engine, &|n| bar.set(n))?;
