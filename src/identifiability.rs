@@ -204,13 +204,32 @@ pub fn integrate_sensitivities<P: ParametricSystem>(
     rtol: f64,
     atol: f64,
 ) -> Result<Vec<SensitivitySample>, IdentifiabilityError> {
+    let s0 = DMatrix::zeros(sys.states(), sys.parameters());
+    integrate_sensitivities_from(sys, 0.0, x0, &s0, dt, t_end, rtol, atol)
+}
+
+/// [`integrate_sensitivities`] from time `t0`, state `x0` and sensitivity `s0` (states ×
+/// parameters), sampling every `dt` from `t0` on up to `t_end`.
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_sensitivities_from<P: ParametricSystem>(
+    sys: &P,
+    t0: f64,
+    x0: &[f64],
+    s0: &DMatrix<f64>,
+    dt: f64,
+    t_end: f64,
+    rtol: f64,
+    atol: f64,
+) -> Result<Vec<SensitivitySample>, IdentifiabilityError> {
     let (n, p) = (sys.states(), sys.parameters());
     let mut z0 = DVector::zeros(n + n * p + 1);
     z0.as_mut_slice()[..n].copy_from_slice(x0);
+    z0.as_mut_slice()[n..n + n * p].copy_from_slice(s0.as_slice());
+    z0[n + n * p] = t0;
     let x_end = t_end + 0.5 * dt;
     let mut stepper = Dop853::from_param(
         Augmented(sys),
-        0.0,
+        t0,
         x_end,
         dt,
         z0,
@@ -220,7 +239,7 @@ pub fn integrate_sensitivities<P: ParametricSystem>(
         0.0,
         0.333,
         6.0, // safety, β, fac_min, fac_max: the crate's DOP853 defaults
-        x_end,
+        x_end - t0,
         0.0,
         1_000_000,
         u32::MAX,
@@ -230,7 +249,7 @@ pub fn integrate_sensitivities<P: ParametricSystem>(
     let keep = stepper.x_out().partition_point(|&t| t <= t_end + 1e-9 * dt);
     if let Err(e) = result {
         return Err(IdentifiabilityError::Integration {
-            time_s: stepper.x_out().last().copied().unwrap_or(0.0),
+            time_s: stepper.x_out().last().copied().unwrap_or(t0),
             reason: e.to_string(),
         });
     }

@@ -45,6 +45,7 @@
 
 #![warn(missing_docs)]
 
+pub mod ekf;
 pub mod estimator;
 pub mod filter;
 pub mod flow;
