@@ -23,17 +23,11 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::identifiability::{
     integrate_sensitivities_from, DrifterPlant, IdentifiabilityError, ParametricSystem,
+    ESTIMATION_TOLERANCES,
 };
 use crate::mle::{with_theta, Record};
 use crate::plane::V2;
 use crate::scenario::Scenario;
-
-/// Relative tolerance of the prediction step's integration. Looser than the scenario's own
-/// (10⁻¹⁰), which the maps need for their convergence times: the filter only needs the
-/// prediction well below the measurement noise, and this keeps one 30-s run fast.
-pub const PREDICTION_RTOL: f64 = 1e-8;
-/// Absolute tolerance of the prediction step's integration.
-pub const PREDICTION_ATOL: f64 = 1e-10;
 
 /// The filter's tuning.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -127,8 +121,8 @@ pub fn run(
             &s0,
             dt,
             *t1,
-            PREDICTION_RTOL,
-            PREDICTION_ATOL,
+            ESTIMATION_TOLERANCES.0,
+            ESTIMATION_TOLERANCES.1,
         )?;
         let end = step.last().expect("a step records its end");
         let mut phi = DMatrix::identity(8, 8);

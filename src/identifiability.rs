@@ -41,6 +41,13 @@ use crate::model::PlantState;
 use crate::plane::V2;
 use crate::scenario::{Scenario, ScenarioError};
 
+/// `(rtol, atol)` of the integrations inside the estimators (the MLE's residuals, the EKF's
+/// prediction). Looser than the scenario's own (10⁻¹⁰, 10⁻¹²), which the maps need for their
+/// convergence times: an estimator only needs its model output well below the measurement
+/// noise (10⁻⁸ of a metre against centimetres), and this makes one fit about ten times faster.
+/// Records themselves ([`crate::mle::simulate_record`]) and bounds use the scenario's.
+pub const ESTIMATION_TOLERANCES: (f64, f64) = (1e-8, 1e-10);
+
 /// Which measured quantities the record holds (a subset of the sampled measurement).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Measured {

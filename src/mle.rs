@@ -20,7 +20,7 @@ use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{storage::Owned, DVector, Dyn, Matrix2, OMatrix, Vector2, U2};
 
 use crate::identifiability::{
-    integrate_sensitivities, DrifterPlant, IdentifiabilityError, Measured,
+    integrate_sensitivities, DrifterPlant, IdentifiabilityError, Measured, ESTIMATION_TOLERANCES,
 };
 use crate::measurement::Sampled;
 use crate::plane::V2;
@@ -122,18 +122,12 @@ impl Problem<'_> {
         self.at = (|| {
             let s = with_theta(self.scenario, &self.theta)?;
             let plant = DrifterPlant::new(&s).ok()?;
-            let i = &s.integrator;
+            let (rtol, atol) = ESTIMATION_TOLERANCES;
             let horizon = *self.record.t.last()?;
             let dt = self.record.noise.period_s();
-            let samples = integrate_sensitivities(
-                &plant,
-                &plant.initial_state(),
-                dt,
-                horizon,
-                i.rtol,
-                i.atol,
-            )
-            .ok()?;
+            let samples =
+                integrate_sensitivities(&plant, &plant.initial_state(), dt, horizon, rtol, atol)
+                    .ok()?;
             let m = self.record.t.len() * self.rows.len();
             let (mut r, mut j) =
                 (DVector::zeros(m), OMatrix::<f64, Dyn, U2>::zeros_generic(Dyn(m), U2));
