@@ -6,6 +6,7 @@
 #   make bench          criterion benchmarks
 #   make reproduction   the reproduction study (analysis/REPRODUCTION.md; part of make figures)
 #   make estimators     the estimator comparison (analysis/ESTIMATORS.md; part of make figures)
+#   make identifiability the limit under noise (analysis/IDENTIFIABILITY.md; part of make figures)
 #   make check-engines  both sweep engines on every grid point, and the tolerance study
 #   make lint           rustfmt and clippy, as CI checks them
 #   make slurm-check    a small study on a real single-node Slurm (installs slurm and munge if missing)
@@ -27,6 +28,8 @@ EMBED ?= --embed-into README.md
 REPORT ?= analysis/REPRODUCTION.md
 ESTIMATORS_REPORT ?= analysis/ESTIMATORS.md
 NOISE_GRID ?= 21
+IDENTIFIABILITY_REPORT ?= analysis/IDENTIFIABILITY.md
+IDENTIFIABILITY_CSV ?= $(SUMMARY)/identifiability.csv
 
 # The pipeline binary is the test build's (workspace code optimised), so CI compiles once.
 DRIFTER := target/debug/drifter
@@ -51,15 +54,19 @@ ESTIMATOR_DATA := $(ESTIMATOR_MAPS:%=$(DATA)/%.csv) $(CASES:%=$(DATA)/estimators
 ESTIMATOR_FIGURES := $(ESTIMATOR_MAPS:%=$(FIG)/%.svg) $(FIG)/estimators-summary.svg \
 	$(CASES:%=$(FIG)/estimators-conditioning-%.svg)
 
+IDENTIFIABILITY_FIGURES := $(FIG)/identifiability-bound.svg $(FIG)/identifiability-rms.svg \
+	$(FIG)/identifiability-efficiency.svg
+
 FIGURES := $(FIG)/fig2-flow-profile.svg \
 	$(FIG)/fig3-parabolic-constant.svg $(FIG)/fig4-parabolic-sinusoidal.svg \
 	$(FIG)/fig5-uniform-constant.svg $(FIG)/fig6-uniform-sinusoidal.svg \
 	$(FIG)/fig7-spectra-phi22.svg $(FIG)/fig7-spectra-all.svg \
 	$(CASES:%=$(FIG)/extra-trajectory-%.svg) \
 	$(FIG)/repro-sensitivity.svg $(CASES:%=$(FIG)/repro-trench-%.svg) \
+	$(IDENTIFIABILITY_FIGURES) \
 	$(ESTIMATOR_FIGURES)
 
-.PHONY: all test figures figures-quick bench lint ci check-engines build reproduction estimators \
+.PHONY: all test figures figures-quick bench lint ci check-engines build reproduction estimators identifiability \
 	slurm-check studies study-files
 
 all: test
@@ -79,10 +86,11 @@ bench:
 build:
 	$(CARGO) test --workspace --no-run
 
-figures: $(FIGURES) $(SUMMARY)/summary.csv $(REPORT) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT)
+figures: $(FIGURES) $(SUMMARY)/summary.csv $(REPORT) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) \
+	$(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT)
 
 figures-quick:
-	$(MAKE) figures GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED= REPORT=results/quick/REPRODUCTION.md ESTIMATORS_REPORT=results/quick/ESTIMATORS.md NOISE_GRID=11
+	$(MAKE) figures GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED= REPORT=results/quick/REPRODUCTION.md ESTIMATORS_REPORT=results/quick/ESTIMATORS.md NOISE_GRID=11 IDENTIFIABILITY_REPORT=results/quick/IDENTIFIABILITY.md
 
 $(LAWS_MK): $(CORE_SRC) | build
 	@mkdir -p $(dir $@)
@@ -109,6 +117,13 @@ estimators: $(ESTIMATORS_REPORT) $(ESTIMATOR_FIGURES)
 
 $(ESTIMATOR_DATA) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/estimators/*.rs) analysis/src/report/estimators.rs | build
 	$(DRIFTER) estimators --grid $(GRID) --noise-grid $(NOISE_GRID) --data $(DATA) --csv $(SUMMARY)/estimators.csv --report $(ESTIMATORS_REPORT)
+
+# The identifiability study (about 3.5 min on 2 cores): Cramér–Rao bound, record lengths,
+# leave-one-out, and the Monte Carlo of the MLE, the EKF and every law (924 records).
+identifiability: $(IDENTIFIABILITY_REPORT) $(IDENTIFIABILITY_FIGURES)
+
+$(DATA)/identifiability.csv $(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/identifiability/*.rs) analysis/src/report/identifiability.rs analysis/src/report/templates/identifiability.md | build
+	$(DRIFTER) identifiability --data $(DATA) --csv $(IDENTIFIABILITY_CSV) --report $(IDENTIFIABILITY_REPORT)
 
 # ---- draw stage: one rule per registry entry
 $(FIG)/fig2-flow-profile.svg: $(DATA)/flow-profile.csv analysis/src/figures/flow_profile.rs $(DRAW_COMMON) | build
@@ -149,6 +164,9 @@ $(FIG)/estimators-conditioning-%.svg: $(DATA)/estimators-conditioning-%.csv anal
 
 $(FIG)/estimators-%.svg: $(DATA)/estimators-%.csv analysis/src/figures/convergence_map.rs $(DRAW_COMMON) | build
 	$(DRIFTER) figure estimators-$* --data $(DATA) --out $@
+
+$(FIG)/identifiability-%.svg: $(DATA)/identifiability.csv analysis/src/figures/identifiability_fig.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure identifiability-$* --data $(DATA) --out $@
 
 # ---- numbers
 $(SUMMARY)/summary.csv: $(SWEEPS) analysis/src/studies/summary.rs | build

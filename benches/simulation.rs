@@ -75,5 +75,28 @@ fn information(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rhs, trajectory, convergence, information);
+/// One MLE fit (from the grid corner) and one EKF run on a 30-s, 10-Hz record at the default
+/// noise.
+fn estimators(c: &mut Criterion) {
+    use drifter::ekf::{self, EkfTuning};
+    use drifter::identifiability::Measured;
+    use drifter::measurement::Sampled;
+    use drifter::mle::{fit, simulate_record};
+    let mut g = c.benchmark_group("estimate/30 s at 10 Hz");
+    g.sampling_mode(SamplingMode::Flat).sample_size(10).measurement_time(Duration::from_secs(4));
+    for case in Case::ALL {
+        let s = Scenario::paper(case);
+        let record = simulate_record(&s, &Sampled::gnss_imu(1), Measured::ALL, 30.0).unwrap();
+        let start = s.initial_estimate();
+        g.bench_with_input(BenchmarkId::new("mle", case.name()), &s, |b, s| {
+            b.iter(|| fit(black_box(s), &record, &start).unwrap())
+        });
+        g.bench_with_input(BenchmarkId::new("ekf", case.name()), &s, |b, s| {
+            b.iter(|| ekf::run(black_box(s), &record, &start, EkfTuning::rule(s)).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, rhs, trajectory, convergence, information, estimators);
 criterion_main!(benches);

@@ -41,11 +41,12 @@ use crate::model::PlantState;
 use crate::plane::V2;
 use crate::scenario::{Scenario, ScenarioError};
 
-/// `(rtol, atol)` of the integrations inside the estimators (the MLE's residuals, the EKF's
-/// prediction). Looser than the scenario's own (10⁻¹⁰, 10⁻¹²), which the maps need for their
-/// convergence times: an estimator only needs its model output well below the measurement
-/// noise (10⁻⁸ of a metre against centimetres), and this makes one fit about ten times faster.
-/// Records themselves ([`crate::mle::simulate_record`]) and bounds use the scenario's.
+/// `(rtol, atol)` of the integrations behind the bound ([`fisher`]) and inside the estimators
+/// (the MLE's residuals, the EKF's prediction). Looser than the scenario's own (10⁻¹⁰, 10⁻¹²),
+/// which the maps need for their convergence times: a bound or an estimate only needs its
+/// model output well below the measurement noise (10⁻⁸ of a metre against centimetres), and
+/// this makes one fit about ten times faster. Records themselves
+/// ([`crate::mle::simulate_record`]) use the scenario's, so that the truth is the accurate one.
 pub const ESTIMATION_TOLERANCES: (f64, f64) = (1e-8, 1e-10);
 
 /// Which measured quantities the record holds (a subset of the sampled measurement).
@@ -407,9 +408,9 @@ pub fn fisher(
     let rows = measured.checked_rows(noise)?;
     let plant = DrifterPlant::new(scenario)?;
     let dt = noise.period_s();
-    let i = &scenario.integrator;
+    let (rtol, atol) = ESTIMATION_TOLERANCES;
     let samples =
-        integrate_sensitivities(&plant, &plant.initial_state(), dt, horizon_s, i.rtol, i.atol)?;
+        integrate_sensitivities(&plant, &plant.initial_state(), dt, horizon_s, rtol, atol)?;
     Ok(accumulate(&samples[1.min(samples.len())..], &rows))
 }
 

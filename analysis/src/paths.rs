@@ -35,6 +35,9 @@ pub fn conditioning_file(case: Case) -> String {
 /// The estimator comparison's table (the same bytes as `results/estimators.csv`).
 pub const ESTIMATORS_SUMMARY_FILE: &str = "estimators-summary.csv";
 
+/// The identifiability study's table (the same bytes as `results/identifiability.csv`).
+pub const IDENTIFIABILITY_FILE: &str = "identifiability.csv";
+
 /// The SVG of a data file's figure: `stem.csv` → `stem.svg` with an optional prefix.
 pub fn figure_file(prefix: &str, stem: &str) -> String {
     format!("{prefix}{stem}.svg")

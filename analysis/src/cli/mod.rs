@@ -61,6 +61,10 @@ enum Command {
     /// sensitivity and measurement noise; writes the data tables, the results table and the
     /// report.
     Estimators(studies::Estimators),
+    /// The limit under noise: the Cramér–Rao bound per case, noise level, rate and measured
+    /// quantities, and a seeded Monte Carlo of the MLE, the EKF and every law against it;
+    /// writes the table, its copy in the data folder and the report.
+    Identifiability(studies::Identifiability),
     /// Declarative parameter studies: run a study file (or one shard of it), merge shards.
     Study {
         #[command(subcommand)]
@@ -93,6 +97,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Summary(c) => data::summary(c),
         Command::Reproduce(c) => studies::reproduce(c),
         Command::Estimators(c) => studies::estimators(c),
+        Command::Identifiability(c) => studies::identifiability(c),
         Command::Study { action } => study::exec(action),
         Command::CheckEngines(c) => engines::check_engines(c),
         Command::Refine(c) => engines::refine(c),

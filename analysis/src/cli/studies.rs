@@ -141,3 +141,74 @@ pub fn estimators(cmd: Estimators) -> Result<()> {
     ));
     Ok(())
 }
+
+/// The identifiability study (the limit under noise).
+#[derive(Args)]
+pub struct Identifiability {
+    /// Folder for the copy of the table the figures read.
+    #[arg(long)]
+    data: PathBuf,
+    /// Output CSV of the results table.
+    #[arg(long)]
+    csv: PathBuf,
+    /// Output Markdown report.
+    #[arg(long)]
+    report: PathBuf,
+}
+
+/// Runs `identifiability`.
+pub fn identifiability(cmd: Identifiability) -> Result<()> {
+    use drifter_analysis::studies::identifiability as ident;
+    let bar = Progress::new(ident::job_count(), "records", "identifiability Monte Carlo");
+    let start = Instant::now();
+    let study = ident::run(&|done, _| bar.set(done))?;
+    bar.finish();
+    let mut frame = ident::results_frame(&study)?;
+    let prov = tables::provenance(
+        &Scenario::paper(Case::ParabolicConstant),
+        &[(
+            "study",
+            format!(
+                "identifiability: Cramér–Rao bound and Monte Carlo ({} seeds per case at the default noise, {} at 0.001–0.1 ×)",
+                ident::monte_carlo::DEFAULT_SEEDS,
+                ident::monte_carlo::OTHER_SEEDS
+            ),
+        )],
+    );
+    let bytes = tables::csv_with_provenance(&mut frame, &prov)?;
+    tables::write(&cmd.csv, &bytes)?;
+    tables::write(&cmd.data.join(paths::IDENTIFIABILITY_FILE), &bytes)?;
+    tables::write(&cmd.report, report::identifiability::report(&study)?.as_bytes())?;
+    let summary: Vec<String> = Case::ALL
+        .iter()
+        .map(|&c| {
+            let b = study
+                .bounds
+                .iter()
+                .filter(|b| b.case == c && b.noise_factor == 1.0)
+                .next_back()
+                .and_then(|b| b.bound.map(|b| b.0));
+            let e = study
+                .monte_carlo
+                .iter()
+                .find(|m| {
+                    m.case == c && m.noise_factor == 1.0 && m.estimator == "mle" && m.time_s == 30.0
+                })
+                .and_then(|m| m.efficiency());
+            format!(
+                "{} √tr CRLB {} MLE eff. {}",
+                c.name(),
+                b.map_or("–".into(), |b| format!("{b:.2e}")),
+                e.map_or("–".into(), |e| format!("{e:.2}"))
+            )
+        })
+        .collect();
+    one_line(&format!(
+        "identifiability at 30 s, default noise: {}; report {} ({:.1} s wall, {} Monte Carlo records)",
+        summary.join("; "),
+        cmd.report.display(),
+        start.elapsed().as_secs_f64(),
+        ident::job_count()
+    ));
+    Ok(())
+}

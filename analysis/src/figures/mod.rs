@@ -9,6 +9,7 @@ mod common;
 mod convergence_map;
 mod estimators_fig;
 mod flow_profile;
+mod identifiability_fig;
 mod sensitivity_fig;
 mod spectra_fig;
 pub mod study_plot;
@@ -149,6 +150,21 @@ pub fn registry() -> Vec<FigureSpec> {
             module: "analysis/src/figures/estimators_fig.rs",
             case: Some(case),
             draw: estimators_fig::draw_conditioning,
+        });
+    }
+    for (id, draw) in [
+        ("bound", identifiability_fig::draw_bound as Draw),
+        ("rms", identifiability_fig::draw_rms),
+        ("efficiency", identifiability_fig::draw_efficiency),
+    ] {
+        figs.push(FigureSpec {
+            id: format!("identifiability-{id}"),
+            paper_figure: None,
+            inputs: vec![paths::IDENTIFIABILITY_FILE.into()],
+            output: format!("identifiability-{id}.svg"),
+            module: "analysis/src/figures/identifiability_fig.rs",
+            case: None,
+            draw,
         });
     }
     figs

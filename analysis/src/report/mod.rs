@@ -2,5 +2,6 @@
 //! every number comes from the study.
 
 pub mod estimators;
+pub mod identifiability;
 pub mod reproduction;
 mod template;

@@ -3,6 +3,7 @@
 
 pub mod engines;
 pub mod estimators;
+pub mod identifiability;
 pub mod reproduction;
 pub mod summary;
 

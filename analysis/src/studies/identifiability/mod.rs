@@ -1,0 +1,285 @@
+//! The limit under noise: how much the sampled, noisy record says about `Θ` (the Cramér–Rao
+//! bound of `drifter::identifiability`), and how close the project's estimators come to it (a
+//! seeded Monte Carlo of the MLE, the EKF and every adaptation law). `drifter identifiability`
+//! runs it and writes `analysis/IDENTIFIABILITY.md` ([`crate::report::identifiability`]) and the
+//! tables its figures read.
+
+pub mod bound;
+pub mod monte_carlo;
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use drifter::scenario::Case;
+use polars::prelude::{Column, DataFrame};
+use rayon::prelude::*;
+
+use crate::error::Result;
+use bound::{BoundRow, Directions, RecordLength, NOISE_LEVELS, RATES_HZ};
+use monte_carlo::{Rms, Run, DEFAULT_SEEDS, OTHER_SEEDS};
+
+/// One estimator's RMS error at one time, beside the bound.
+#[derive(Debug, Clone, PartialEq)]
+pub struct McRow {
+    /// Paper case.
+    pub case: Case,
+    /// Multiple of the default noise.
+    pub noise_factor: f64,
+    /// Estimator name.
+    pub estimator: String,
+    /// Record length, s.
+    pub time_s: f64,
+    /// Seeds run.
+    pub seeds: usize,
+    /// The RMS error, or `None` if no seed gave an estimate.
+    pub rms: Option<Rms>,
+    /// `√tr CRLB` at the same time and noise (`None` at zero noise).
+    pub bound: Option<f64>,
+}
+
+impl McRow {
+    /// RMS error / `√tr CRLB`.
+    pub fn efficiency(&self) -> Option<f64> {
+        match (&self.rms, self.bound) {
+            (Some(r), Some(b)) if b > 0.0 => Some(r.rms / b),
+            _ => None,
+        }
+    }
+}
+
+/// Everything the report needs.
+#[derive(Debug, Clone)]
+pub struct Identifiability {
+    /// `√tr CRLB(t)` per case and noise level.
+    pub bounds: Vec<BoundRow>,
+    /// The bound at 30 s with measured quantities left out.
+    pub leave_out: Vec<BoundRow>,
+    /// Record lengths per case, rate and goal.
+    pub record_lengths: Vec<RecordLength>,
+    /// Least-informed direction against the trench, per case.
+    pub directions: Vec<Directions>,
+    /// The Monte Carlo's rows.
+    pub monte_carlo: Vec<McRow>,
+    /// MLE coverage of `Θ*` by its 95 % ellipse at 30 s and the default noise: (covered, seeds)
+    /// per case.
+    pub coverage: BTreeMap<Case, (usize, usize)>,
+}
+
+/// Seeds at noise level `factor`: one noise-free record at 0 (the laws only).
+pub fn seeds_at(factor: f64) -> u64 {
+    if factor == 0.0 {
+        1
+    } else if factor == 1.0 {
+        DEFAULT_SEEDS
+    } else {
+        OTHER_SEEDS
+    }
+}
+
+/// Number of Monte Carlo jobs (case × noise level × seed) of [`run`].
+pub fn job_count() -> usize {
+    Case::ALL.len() * NOISE_LEVELS.iter().map(|&f| seeds_at(f) as usize).sum::<usize>()
+}
+
+/// Runs the study; `progress(done, total)` is called as Monte Carlo jobs finish.
+pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> {
+    let per_case: Vec<(Vec<BoundRow>, Vec<BoundRow>, Directions)> = Case::ALL
+        .par_iter()
+        .map(|&case| {
+            let samples = bound::sensitivities(case, 10.0, bound::HORIZON_S)?;
+            Ok((
+                bound::bound_rows(case, &samples),
+                bound::leave_out_rows(case, &samples),
+                bound::directions(case, &samples)?,
+            ))
+        })
+        .collect::<Result<_>>()?;
+    let record_lengths: Vec<RecordLength> = Case::ALL
+        .iter()
+        .flat_map(|&c| RATES_HZ.iter().map(move |&r| (c, r)))
+        .collect::<Vec<_>>()
+        .par_iter()
+        .map(|&(c, r)| bound::record_lengths(c, r))
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .flatten()
+        .collect();
+    let mut bounds = Vec::new();
+    let mut leave_out = Vec::new();
+    let mut directions = Vec::new();
+    for (b, l, d) in per_case {
+        bounds.extend(b);
+        leave_out.extend(l);
+        directions.push(d);
+    }
+    let jobs: Vec<(Case, f64, u64)> = Case::ALL
+        .iter()
+        .flat_map(|&c| {
+            NOISE_LEVELS.iter().flat_map(move |&f| (0..seeds_at(f)).map(move |k| (c, f, k)))
+        })
+        .collect();
+    let done = AtomicUsize::new(0);
+    let results: Vec<Vec<Run>> = jobs
+        .par_iter()
+        .map(|&(c, f, k)| {
+            let r = monte_carlo::runs(c, f, k);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, jobs.len());
+            r
+        })
+        .collect::<Result<_>>()?;
+    let (monte_carlo, coverage) = pool(&jobs, &results, &bounds);
+    Ok(Identifiability { bounds, leave_out, record_lengths, directions, monte_carlo, coverage })
+}
+
+/// Pools the runs of each (case, level) into rows.
+fn pool(
+    jobs: &[(Case, f64, u64)],
+    results: &[Vec<Run>],
+    bounds: &[BoundRow],
+) -> (Vec<McRow>, BTreeMap<Case, (usize, usize)>) {
+    let mut rows = Vec::new();
+    let mut coverage = BTreeMap::new();
+    for case in Case::ALL {
+        for factor in NOISE_LEVELS {
+            let runs: Vec<&Vec<Run>> = jobs
+                .iter()
+                .zip(results)
+                .filter(|((c, f, _), _)| *c == case && *f == factor)
+                .map(|(_, r)| r)
+                .collect();
+            for name in monte_carlo::estimator_names() {
+                let of: Vec<&Run> =
+                    runs.iter().filter_map(|r| r.iter().find(|x| x.estimator == name)).collect();
+                if of.is_empty() {
+                    continue;
+                }
+                if name == "mle" && factor == 1.0 {
+                    let c = of.iter().filter(|r| r.covered == Some(true)).count();
+                    coverage.insert(case, (c, of.len()));
+                }
+                for (i, &t) in monte_carlo::times_of(&name).iter().enumerate() {
+                    let errors: Vec<Option<f64>> = of.iter().map(|r| r.errors[i]).collect();
+                    let bound = bounds
+                        .iter()
+                        .find(|b| {
+                            b.case == case
+                                && b.noise_factor == factor
+                                && (b.time_s - t).abs() < 1e-6
+                        })
+                        .and_then(|b| b.bound.map(|b| b.0));
+                    rows.push(McRow {
+                        case,
+                        noise_factor: factor,
+                        estimator: name.clone(),
+                        time_s: t,
+                        seeds: of.len(),
+                        rms: monte_carlo::rms(&errors),
+                        bound,
+                    });
+                }
+            }
+        }
+    }
+    (rows, coverage)
+}
+
+/// `results/identifiability.csv`: the bound rows (estimator `crlb`), the leave-out rows and the
+/// Monte Carlo rows, one table.
+pub fn results_frame(study: &Identifiability) -> Result<DataFrame> {
+    let mut c = Cols::default();
+    for b in study.bounds.iter().chain(&study.leave_out) {
+        c.push_bound(b);
+    }
+    for m in &study.monte_carlo {
+        c.push_mc(m);
+    }
+    c.frame()
+}
+
+#[derive(Default)]
+struct Cols {
+    case: Vec<String>,
+    noise_factor: Vec<f64>,
+    rate_hz: Vec<f64>,
+    measured: Vec<String>,
+    time_s: Vec<f64>,
+    estimator: Vec<String>,
+    seeds: Vec<Option<u32>>,
+    failures: Vec<Option<u32>>,
+    sqrt_trace_crlb: Vec<Option<f64>>,
+    crlb_beta1: Vec<Option<f64>>,
+    crlb_beta2: Vec<Option<f64>>,
+    rms_error: Vec<Option<f64>>,
+    rms_error_lo: Vec<Option<f64>>,
+    rms_error_hi: Vec<Option<f64>>,
+    efficiency: Vec<Option<f64>>,
+    outcome: Vec<String>,
+}
+
+impl Cols {
+    fn push_bound(&mut self, b: &BoundRow) {
+        self.case.push(b.case.name().into());
+        self.noise_factor.push(b.noise_factor);
+        self.rate_hz.push(b.rate_hz);
+        self.measured.push(b.measured.clone());
+        self.time_s.push(b.time_s);
+        self.estimator.push("crlb".into());
+        self.seeds.push(None);
+        self.failures.push(None);
+        self.sqrt_trace_crlb.push(b.bound.map(|x| x.0));
+        self.crlb_beta1.push(b.bound.map(|x| x.1));
+        self.crlb_beta2.push(b.bound.map(|x| x.2));
+        self.rms_error.push(None);
+        self.rms_error_lo.push(None);
+        self.rms_error_hi.push(None);
+        self.efficiency.push(None);
+        self.outcome.push(b.outcome.into());
+    }
+
+    fn push_mc(&mut self, m: &McRow) {
+        self.case.push(m.case.name().into());
+        self.noise_factor.push(m.noise_factor);
+        self.rate_hz.push(10.0);
+        self.measured.push(drifter::identifiability::Measured::ALL.name());
+        self.time_s.push(m.time_s);
+        self.estimator.push(m.estimator.clone());
+        self.seeds.push(Some(m.seeds as u32));
+        self.failures.push(m.rms.as_ref().map(|r| r.failures as u32).or(Some(m.seeds as u32)));
+        self.sqrt_trace_crlb.push(m.bound);
+        self.crlb_beta1.push(None);
+        self.crlb_beta2.push(None);
+        self.rms_error.push(m.rms.as_ref().map(|r| r.rms));
+        self.rms_error_lo.push(m.rms.as_ref().map(|r| r.interval.0));
+        self.rms_error_hi.push(m.rms.as_ref().map(|r| r.interval.1));
+        self.efficiency.push(m.efficiency());
+        self.outcome.push(
+            match (&m.rms, m.bound) {
+                (None, _) => "no estimate",
+                (Some(_), None) => "no bound (zero noise)",
+                _ => "estimated",
+            }
+            .into(),
+        );
+    }
+
+    fn frame(self) -> Result<DataFrame> {
+        Ok(DataFrame::new_infer_height(vec![
+            Column::new("case".into(), self.case),
+            Column::new("noise_factor".into(), self.noise_factor),
+            Column::new("rate_hz".into(), self.rate_hz),
+            Column::new("measured".into(), self.measured),
+            Column::new("time_s".into(), self.time_s),
+            Column::new("estimator".into(), self.estimator),
+            Column::new("seeds".into(), self.seeds),
+            Column::new("failures".into(), self.failures),
+            Column::new("sqrt_trace_crlb".into(), self.sqrt_trace_crlb),
+            Column::new("crlb_beta1".into(), self.crlb_beta1),
+            Column::new("crlb_beta2".into(), self.crlb_beta2),
+            Column::new("rms_error".into(), self.rms_error),
+            Column::new("rms_error_lo".into(), self.rms_error_lo),
+            Column::new("rms_error_hi".into(), self.rms_error_hi),
+            Column::new("efficiency".into(), self.efficiency),
+            Column::new("outcome".into(), self.outcome),
+        ])?)
+    }
+}

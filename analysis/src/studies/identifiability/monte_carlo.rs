@@ -1,0 +1,163 @@
+//! The Monte Carlo side of the study: the MLE, the EKF and every adaptation law on the same
+//! seeded records, their RMS error against time and its ratio to the bound.
+//!
+//! One rule for every estimator: each starts at the scenario's initial estimate, the grid
+//! corner `(−4.7, −4.3)` of eqs (22)–(23) (`‖Θ0 − Θ*‖ = 0.71`), knows everything but `Θ`
+//! (flow, input, initial state), and sees the same records: seed `k` of a noise level is
+//! [`Sampled::gnss_imu`]`(k)` scaled to that level, 10 Hz, every quantity. The MLE fits each
+//! prefix of the record (5, 10, 20, 30 s) afresh from the corner; the EKF and the laws run once
+//! over the whole record. The laws keep the gains of the estimator comparison.
+
+use drifter::ekf::{self, EkfTuning};
+use drifter::identifiability::Measured;
+use drifter::measurement::{Measurement, Sampled};
+use drifter::mle::{self, Record};
+use drifter::plane::V2;
+use drifter::scenario::{Case, Scenario};
+
+use crate::error::{Error, Result};
+use crate::studies::estimators::law::Law;
+
+/// Times at which the efficiency is reported, s.
+pub const REPORT_TIMES_S: [f64; 4] = [5.0, 10.0, 20.0, 30.0];
+/// Seeds at the default noise.
+pub const DEFAULT_SEEDS: u64 = 200;
+/// Seeds at the other noise levels above 0.
+pub const OTHER_SEEDS: u64 = 10;
+/// χ² quantile with 2 degrees of freedom at 95 %: −2 ln 0.05.
+pub const CHI2_2_95: f64 = 5.991_464_547_107_979;
+
+/// Every estimator of the Monte Carlo, by name: `mle`, `ekf`, then the laws.
+pub fn estimator_names() -> Vec<String> {
+    let mut names = vec!["mle".to_string(), "ekf".to_string()];
+    names.extend(Law::all().iter().map(Law::name));
+    names
+}
+
+/// Times at which an estimator's error is kept: every second for the recursive ones, the
+/// report times for the MLE (one fit each).
+pub fn times_of(estimator: &str) -> Vec<f64> {
+    if estimator == "mle" {
+        REPORT_TIMES_S.to_vec()
+    } else {
+        (1..=30).map(f64::from).collect()
+    }
+}
+
+/// One estimator's errors on one record: `‖Θ̂(t) − Θ*‖` at [`times_of`], `None` where it gave
+/// no estimate (a fit that did not converge, a filter that failed).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// Estimator name.
+    pub estimator: String,
+    /// Errors at [`times_of`].
+    pub errors: Vec<Option<f64>>,
+    /// For the MLE at 30 s: whether its 95 % ellipse covered `Θ*`.
+    pub covered: Option<bool>,
+}
+
+/// The record of seed `seed` at `factor` × the default noise.
+pub fn noise(factor: f64, seed: u64) -> Sampled {
+    Sampled::gnss_imu(seed).scaled(factor)
+}
+
+fn prefix(record: &Record, t_end: f64) -> Record {
+    let k = record.t.partition_point(|&t| t <= t_end + 1e-9);
+    Record { t: record.t[..k].to_vec(), z: record.z[..k].to_vec(), ..record.clone() }
+}
+
+/// Runs every estimator on seed `seed` of `case` at `factor` × the default noise.
+pub fn runs(case: Case, factor: f64, seed: u64) -> Result<Vec<Run>> {
+    let s = Scenario::paper(case);
+    let star = s.theta_star();
+    let start = s.initial_estimate();
+    let n = noise(factor, seed);
+    let mut out = Vec::new();
+    let fail = |e: String| Error::study(format!("{} seed {seed}", s.name), e);
+    if factor > 0.0 {
+        let record =
+            mle::simulate_record(&s, &n, Measured::ALL, 30.0).map_err(|e| fail(e.to_string()))?;
+        let mut covered = None;
+        let errors = REPORT_TIMES_S
+            .iter()
+            .map(|&t| {
+                let fit = mle::fit(&s, &prefix(&record, t), &start).ok()?;
+                if !fit.converged {
+                    return None;
+                }
+                let e = fit.theta - star;
+                if t == 30.0 {
+                    covered = fit
+                        .covariance
+                        .and_then(|c| c.try_inverse())
+                        .map(|info| (e.transpose() * info * e)[(0, 0)] <= CHI2_2_95);
+                }
+                Some(e.norm())
+            })
+            .collect();
+        out.push(Run { estimator: "mle".into(), errors, covered });
+        let errors = match ekf::run(&s, &record, &start, EkfTuning::rule(&s)) {
+            Ok(track) => times_of("ekf")
+                .iter()
+                .map(|&t| {
+                    let k = track.t.partition_point(|&x| x <= t + 1e-9);
+                    (k > 0).then(|| (track.theta[k - 1] - star).norm()).filter(|e| e.is_finite())
+                })
+                .collect(),
+            Err(_) => vec![None; 30],
+        };
+        out.push(Run { estimator: "ekf".into(), errors, covered: None });
+    }
+    for law in Law::all() {
+        let ls = law.scenario(case, Measurement::Sampled(n));
+        let errors = match law.basis(&ls) {
+            Ok(basis) => times_of("law")
+                .iter()
+                .map(|&t| {
+                    let k = basis.samples.partition_point(|b| b.t <= t + 1e-9);
+                    let theta: V2 = basis.samples[k.max(1) - 1].at(&start).0;
+                    Some((theta - star).norm()).filter(|e| e.is_finite())
+                })
+                .collect(),
+            Err(_) => vec![None; 30],
+        };
+        out.push(Run { estimator: law.name(), errors, covered: None });
+    }
+    Ok(out)
+}
+
+/// RMS error of one estimator at one time over the seeds, with its 95 % interval.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rms {
+    /// Seeds that gave an estimate.
+    pub seeds: usize,
+    /// Seeds that gave none.
+    pub failures: usize,
+    /// `√(mean ‖Θ̂ − Θ*‖²)`.
+    pub rms: f64,
+    /// 95 % interval of the RMS: the normal interval of the mean squared error (its standard
+    /// error from the seeds' spread), square-rooted; the lower end is clipped at 0.
+    pub interval: (f64, f64),
+}
+
+/// [`Rms`] of `errors` (one per seed; `None` a failure), or `None` if no seed gave one.
+pub fn rms(errors: &[Option<f64>]) -> Option<Rms> {
+    let ok: Vec<f64> = errors.iter().flatten().map(|e| e * e).collect();
+    if ok.is_empty() {
+        return None;
+    }
+    let n = ok.len() as f64;
+    let mean = ok.iter().sum::<f64>() / n;
+    let var = if ok.len() > 1 {
+        ok.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    let half = 1.96 * (var / n).sqrt();
+    Some(Rms {
+        seeds: ok.len(),
+        failures: errors.len() - ok.len(),
+        rms: mean.sqrt(),
+        interval: ((mean - half).max(0.0).sqrt(), (mean + half).sqrt()),
+    })
+}
