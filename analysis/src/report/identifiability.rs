@@ -198,13 +198,14 @@ fn directions(study: &Identifiability) -> (String, String) {
     };
     let (t_lo, t_hi) = range(|d| d.angle_translational_deg);
     let (a_lo, a_hi) = range(|d| d.angle_deg);
+    let sum = nalgebra::Vector2::new(1.0, 1.0).normalize();
+    let from_sum = study
+        .directions
+        .iter()
+        .map(|d| d.weak.dot(&sum).abs().min(1.0).acos().to_degrees())
+        .fold(0.0, f64::max);
     let finding = format!(
-        "From position and velocity alone, the weakest direction lies {t_lo:.1}–{t_hi:.1}° from the trench's slow direction; with heading and turn rate added it lies {a_lo:.1}–{a_hi:.1}° from it. {}",
-        if t_hi < 20.0 && a_lo > 60.0 {
-            "The trench of Figs 3–6 is the translational record's weak direction (roughly the difference β₁ − β₂, which moves the drifter little), and that is exactly the direction the angular measurements determine best: the torque of the two rudders is their difference. With the heading measured, what remains hardest to know is the sum, the total drag."
-        } else {
-            "The trench is not simply the weak direction of either record."
-        }
+        "With heading and turn rate measured, the weakest direction lies within {from_sum:.1}° of (1, 1)/√2 in every case: what the full record determines worst is the sum β₁ + β₂, the total drag, and it lies {a_lo:.1}–{a_hi:.1}° from the trench's slow direction. The difference β₁ − β₂, which the torque of the two rudders exposes through the heading, is the best-determined direction, while it is close to the one the paper's law learns slowest. From position and velocity alone the weakest direction lies {t_lo:.1}–{t_hi:.1}° from the trench, so the trench is a property of the law's normalised regressor more than of the translational information alone."
     );
     (
         table(
@@ -386,7 +387,10 @@ fn levels_table(study: &Identifiability) -> String {
         range("ekf", 1.0),
         range("ekf", 0.001)
     );
-    format!("{}\n{finding}\n", table(&["case", "noise ×", "√tr CRLB(30 s)", "MLE", "EKF", "best law"], &rows))
+    format!(
+        "{}\n{finding}\n",
+        table(&["case", "noise ×", "√tr CRLB(30 s)", "MLE", "EKF", "best law"], &rows)
+    )
 }
 
 /// `analysis/IDENTIFIABILITY.md`.
