@@ -185,8 +185,7 @@ pub fn identifiability(cmd: Identifiability) -> Result<()> {
             let b = study
                 .bounds
                 .iter()
-                .filter(|b| b.case == c && b.noise_factor == 1.0)
-                .next_back()
+                .rfind(|b| b.case == c && b.noise_factor == 1.0)
                 .and_then(|b| b.bound.map(|b| b.0));
             let e = study
                 .monte_carlo

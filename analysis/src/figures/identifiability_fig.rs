@@ -73,11 +73,11 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(0x8C, 0x56, 0x4B),
 ];
 
+/// A drawing area of an SVG figure.
+type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+
 /// Title bar and a 2 × 2 grid of panels, one per case.
-fn four_panels<'a>(
-    out: &'a Path,
-    title: &str,
-) -> Result<(DrawingArea<SVGBackend<'a>, Shift>, Vec<DrawingArea<SVGBackend<'a>, Shift>>)> {
+fn four_panels<'a>(out: &'a Path, title: &str) -> Result<(Area<'a>, Vec<Area<'a>>)> {
     let root = SVGBackend::new(out, (1200, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let (head, body) = root.split_vertically(50);

@@ -35,7 +35,7 @@ fn bound_cell(b: &BoundRow) -> [String; 3] {
     }
 }
 
-fn at_30<'a>(study: &'a Identifiability, case: Case, factor: f64) -> Option<&'a BoundRow> {
+fn at_30(study: &Identifiability, case: Case, factor: f64) -> Option<&BoundRow> {
     study
         .bounds
         .iter()
