@@ -361,6 +361,137 @@ impl ParametricSystem for DrifterPlant<'_> {
     }
 }
 
+/// Which parts of the initial state are unknown and estimated with `Θ` (nuisance parameters).
+/// The paper's setting, and the default everywhere, is [`Nuisance::NONE`]: the drifter starts at
+/// rest with a known heading.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Nuisance {
+    /// Both components of `ṗ(0)`.
+    pub initial_velocity: bool,
+    /// `θ(0)`.
+    pub initial_heading: bool,
+}
+
+impl Nuisance {
+    /// Nothing but `Θ` is estimated.
+    pub const NONE: Nuisance = Nuisance { initial_velocity: false, initial_heading: false };
+
+    /// State indices of the freed initial values, in parameter order after `β_1, β_2`.
+    pub fn states(&self) -> Vec<usize> {
+        let mut v = Vec::new();
+        if self.initial_velocity {
+            v.extend([2, 3]);
+        }
+        if self.initial_heading {
+            v.push(4);
+        }
+        v
+    }
+
+    /// A short name, e.g. `initial-velocity+initial-heading` (`none` for [`Nuisance::NONE`]).
+    pub fn name(&self) -> String {
+        let mut parts = Vec::new();
+        if self.initial_velocity {
+            parts.push("initial-velocity");
+        }
+        if self.initial_heading {
+            parts.push("initial-heading");
+        }
+        if parts.is_empty() {
+            "none".into()
+        } else {
+            parts.join("+")
+        }
+    }
+}
+
+/// The plant with parameters `(β_1, β_2, freed initial values…)`: the sensitivities to the
+/// freed initial values start as unit columns, `∂f/∂(initial value)` is zero.
+pub struct WithInitialState<'a> {
+    /// The plant.
+    pub plant: DrifterPlant<'a>,
+    /// State indices freed ([`Nuisance::states`]).
+    pub free: Vec<usize>,
+}
+
+impl WithInitialState<'_> {
+    /// `S(0)`: zero for `Θ`, a unit column for each freed initial value.
+    pub fn initial_sensitivity(&self) -> DMatrix<f64> {
+        let mut s0 = DMatrix::zeros(6, self.parameters());
+        for (j, &r) in self.free.iter().enumerate() {
+            s0[(r, 2 + j)] = 1.0;
+        }
+        s0
+    }
+}
+
+impl ParametricSystem for WithInitialState<'_> {
+    fn states(&self) -> usize {
+        6
+    }
+    fn parameters(&self) -> usize {
+        2 + self.free.len()
+    }
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.plant.rhs(t, x, dx);
+    }
+    fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64> {
+        let mut out = DMatrix::zeros(6, self.parameters());
+        out.view_mut((0, 0), (6, 2)).copy_from(&self.plant.d_theta(t, x));
+        out
+    }
+}
+
+/// The information about `Θ` when the initial values of `nuisance` are unknown too: the Schur
+/// complement `F_ΘΘ − F_Θn F_nn⁻¹ F_nΘ` of the full information (its inverse is the `Θ` block of
+/// the full bound). With [`Nuisance::NONE`] it is [`fisher`].
+pub fn fisher_with_nuisance(
+    scenario: &Scenario,
+    noise: &Sampled,
+    measured: Measured,
+    horizon_s: f64,
+    nuisance: Nuisance,
+) -> Result<FisherRecord, IdentifiabilityError> {
+    let rows = measured.checked_rows(noise)?;
+    let sys = WithInitialState { plant: DrifterPlant::new(scenario)?, free: nuisance.states() };
+    let (rtol, atol) = ESTIMATION_TOLERANCES;
+    let x0 = sys.plant.initial_state();
+    let s0 = sys.initial_sensitivity();
+    let dt = noise.period_s();
+    let samples = integrate_sensitivities_from(&sys, 0.0, &x0, &s0, dt, horizon_s, rtol, atol)?;
+    let p = sys.parameters();
+    let mut full = DMatrix::<f64>::zeros(p, p);
+    let mut out = FisherRecord { t: vec![], information: vec![] };
+    for s in samples.iter().skip(1) {
+        for &(r, sigma) in &rows {
+            let row = s.s.row(r);
+            full += row.transpose() * row / (sigma * sigma);
+        }
+        out.t.push(s.t);
+        out.information.push(schur_complement(&full));
+    }
+    Ok(out)
+}
+
+/// `F_ΘΘ − F_Θn F_nn⁻¹ F_nΘ` of a full information matrix whose first two parameters are `Θ`;
+/// zero where `F_nn` is singular (the nuisance not yet determined, so `Θ` not either).
+pub fn schur_complement(full: &DMatrix<f64>) -> Matrix2<f64> {
+    let p = full.nrows();
+    let ftt = Matrix2::new(full[(0, 0)], full[(0, 1)], full[(1, 0)], full[(1, 1)]);
+    if p == 2 {
+        return ftt;
+    }
+    let ftn = full.view((0, 2), (2, p - 2)).into_owned();
+    let fnn = full.view((2, 2), (p - 2, p - 2)).into_owned();
+    match fnn.clone().cholesky() {
+        Some(c) => {
+            let m = &ftn * c.solve(&ftn.transpose());
+            ftt - Matrix2::new(m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)])
+        }
+        None => Matrix2::zeros(),
+    }
+}
+
 /// Cumulative Fisher information about `Θ` at every measurement instant.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FisherRecord {

@@ -11,16 +11,18 @@
 //! sensitivities `S_k = ∂x/∂Θ` of [`crate::identifiability`], so Levenberg–Marquardt (the
 //! `levenberg-marquardt` crate) needs no finite differences of whole simulations. At the
 //! optimum, `JᵀJ` is the Fisher information of the record at `Θ̂` and its inverse the estimate's
-//! covariance. The initial state is taken as known (the record starts at rest).
+//! covariance. The initial state is taken as known (the record starts at rest) unless
+//! [`fit_with_nuisance`] frees the initial velocity or heading.
 //!
 //! References: Ljung, *System Identification* (1999), §7.3 (output-error models); Maine & Iliff,
 //! *Identification of Dynamic Systems* (NASA RP-1138, 1985), ch. 5.
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
-use nalgebra::{storage::Owned, DVector, Dyn, Matrix2, OMatrix, Vector2, U2};
+use nalgebra::{storage::Owned, DMatrix, DVector, Dyn, Matrix2};
 
 use crate::identifiability::{
-    integrate_sensitivities, DrifterPlant, IdentifiabilityError, Measured, ESTIMATION_TOLERANCES,
+    integrate_sensitivities, integrate_sensitivities_from, DrifterPlant, IdentifiabilityError,
+    Measured, Nuisance, WithInitialState, ESTIMATION_TOLERANCES,
 };
 use crate::measurement::Sampled;
 use crate::plane::V2;
@@ -79,8 +81,11 @@ pub fn simulate_record(
 pub struct Fit {
     /// `Θ̂`.
     pub theta: V2,
-    /// `(JᵀJ)⁻¹` at `Θ̂`: the estimate's covariance (`None` if the information is singular).
+    /// The `Θ` block of `(JᵀJ)⁻¹` at the optimum: the estimate's covariance, with the nuisance
+    /// parameters' uncertainty included (`None` if the information is singular).
     pub covariance: Option<Matrix2<f64>>,
+    /// Estimated nuisance values, in the order of [`Nuisance::states`] (empty without any).
+    pub nuisance: Vec<f64>,
     /// Why the optimiser stopped, in the crate's words.
     pub termination: String,
     /// True if the optimiser reports convergence.
@@ -106,13 +111,33 @@ pub fn with_theta(scenario: &Scenario, theta: &V2) -> Option<Scenario> {
     Some(s)
 }
 
+/// The scenario with `Θ` and the freed initial values of the parameter vector
+/// `(β_1, β_2, nuisance…)` set.
+fn with_parameters(scenario: &Scenario, params: &DVector<f64>, free: &[usize]) -> Option<Scenario> {
+    let mut s = with_theta(scenario, &V2::new(params[0], params[1]))?;
+    for (j, &r) in free.iter().enumerate() {
+        let v = params[2 + j];
+        if !v.is_finite() {
+            return None;
+        }
+        match r {
+            2 => s.initial.velocity_m_s[0] = v,
+            3 => s.initial.velocity_m_s[1] = v,
+            4 => s.initial.heading_rad = v,
+            _ => unreachable!("only velocity and heading are nuisance parameters"),
+        }
+    }
+    Some(s)
+}
+
 struct Problem<'a> {
     scenario: &'a Scenario,
     record: &'a Record,
     rows: Vec<(usize, f64)>,
-    theta: V2,
-    /// Residuals and Jacobian at `theta`, or `None` if the model could not be integrated there.
-    at: Option<(DVector<f64>, OMatrix<f64, Dyn, U2>)>,
+    free: Vec<usize>,
+    params: DVector<f64>,
+    /// Residuals and Jacobian at `params`, or `None` if the model could not be integrated there.
+    at: Option<(DVector<f64>, DMatrix<f64>)>,
     evaluations: usize,
 }
 
@@ -120,23 +145,26 @@ impl Problem<'_> {
     fn evaluate(&mut self) {
         self.evaluations += 1;
         self.at = (|| {
-            let s = with_theta(self.scenario, &self.theta)?;
-            let plant = DrifterPlant::new(&s).ok()?;
+            let s = with_parameters(self.scenario, &self.params, &self.free)?;
+            let sys =
+                WithInitialState { plant: DrifterPlant::new(&s).ok()?, free: self.free.clone() };
             let (rtol, atol) = ESTIMATION_TOLERANCES;
             let horizon = *self.record.t.last()?;
             let dt = self.record.noise.period_s();
+            let x0 = sys.plant.initial_state();
+            let s0 = sys.initial_sensitivity();
             let samples =
-                integrate_sensitivities(&plant, &plant.initial_state(), dt, horizon, rtol, atol)
-                    .ok()?;
+                integrate_sensitivities_from(&sys, 0.0, &x0, &s0, dt, horizon, rtol, atol).ok()?;
+            let p = self.params.len();
             let m = self.record.t.len() * self.rows.len();
-            let (mut r, mut j) =
-                (DVector::zeros(m), OMatrix::<f64, Dyn, U2>::zeros_generic(Dyn(m), U2));
+            let (mut r, mut j) = (DVector::zeros(m), DMatrix::zeros(m, p));
             let mut k = 0;
             for (z, s) in self.record.z.iter().zip(samples.iter().skip(1)) {
                 for &(row, sigma) in &self.rows {
                     r[k] = (z[row] - s.x[row]) / sigma;
-                    j[(k, 0)] = -s.s[(row, 0)] / sigma;
-                    j[(k, 1)] = -s.s[(row, 1)] / sigma;
+                    for c in 0..p {
+                        j[(k, c)] = -s.s[(row, c)] / sigma;
+                    }
                     k += 1;
                 }
             }
@@ -145,25 +173,25 @@ impl Problem<'_> {
     }
 }
 
-impl LeastSquaresProblem<f64, Dyn, U2> for Problem<'_> {
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     type ResidualStorage = Owned<f64, Dyn>;
-    type JacobianStorage = Owned<f64, Dyn, U2>;
-    type ParameterStorage = Owned<f64, U2>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
 
-    fn set_params(&mut self, x: &Vector2<f64>) {
-        self.theta = *x;
+    fn set_params(&mut self, x: &DVector<f64>) {
+        self.params = x.clone();
         self.evaluate();
     }
 
-    fn params(&self) -> Vector2<f64> {
-        self.theta
+    fn params(&self) -> DVector<f64> {
+        self.params.clone()
     }
 
     fn residuals(&self) -> Option<DVector<f64>> {
         self.at.as_ref().map(|(r, _)| r.clone())
     }
 
-    fn jacobian(&self) -> Option<OMatrix<f64, Dyn, U2>> {
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
         self.at.as_ref().map(|(_, j)| j.clone())
     }
 }
@@ -171,19 +199,57 @@ impl LeastSquaresProblem<f64, Dyn, U2> for Problem<'_> {
 /// Fits `Θ` to `record` by output-error maximum likelihood from `theta0`, the rest of
 /// `scenario` (flow, input, initial state, other constants) taken as known.
 pub fn fit(scenario: &Scenario, record: &Record, theta0: &V2) -> Result<Fit, IdentifiabilityError> {
+    fit_with_nuisance(scenario, record, theta0, Nuisance::NONE)
+}
+
+/// [`fit`] with the initial values of `nuisance` estimated too, starting from the scenario's.
+/// The first record sample is the first residual: a measured initial velocity or heading
+/// helps, but is not taken as the truth.
+pub fn fit_with_nuisance(
+    scenario: &Scenario,
+    record: &Record,
+    theta0: &V2,
+    nuisance: Nuisance,
+) -> Result<Fit, IdentifiabilityError> {
     let rows = record.measured.checked_rows(&record.noise)?;
-    let mut problem = Problem { scenario, record, rows, theta: *theta0, at: None, evaluations: 0 };
+    if record.t.is_empty() {
+        return Err(IdentifiabilityError::Integration {
+            time_s: 0.0,
+            reason: "the record has no samples".into(),
+        });
+    }
+    let free = nuisance.states();
+    let i = &scenario.initial;
+    let mut params = vec![theta0.x, theta0.y];
+    for &r in &free {
+        params.push(match r {
+            2 => i.velocity_m_s[0],
+            3 => i.velocity_m_s[1],
+            _ => i.heading_rad,
+        });
+    }
+    let mut problem = Problem {
+        scenario,
+        record,
+        rows,
+        free,
+        params: DVector::from_vec(params),
+        at: None,
+        evaluations: 0,
+    };
     problem.evaluate();
     let (problem, report) = LevenbergMarquardt::new().minimize(problem);
     let (r, j) = problem.at.clone().unzip();
     let covariance = j.as_ref().and_then(|j| {
-        let f = j.transpose() * j;
-        crate::identifiability::crlb(&Matrix2::new(f[(0, 0)], f[(0, 1)], f[(1, 0)], f[(1, 1)]))
+        crate::identifiability::crlb(&crate::identifiability::schur_complement(
+            &(j.transpose() * j),
+        ))
     });
     let residual_rms = r.map_or(f64::NAN, |r| (r.norm_squared() / r.len().max(1) as f64).sqrt());
     Ok(Fit {
-        theta: problem.theta,
+        theta: V2::new(problem.params[0], problem.params[1]),
         covariance,
+        nuisance: problem.params.iter().skip(2).copied().collect(),
         termination: format!("{:?}", report.termination),
         converged: report.termination.was_successful(),
         evaluations: problem.evaluations,

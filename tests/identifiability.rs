@@ -81,3 +81,32 @@ fn information_grows_with_time_and_falls_with_noise() {
     // Zero noise is refused, not an infinite matrix.
     assert!(fisher(&s, &noise.scaled(0.0), Measured::ALL, 30.0).is_err());
 }
+
+/// Not knowing part of the initial state can only lose information about `Θ`: the Schur
+/// complement is below the full-knowledge information in the Loewner order, so the bound grows.
+#[test]
+fn freeing_initial_values_never_lowers_the_bound() {
+    use drifter::identifiability::{fisher_with_nuisance, sqrt_trace_crlb, Nuisance};
+    for case in Case::ALL {
+        let s = Scenario::paper(case);
+        let noise = Sampled::gnss_imu(0);
+        let known = fisher_with_nuisance(&s, &noise, Measured::ALL, 10.0, Nuisance::NONE).unwrap();
+        let plain = drifter::identifiability::fisher(&s, &noise, Measured::ALL, 10.0).unwrap();
+        approx::assert_relative_eq!(
+            known.information.last().unwrap(),
+            plain.information.last().unwrap(),
+            max_relative = 1e-9
+        );
+        let free = Nuisance { initial_velocity: true, initial_heading: true };
+        let freed = fisher_with_nuisance(&s, &noise, Measured::ALL, 10.0, free).unwrap();
+        let (k, f) = (known.information.last().unwrap(), freed.information.last().unwrap());
+        let (lo, _) = drifter::estimator::symmetric_eigenvalues(&(k - f));
+        assert!(lo >= -1e-9 * k.norm(), "{}: F − F_free has eigenvalue {lo}", case.name());
+        let (bk, bf) = (sqrt_trace_crlb(k).unwrap(), sqrt_trace_crlb(f).unwrap());
+        eprintln!(
+            "{}: √tr CRLB(10 s) known {bk:.3e}, initial velocity and heading free {bf:.3e}",
+            case.name()
+        );
+        assert!(bf >= bk);
+    }
+}

@@ -64,3 +64,33 @@ fn the_95_percent_ellipse_covers_the_truth_in_92_5_to_97_5_percent_of_400_seeds(
     assert!((0.925..=0.975).contains(&coverage), "coverage {coverage} over {SEEDS} seeds");
     assert!((0.85..=1.15).contains(&ratio), "MSE / tr CRLB = {ratio}");
 }
+
+/// A drifter that starts moving and turned: with its initial velocity and heading freed as
+/// nuisance parameters, a noise-free record gives back `Θ*` and those initial values, starting
+/// from a scenario that believes it starts at rest, heading 0.
+#[test]
+fn nuisance_initial_velocity_and_heading_are_recovered_with_theta() {
+    use drifter::identifiability::Nuisance;
+    use drifter::mle::fit_with_nuisance;
+    let mut truth = Scenario::paper(Case::ParabolicSinusoidal);
+    truth.initial.velocity_m_s = [0.1, -0.05];
+    truth.initial.heading_rad = 0.3;
+    let mut noise = Sampled::gnss_imu(0);
+    noise.position_sigma_m = 1e-9;
+    noise.velocity_sigma_m_s = 1e-9;
+    noise.heading_sigma_rad = 1e-9;
+    noise.angular_velocity_sigma_rad_s = 1e-9;
+    let mut record = simulate_record(&truth, &noise, Measured::ALL, 10.0).unwrap();
+    record.noise = Sampled::gnss_imu(0);
+    let believed = Scenario::paper(Case::ParabolicSinusoidal);
+    let free = Nuisance { initial_velocity: true, initial_heading: true };
+    let f = fit_with_nuisance(&believed, &record, &V2::new(-4.7, -4.3), free).unwrap();
+    assert!(f.converged, "{}", f.termination);
+    approx::assert_relative_eq!(f.theta, truth.theta_star(), epsilon = 1e-6);
+    for (got, want) in f.nuisance.iter().zip([0.1, -0.05, 0.3]) {
+        approx::assert_relative_eq!(*got, want, epsilon = 1e-7);
+    }
+    // Believing the wrong initial state instead biases Θ̂ far beyond the bound.
+    let wrong = fit(&believed, &record, &V2::new(-4.7, -4.3)).unwrap();
+    assert!((wrong.theta - truth.theta_star()).norm() > 1e-3, "{:?}", wrong.theta);
+}

@@ -20,6 +20,7 @@ struct Rows {
     case: Vec<String>,
     noise: Vec<f64>,
     measured: Vec<String>,
+    nuisance: Vec<String>,
     estimator: Vec<String>,
     time: Vec<f64>,
     bound: Vec<Option<f64>>,
@@ -34,6 +35,7 @@ impl Rows {
             case: t.strings("case")?,
             noise: t.f64s_dense("noise_factor")?,
             measured: t.strings("measured")?,
+            nuisance: t.strings("nuisance")?,
             estimator: t.strings("estimator")?,
             time: t.f64s_dense("time_s")?,
             bound: t.f64s("sqrt_trace_crlb")?,
@@ -43,7 +45,8 @@ impl Rows {
         })
     }
 
-    /// `(time, value)` of the rows of `case`, `noise`, `estimator`, every quantity measured.
+    /// `(time, value)` of the rows of `case`, `noise`, `estimator`, every quantity measured and
+    /// the initial state known.
     fn series(
         &self,
         case: Case,
@@ -58,6 +61,7 @@ impl Rows {
                     && self.noise[i] == noise
                     && self.estimator[i] == estimator
                     && self.measured[i] == all
+                    && self.nuisance[i] == "none"
             })
             .filter_map(|i| value[i].map(|v| (self.time[i], v)))
             .collect()

@@ -11,7 +11,7 @@ use crate::studies::identifiability::bound::{
     BoundRow, GOALS, LONG_HORIZON_S, NOISE_LEVELS, RATES_HZ,
 };
 use crate::studies::identifiability::monte_carlo::{
-    estimator_names, DEFAULT_SEEDS, OTHER_SEEDS, REPORT_TIMES_S,
+    estimator_names, DEFAULT_SEEDS, NUISANCE_SEEDS, OTHER_SEEDS, REPORT_TIMES_S,
 };
 use crate::studies::identifiability::{Identifiability, McRow};
 
@@ -393,12 +393,68 @@ fn levels_table(study: &Identifiability) -> String {
     )
 }
 
+fn nuisance(study: &Identifiability) -> (String, String) {
+    let mut rows = Vec::new();
+    let mut ratios = Vec::new();
+    for case in Case::ALL {
+        let Some(b) = study.nuisance_bounds.get(&case) else { continue };
+        let mut row = vec![case.name().to_string()];
+        row.extend(b.iter().map(|(_, v)| opt(v.map(|v| v.0), sci)));
+        let both = b.last().and_then(|x| x.1.map(|v| v.0));
+        if let (Some(none), Some(both)) = (b[0].1.map(|v| v.0), both) {
+            ratios.push(both / none);
+        }
+        let (rms, (covered, n)) = study.nuisance_mle.get(&case).cloned().unwrap_or((None, (0, 0)));
+        row.push(match (&rms, both) {
+            (Some(r), Some(b)) => format!("{} ({:.2})", sci(r.rms), r.rms / b),
+            _ => "–".into(),
+        });
+        row.push(if n > 0 {
+            format!("{:.0} % ({covered} of {n})", 100.0 * covered as f64 / n as f64)
+        } else {
+            "–".into()
+        });
+        rows.push(row);
+    }
+    let lo = ratios.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = ratios.iter().copied().fold(0.0, f64::max);
+    let effs: Vec<f64> = Case::ALL
+        .iter()
+        .filter_map(|c| {
+            let (rms, _) = study.nuisance_mle.get(c)?;
+            let both = study.nuisance_bounds.get(c)?.last()?.1?.0;
+            Some(rms.as_ref()?.rms / both)
+        })
+        .collect();
+    let e_hi = effs.iter().copied().fold(0.0, f64::max);
+    let e_lo = effs.iter().copied().fold(f64::INFINITY, f64::min);
+    let finding = format!(
+        "Not knowing the initial velocity and heading raises the bound at 30 s by {lo:.1}–{hi:.1}×. The MLE that estimates them with Θ has an efficiency of {e_lo:.2}–{e_hi:.2} against that larger bound, so a record that starts in motion costs information, not the estimator's accuracy."
+    );
+    (
+        table(
+            &[
+                "case",
+                "known",
+                "velocity unknown",
+                "heading unknown",
+                "both unknown",
+                "MLE, both unknown: RMS (eff.)",
+                "its 95 % ellipse covers",
+            ],
+            &rows,
+        ),
+        finding,
+    )
+}
+
 /// `analysis/IDENTIFIABILITY.md`.
 pub fn report(study: &Identifiability) -> Result<String> {
     let d = Sampled::gnss_imu(0);
     let (leave_out_table, leave_out_finding) = leave_out(study);
     let (directions_table, directions_finding) = directions(study);
     let (goal_table, goal_finding) = goal(study);
+    let (nuisance_table, nuisance_finding) = nuisance(study);
     fill(
         TEMPLATE,
         &[
@@ -425,6 +481,9 @@ pub fn report(study: &Identifiability) -> Result<String> {
             ("goal_table", goal_table),
             ("goal_finding", goal_finding),
             ("levels_table", levels_table(study)),
+            ("nuisance_seeds", NUISANCE_SEEDS.to_string()),
+            ("nuisance_table", nuisance_table),
+            ("nuisance_finding", nuisance_finding),
         ],
     )
 }

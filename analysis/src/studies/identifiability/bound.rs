@@ -3,8 +3,8 @@
 //! direction of `Θ` beside the trench of Figs 3–6.
 
 use drifter::identifiability::{
-    accumulate, crlb, integrate_sensitivities, DrifterPlant, FisherRecord, Measured,
-    SensitivitySample,
+    accumulate, crlb, fisher_with_nuisance, integrate_sensitivities, DrifterPlant, FisherRecord,
+    Measured, Nuisance, SensitivitySample,
 };
 use drifter::measurement::Sampled;
 use drifter::plane::V2;
@@ -260,4 +260,25 @@ pub fn directions(case: Case, samples: &[SensitivitySample]) -> Result<Direction
         angle_translational_deg: angle(&weak_translational),
         weak_translational,
     })
+}
+
+/// The freed initial values of the nuisance table: none, the velocity, the heading, both.
+pub fn nuisances() -> [Nuisance; 4] {
+    let v = Nuisance { initial_velocity: true, initial_heading: false };
+    let h = Nuisance { initial_velocity: false, initial_heading: true };
+    [Nuisance::NONE, v, h, Nuisance { initial_velocity: true, initial_heading: true }]
+}
+
+/// `(√tr, √c11, √c22)` of the bound at [`HORIZON_S`] with each of [`nuisances`] unknown, the
+/// default sensor at 10 Hz, every quantity.
+pub fn nuisance_bounds(case: Case) -> Result<Vec<(Nuisance, Option<(f64, f64, f64)>)>> {
+    let s = Scenario::paper(case);
+    nuisances()
+        .into_iter()
+        .map(|n| {
+            let rec = fisher_with_nuisance(&s, &sensor(1.0, 10.0), Measured::ALL, HORIZON_S, n)
+                .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+            Ok((n, rec.information.last().and_then(bound_of)))
+        })
+        .collect()
 }

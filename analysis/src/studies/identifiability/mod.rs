@@ -10,13 +10,14 @@ pub mod monte_carlo;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use drifter::identifiability::Nuisance;
 use drifter::scenario::Case;
 use polars::prelude::{Column, DataFrame};
 use rayon::prelude::*;
 
 use crate::error::Result;
 use bound::{BoundRow, Directions, RecordLength, NOISE_LEVELS, RATES_HZ};
-use monte_carlo::{Rms, Run, DEFAULT_SEEDS, OTHER_SEEDS};
+use monte_carlo::{Rms, Run, DEFAULT_SEEDS, NUISANCE_SEEDS, OTHER_SEEDS};
 
 /// One estimator's RMS error at one time, beside the bound.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,6 +61,11 @@ pub struct Identifiability {
     pub directions: Vec<Directions>,
     /// The Monte Carlo's rows.
     pub monte_carlo: Vec<McRow>,
+    /// Per case: the bound at 30 s with each of [`bound::nuisances`] unknown.
+    pub nuisance_bounds: BTreeMap<Case, Vec<(Nuisance, Option<(f64, f64, f64)>)>>,
+    /// Per case: the MLE with initial velocity and heading unknown, its RMS error at 30 s and
+    /// (covered, converged seeds).
+    pub nuisance_mle: BTreeMap<Case, (Option<Rms>, (usize, usize))>,
     /// MLE coverage of `Θ*` by its 95 % ellipse at 30 s and the default noise: (covered, seeds)
     /// per case.
     pub coverage: BTreeMap<Case, (usize, usize)>,
@@ -128,7 +134,41 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> 
         })
         .collect::<Result<_>>()?;
     let (monte_carlo, coverage) = pool(&jobs, &results, &bounds);
-    Ok(Identifiability { bounds, leave_out, record_lengths, directions, monte_carlo, coverage })
+    let nuisance_bounds = Case::ALL
+        .par_iter()
+        .map(|&c| Ok((c, bound::nuisance_bounds(c)?)))
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .collect();
+    let nuisance_jobs: Vec<(Case, u64)> =
+        Case::ALL.iter().flat_map(|&c| (0..NUISANCE_SEEDS).map(move |k| (c, k))).collect();
+    let nuisance_runs: Vec<Option<(f64, bool)>> = nuisance_jobs
+        .par_iter()
+        .map(|&(c, k)| monte_carlo::nuisance_run(c, k))
+        .collect::<Result<_>>()?;
+    let mut nuisance_mle = BTreeMap::new();
+    for case in Case::ALL {
+        let of: Vec<Option<(f64, bool)>> = nuisance_jobs
+            .iter()
+            .zip(&nuisance_runs)
+            .filter(|((c, _), _)| *c == case)
+            .map(|(_, r)| *r)
+            .collect();
+        let errors: Vec<Option<f64>> = of.iter().map(|r| r.map(|x| x.0)).collect();
+        let covered = of.iter().flatten().filter(|x| x.1).count();
+        let converged = of.iter().flatten().count();
+        nuisance_mle.insert(case, (monte_carlo::rms(&errors), (covered, converged)));
+    }
+    Ok(Identifiability {
+        bounds,
+        leave_out,
+        record_lengths,
+        directions,
+        monte_carlo,
+        nuisance_bounds,
+        nuisance_mle,
+        coverage,
+    })
 }
 
 /// Pools the runs of each (case, level) into rows.
@@ -193,6 +233,34 @@ pub fn results_frame(study: &Identifiability) -> Result<DataFrame> {
     for m in &study.monte_carlo {
         c.push_mc(m);
     }
+    for (case, bounds) in &study.nuisance_bounds {
+        for (n, b) in bounds.iter().skip(1) {
+            let row = BoundRow {
+                case: *case,
+                noise_factor: 1.0,
+                rate_hz: 10.0,
+                measured: drifter::identifiability::Measured::ALL.name(),
+                time_s: bound::HORIZON_S,
+                bound: *b,
+                outcome: if b.is_some() { "bounded" } else { "singular information" },
+            };
+            c.push_bound(&row);
+            *c.nuisance.last_mut().expect("just pushed") = n.name();
+        }
+        if let Some((rms, _)) = study.nuisance_mle.get(case) {
+            let both = bounds.last().and_then(|x| x.1.map(|v| v.0));
+            c.push_mc(&McRow {
+                case: *case,
+                noise_factor: 1.0,
+                estimator: "mle".into(),
+                time_s: bound::HORIZON_S,
+                seeds: NUISANCE_SEEDS as usize,
+                rms: rms.clone(),
+                bound: both,
+            });
+            *c.nuisance.last_mut().expect("just pushed") = bound::nuisances()[3].name();
+        }
+    }
     c.frame()
 }
 
@@ -202,6 +270,7 @@ struct Cols {
     noise_factor: Vec<f64>,
     rate_hz: Vec<f64>,
     measured: Vec<String>,
+    nuisance: Vec<String>,
     time_s: Vec<f64>,
     estimator: Vec<String>,
     seeds: Vec<Option<u32>>,
@@ -222,6 +291,7 @@ impl Cols {
         self.noise_factor.push(b.noise_factor);
         self.rate_hz.push(b.rate_hz);
         self.measured.push(b.measured.clone());
+        self.nuisance.push(Nuisance::NONE.name());
         self.time_s.push(b.time_s);
         self.estimator.push("crlb".into());
         self.seeds.push(None);
@@ -241,6 +311,7 @@ impl Cols {
         self.noise_factor.push(m.noise_factor);
         self.rate_hz.push(10.0);
         self.measured.push(drifter::identifiability::Measured::ALL.name());
+        self.nuisance.push(Nuisance::NONE.name());
         self.time_s.push(m.time_s);
         self.estimator.push(m.estimator.clone());
         self.seeds.push(Some(m.seeds as u32));
@@ -268,6 +339,7 @@ impl Cols {
             Column::new("noise_factor".into(), self.noise_factor),
             Column::new("rate_hz".into(), self.rate_hz),
             Column::new("measured".into(), self.measured),
+            Column::new("nuisance".into(), self.nuisance),
             Column::new("time_s".into(), self.time_s),
             Column::new("estimator".into(), self.estimator),
             Column::new("seeds".into(), self.seeds),

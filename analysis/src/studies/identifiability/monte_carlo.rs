@@ -24,6 +24,8 @@ pub const REPORT_TIMES_S: [f64; 4] = [5.0, 10.0, 20.0, 30.0];
 pub const DEFAULT_SEEDS: u64 = 200;
 /// Seeds at the other noise levels above 0.
 pub const OTHER_SEEDS: u64 = 10;
+/// Seeds of the MLE with the initial velocity and heading unknown (default noise, 30 s).
+pub const NUISANCE_SEEDS: u64 = 50;
 /// χ² quantile with 2 degrees of freedom at 95 %: −2 ln 0.05.
 pub const CHI2_2_95: f64 = 5.991_464_547_107_979;
 
@@ -160,4 +162,27 @@ pub fn rms(errors: &[Option<f64>]) -> Option<Rms> {
         rms: mean.sqrt(),
         interval: ((mean - half).max(0.0).sqrt(), (mean + half).sqrt()),
     })
+}
+
+/// The MLE with the initial velocity and heading unknown, on seed `seed` of `case` at the
+/// default noise over 30 s, from the grid corner and a scenario that believes the drifter
+/// starts at rest with heading 0 (the truth, here). Returns the error and whether the 95 %
+/// ellipse covered `Θ*`, or `None` if the fit did not converge.
+pub fn nuisance_run(case: Case, seed: u64) -> Result<Option<(f64, bool)>> {
+    let s = Scenario::paper(case);
+    let record = mle::simulate_record(&s, &noise(1.0, seed), Measured::ALL, 30.0)
+        .map_err(|e| Error::study(format!("{} seed {seed}", s.name), e.to_string()))?;
+    let free = drifter::identifiability::Nuisance { initial_velocity: true, initial_heading: true };
+    let Ok(fit) = mle::fit_with_nuisance(&s, &record, &s.initial_estimate(), free) else {
+        return Ok(None);
+    };
+    if !fit.converged {
+        return Ok(None);
+    }
+    let e = fit.theta - s.theta_star();
+    let covered = fit
+        .covariance
+        .and_then(|c| c.try_inverse())
+        .is_some_and(|info| (e.transpose() * info * e)[(0, 0)] <= CHI2_2_95);
+    Ok(Some((e.norm(), covered)))
 }
