@@ -281,6 +281,48 @@ pub fn integrate_sensitivities_from<P: ParametricSystem>(
     Ok(samples)
 }
 
+/// `(x, S)` at each of `times` (ascending, all after the start at `t = 0` with `x0`, `s0`): one
+/// integration with dense output when the times are the multiples `k·Δt` of their first value
+/// (to 10⁻⁹ relative), else one integration per interval, restarted from the last sample (for
+/// records with dropouts or jittered clocks).
+pub fn sensitivities_at<P: ParametricSystem>(
+    sys: &P,
+    x0: &[f64],
+    s0: &DMatrix<f64>,
+    times: &[f64],
+    rtol: f64,
+    atol: f64,
+) -> Result<Vec<SensitivitySample>, IdentifiabilityError> {
+    let Some(&dt) = times.first() else { return Ok(Vec::new()) };
+    if dt.is_nan() || dt <= 0.0 {
+        return Err(IdentifiabilityError::Integration {
+            time_s: dt,
+            reason: "record times must come after the start at t = 0".into(),
+        });
+    }
+    let uniform = times
+        .iter()
+        .enumerate()
+        .all(|(k, &t)| (t - (k + 1) as f64 * dt).abs() <= 1e-9 * (k + 1) as f64 * dt);
+    if uniform {
+        let t_end = *times.last().expect("not empty");
+        let samples = integrate_sensitivities_from(sys, 0.0, x0, s0, dt, t_end, rtol, atol)?;
+        return Ok(samples.into_iter().skip(1).take(times.len()).collect());
+    }
+    let mut out = Vec::with_capacity(times.len());
+    let (mut t0, mut x, mut s) = (0.0, x0.to_vec(), s0.clone());
+    for &t1 in times {
+        let step = integrate_sensitivities_from(sys, t0, &x, &s, t1 - t0, t1, rtol, atol)?;
+        let mut end = step.into_iter().last().expect("a step records its end");
+        end.t = t1;
+        x = end.x.as_slice().to_vec();
+        s = end.s.clone();
+        out.push(end);
+        t0 = t1;
+    }
+    Ok(out)
+}
+
 /// The scenario's plant as a [`ParametricSystem`] in `Θ` (the rudder areas through eq (7)).
 pub struct DrifterPlant<'a> {
     scenario: &'a Scenario,

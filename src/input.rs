@@ -3,6 +3,8 @@
 //! * [`Constant`]: `φ = [π/2 − 0.1, π/2 + 0.1]` in eq (26).
 //! * [`Sinusoidal`]: `φ_i(t) = φ̄_i + a_i sin(ω_i t)`; eq (28) has `φ̄` of eq (26),
 //!   `a = [0.1, 0.1]` rad and `ω = [1, 2]` rad/s.
+//! * [`Table`]: angles logged or scheduled at given times, linear in between (not in the
+//!   paper; a recorded track's rudder angles replay through it).
 //!
 //! Angles are measured in the body frame from the first body axis, as `α_i = ∠v¹ − φ_i` of
 //! eq (8) requires.
@@ -82,6 +84,37 @@ impl RudderInput for Sinusoidal {
     }
 }
 
+/// Rudder angles at given times, linear in between and held before the first and after the last
+/// time. Linear interpolation is the choice for logged servo angles (a servo slews, it does not
+/// jump); a schedule of held angles can be written with two rows per step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Table {
+    /// Times, s, strictly increasing.
+    pub t_s: Vec<f64>,
+    /// `angles_rad[i][k]`: `φ_i` at `t_s[k]`, rad.
+    pub angles_rad: Vec<Vec<f64>>,
+}
+
+impl RudderInput for Table {
+    #[inline]
+    fn angle(&self, rudder: usize, t: f64) -> f64 {
+        let a = &self.angles_rad[rudder];
+        let k = self.t_s.partition_point(|&x| x <= t);
+        if k == 0 {
+            return a[0];
+        }
+        if k == self.t_s.len() {
+            return a[k - 1];
+        }
+        let (t0, t1) = (self.t_s[k - 1], self.t_s[k]);
+        a[k - 1] + (a[k] - a[k - 1]) * (t - t0) / (t1 - t0)
+    }
+    fn len(&self) -> usize {
+        self.angles_rad.len()
+    }
+}
+
 /// The inputs a scenario can name.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
@@ -90,6 +123,8 @@ pub enum InputConfig {
     Constant(Constant),
     /// See [`Sinusoidal`].
     Sinusoidal(Sinusoidal),
+    /// See [`Table`].
+    Table(Table),
 }
 
 impl RudderInput for InputConfig {
@@ -98,12 +133,14 @@ impl RudderInput for InputConfig {
         match self {
             InputConfig::Constant(c) => c.angle(rudder, t),
             InputConfig::Sinusoidal(s) => s.angle(rudder, t),
+            InputConfig::Table(s) => s.angle(rudder, t),
         }
     }
     fn len(&self) -> usize {
         match self {
             InputConfig::Constant(c) => c.len(),
             InputConfig::Sinusoidal(s) => s.len(),
+            InputConfig::Table(s) => s.len(),
         }
     }
 }
@@ -112,6 +149,16 @@ impl RudderInput for InputConfig {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn table_interpolates_linearly_and_holds_its_ends() {
+        let t = Table { t_s: vec![0.0, 1.0, 3.0], angles_rad: vec![vec![1.0, 2.0, 0.0]] };
+        assert_relative_eq!(t.angle(0, -1.0), 1.0);
+        assert_relative_eq!(t.angle(0, 0.5), 1.5);
+        assert_relative_eq!(t.angle(0, 1.0), 2.0);
+        assert_relative_eq!(t.angle(0, 2.0), 1.0);
+        assert_relative_eq!(t.angle(0, 9.0), 0.0);
+    }
 
     #[test]
     fn sinusoid_of_eq28_starts_at_eq26_and_swings_by_a_tenth_of_a_radian() {

@@ -21,14 +21,15 @@ use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{storage::Owned, DMatrix, DVector, Dyn, Matrix2};
 
 use crate::identifiability::{
-    integrate_sensitivities, integrate_sensitivities_from, DrifterPlant, IdentifiabilityError,
-    Measured, Nuisance, WithInitialState, ESTIMATION_TOLERANCES,
+    integrate_sensitivities, sensitivities_at, DrifterPlant, IdentifiabilityError, Measured,
+    Nuisance, WithInitialState, ESTIMATION_TOLERANCES,
 };
 use crate::measurement::Sampled;
 use crate::plane::V2;
 use crate::scenario::Scenario;
 
-/// A sampled, noisy record of the plant: the measured quantities at `t_k = k / rate`, k ≥ 1.
+/// A sampled, noisy record of the plant: the measured quantities at times `t_k > 0` after the
+/// start (uniform `t_k = k / rate` from [`simulate_record`]; any increasing times otherwise).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Record {
     /// Sample times, s.
@@ -64,6 +65,36 @@ pub fn simulate_record(
     for s in samples.iter().skip(1) {
         let m = rng.measure(&DrifterPlant::state(s.x.as_slice()));
         record.t.push(s.t);
+        record.z.push([
+            m.position.x,
+            m.position.y,
+            m.velocity.x,
+            m.velocity.y,
+            m.heading,
+            m.angular_velocity,
+        ]);
+    }
+    Ok(record)
+}
+
+/// A record of `scenario`'s plant at its own `Θ*` sampled at `times` (ascending, all after
+/// the start at `t = 0`), with the noise of `noise` drawn in sample order. With the uniform
+/// times of `noise`'s rate it is [`simulate_record`]; dropouts and clock jitter give other times.
+pub fn simulate_record_at(
+    scenario: &Scenario,
+    noise: &Sampled,
+    measured: Measured,
+    times: &[f64],
+) -> Result<Record, IdentifiabilityError> {
+    let plant = DrifterPlant::new(scenario)?;
+    let i = &scenario.integrator;
+    let s0 = nalgebra::DMatrix::zeros(6, 2);
+    let samples = sensitivities_at(&plant, &plant.initial_state(), &s0, times, i.rtol, i.atol)?;
+    let mut rng = noise.noise();
+    let mut record = Record { t: vec![], z: vec![], measured, noise: *noise };
+    for (s, &t) in samples.iter().zip(times) {
+        let m = rng.measure(&DrifterPlant::state(s.x.as_slice()));
+        record.t.push(t);
         record.z.push([
             m.position.x,
             m.position.y,
@@ -149,17 +180,14 @@ impl Problem<'_> {
             let sys =
                 WithInitialState { plant: DrifterPlant::new(&s).ok()?, free: self.free.clone() };
             let (rtol, atol) = ESTIMATION_TOLERANCES;
-            let horizon = *self.record.t.last()?;
-            let dt = self.record.noise.period_s();
             let x0 = sys.plant.initial_state();
             let s0 = sys.initial_sensitivity();
-            let samples =
-                integrate_sensitivities_from(&sys, 0.0, &x0, &s0, dt, horizon, rtol, atol).ok()?;
+            let samples = sensitivities_at(&sys, &x0, &s0, &self.record.t, rtol, atol).ok()?;
             let p = self.params.len();
             let m = self.record.t.len() * self.rows.len();
             let (mut r, mut j) = (DVector::zeros(m), DMatrix::zeros(m, p));
             let mut k = 0;
-            for (z, s) in self.record.z.iter().zip(samples.iter().skip(1)) {
+            for (z, s) in self.record.z.iter().zip(&samples) {
                 for &(row, sigma) in &self.rows {
                     r[k] = (z[row] - s.x[row]) / sigma;
                     for c in 0..p {

@@ -382,6 +382,27 @@ impl Scenario {
                 all_finite("input.amplitude_rad", &s.amplitude_rad)?;
                 all_finite("input.angular_frequency_rad_s", &s.angular_frequency_rad_s)?;
             }
+            InputConfig::Table(tab) => {
+                same_len("input.angles_rad", tab.angles_rad.len(), n)?;
+                if tab.t_s.is_empty() {
+                    return invalid("input.t_s", "the table has no rows".into());
+                }
+                all_finite("input.t_s", &tab.t_s)?;
+                if let Some(k) = tab.t_s.windows(2).position(|w| w[1] <= w[0]) {
+                    return invalid(
+                        &format!("input.t_s[{}]", k + 1),
+                        format!(
+                            "times must increase strictly; {} s follows {} s",
+                            tab.t_s[k + 1],
+                            tab.t_s[k]
+                        ),
+                    );
+                }
+                for (i, a) in tab.angles_rad.iter().enumerate() {
+                    same_len(&format!("input.angles_rad[{i}]"), a.len(), tab.t_s.len())?;
+                    all_finite(&format!("input.angles_rad[{i}]"), a)?;
+                }
+            }
         }
         let i = &self.initial;
         all_finite("initial.position_m", &i.position_m)?;

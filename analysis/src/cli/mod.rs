@@ -4,6 +4,7 @@
 mod crlb;
 mod data;
 mod engines;
+mod estimate;
 mod map;
 mod output;
 mod scenario;
@@ -38,6 +39,9 @@ enum Command {
     Scenario(scenario::Cmd),
     /// Simulate one initial estimate and write the time series (state, φ, y, Φ, Θ, ε) as CSV.
     Simulate(simulate::Cmd),
+    /// Estimate Θ with its covariance from a recorded track (CSV or Parquet) by maximum
+    /// likelihood or the EKF.
+    Estimate(estimate::Cmd),
     /// Convergence time over the grid of initial estimates of eqs (22)–(23), as CSV.
     Sweep(sweep::Cmd),
     /// Sweep and draw the convergence map of any scenario (your own drifter) in one command.
@@ -84,6 +88,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Crlb(c) => crlb::exec(c),
         Command::Scenario(c) => scenario::exec(c),
         Command::Simulate(c) => simulate::exec(c),
+        Command::Estimate(c) => estimate::exec(c),
         Command::Sweep(c) => sweep::exec(c),
         Command::FlowProfile(c) => data::flow_profile(c),
         Command::Figure(c) => data::figure(c),

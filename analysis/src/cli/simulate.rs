@@ -23,13 +23,40 @@ pub struct Cmd {
     /// Record every this many seconds instead of the scenario's output interval.
     #[arg(long)]
     sample_interval: Option<f64>,
-    /// Output CSV file (`-` for standard output).
+    /// Output CSV file (`-` for standard output); with --measured a track, .csv or .parquet.
     #[arg(long)]
     out: PathBuf,
+    /// Write what a drifter's sensors would log instead (the track format of `drifter
+    /// estimate`): the sampled measurement of the scenario (or the GNSS/IMU defaults) at the
+    /// scenario's own Θ, with the rudder angles of its input.
+    #[arg(long)]
+    measured: bool,
+    /// With --measured: record length, s (default: the scenario's horizon).
+    #[arg(long, requires = "measured")]
+    horizon: Option<f64>,
+    /// With --measured: noise seed (default: the scenario's measurement seed).
+    #[arg(long, requires = "measured")]
+    seed: Option<u64>,
+    /// With --measured: probability that a sample is lost.
+    #[arg(long, default_value_t = 0.0, requires = "measured")]
+    dropout: f64,
+    /// With --measured: clock jitter, s (each sample time moves uniformly within ±this).
+    #[arg(long, default_value_t = 0.0, requires = "measured")]
+    jitter_s: f64,
+    /// With --measured: write lat_deg/lon_deg with the flow frame's origin at LAT,LON instead
+    /// of x_m/y_m.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, requires = "measured")]
+    lat_lon_origin: Option<Vec<f64>>,
+    /// With --lat-lon-origin: compass bearing of the river's downstream direction, degrees.
+    #[arg(long, default_value_t = 0.0, requires = "measured")]
+    river_bearing_deg: f64,
 }
 
 /// Runs the command.
 pub fn exec(cmd: Cmd) -> Result<()> {
+    if cmd.measured {
+        return measured(cmd);
+    }
     let mut s = cmd.scenario.load()?;
     if let Some(dt) = cmd.sample_interval {
         s.integrator.output_interval_s = dt;
@@ -67,6 +94,59 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         "{}: {result}; {} samples in {}",
         s.name,
         traj.samples.len(),
+        cmd.out.display()
+    ));
+    Ok(())
+}
+
+/// `--measured`: a simulated track.
+fn measured(cmd: Cmd) -> Result<()> {
+    use drifter_analysis::io::track::{track_frame, write_track, PositionForm};
+    use drifter_analysis::studies::estimation::{sensor_of, simulate_track, Sampling};
+    let s = cmd.scenario.load()?;
+    refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
+    tables::check_writable(&cmd.out)?;
+    let mut noise = sensor_of(&s);
+    if let Some(seed) = cmd.seed {
+        noise.seed = seed;
+    }
+    let horizon = cmd.horizon.unwrap_or(s.convergence.horizon_s);
+    if !(horizon.is_finite() && horizon > 0.0 && horizon * noise.rate_hz <= 1e7) {
+        return Err(Error::invalid(format!(
+            "--horizon must be positive with at most 10⁷ samples, got {horizon} s at {} Hz",
+            noise.rate_hz
+        )));
+    }
+    let form = match cmd.lat_lon_origin.as_deref() {
+        None => PositionForm::Metres,
+        Some([lat0, lon0]) if (-90.0..=90.0).contains(lat0) && lon0.is_finite() => {
+            PositionForm::LatLon {
+                lat0: *lat0,
+                lon0: *lon0,
+                river_bearing_deg: cmd.river_bearing_deg,
+            }
+        }
+        Some(_) => {
+            return Err(Error::invalid(
+                "--lat-lon-origin takes a latitude and a longitude in degrees, e.g. 52.2,0.12",
+            ))
+        }
+    };
+    let sampling = Sampling { horizon_s: horizon, dropout: cmd.dropout, jitter_s: cmd.jitter_s };
+    let track = simulate_track(&s, &noise, sampling)?;
+    let mut frame = track_frame(&track, form)?;
+    write_track(&cmd.out, &mut frame)?;
+    let star = s.theta_star();
+    one_line(&format!(
+        "{}: measured track of {} rows over {horizon} s at {} Hz (dropout {}, jitter ±{} s, seed {}), Θ* = ({:.6}, {:.6}), in {}",
+        s.name,
+        track.t.len(),
+        noise.rate_hz,
+        cmd.dropout,
+        cmd.jitter_s,
+        noise.seed,
+        star.x,
+        star.y,
         cmd.out.display()
     ));
     Ok(())

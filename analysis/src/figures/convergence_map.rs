@@ -58,6 +58,7 @@ pub fn scenario_title(s: &drifter::scenario::Scenario) -> String {
     let input = match s.input {
         InputConfig::Constant(_) => "constant rudders",
         InputConfig::Sinusoidal(_) => "sinusoidal rudders",
+        InputConfig::Table(_) => "tabulated rudders",
     };
     format!("{} · {flow}, {input}", s.name)
 }

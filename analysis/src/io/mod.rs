@@ -3,3 +3,4 @@
 pub mod data;
 pub mod markdown;
 pub mod tables;
+pub mod track;

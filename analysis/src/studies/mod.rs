@@ -2,6 +2,7 @@
 //! the paper's summary, the reproduction, the estimator comparison and the engine checks.
 
 pub mod engines;
+pub mod estimation;
 pub mod estimators;
 pub mod identifiability;
 pub mod reproduction;

@@ -48,6 +48,12 @@ pub struct BoundRow {
     pub outcome: &'static str,
 }
 
+/// `(√tr F⁻¹, √(F⁻¹)_11, √(F⁻¹)_22)`.
+pub type Bound = (f64, f64, f64);
+
+/// The bound with some initial values unknown.
+pub type NuisanceBound = (Nuisance, Option<Bound>);
+
 /// `(√tr, √c11, √c22)` of `F⁻¹`.
 pub fn bound_of(f: &Matrix2<f64>) -> Option<(f64, f64, f64)> {
     crlb(f).map(|c| (c.trace().sqrt(), c[(0, 0)].sqrt(), c[(1, 1)].sqrt()))
@@ -271,7 +277,7 @@ pub fn nuisances() -> [Nuisance; 4] {
 
 /// `(√tr, √c11, √c22)` of the bound at [`HORIZON_S`] with each of [`nuisances`] unknown, the
 /// default sensor at 10 Hz, every quantity.
-pub fn nuisance_bounds(case: Case) -> Result<Vec<(Nuisance, Option<(f64, f64, f64)>)>> {
+pub fn nuisance_bounds(case: Case) -> Result<Vec<NuisanceBound>> {
     let s = Scenario::paper(case);
     nuisances()
         .into_iter()

@@ -62,7 +62,7 @@ pub struct Identifiability {
     /// The Monte Carlo's rows.
     pub monte_carlo: Vec<McRow>,
     /// Per case: the bound at 30 s with each of [`bound::nuisances`] unknown.
-    pub nuisance_bounds: BTreeMap<Case, Vec<(Nuisance, Option<(f64, f64, f64)>)>>,
+    pub nuisance_bounds: BTreeMap<Case, Vec<bound::NuisanceBound>>,
     /// Per case: the MLE with initial velocity and heading unknown, its RMS error at 30 s and
     /// (covered, converged seeds).
     pub nuisance_mle: BTreeMap<Case, (Option<Rms>, (usize, usize))>,

@@ -1,0 +1,194 @@
+//! `drifter estimate`: `Θ` with its uncertainty from a recorded track.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+use drifter::identifiability::Nuisance;
+use drifter::plane::V2;
+use drifter_analysis::io::tables;
+use drifter_analysis::io::track::{read_track, HeadingConvention, TrackOptions};
+use drifter_analysis::studies::estimation::{estimate, record_of, residuals, sensor_of, Method};
+use drifter_analysis::{Error, Result};
+
+use super::output::{one_line, refuse_overwriting_inputs, ScenarioArgs};
+
+/// Estimate Θ (the two rudders' drag parameters β1, β2 of eq (7)) with its covariance and 95 %
+/// interval from a recorded track (CSV or Parquet; columns in the README) by maximum likelihood
+/// or the EKF; writes a TOML result.
+#[derive(Args)]
+pub struct Cmd {
+    /// The track file (.csv or .parquet).
+    #[arg(long)]
+    track: PathBuf,
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Estimator.
+    #[arg(long, value_enum, default_value = "mle")]
+    method: Method,
+    /// Nuisance parameters estimated with Θ (MLE only), comma-separated: initial-velocity,
+    /// initial-heading.
+    #[arg(long, value_delimiter = ',')]
+    estimate: Vec<String>,
+    /// Start of the estimate β1,β2 (default: the scenario's `initial_estimate`).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    theta0: Option<Vec<f64>>,
+    /// Heading convention of the log.
+    #[arg(long, value_enum, default_value = "model")]
+    heading: HeadingConvention,
+    /// Compass bearing of the river's downstream direction (the flow frame's +y), degrees.
+    #[arg(long, default_value_t = 0.0)]
+    river_bearing_deg: f64,
+    /// Geographic point of the flow frame's origin LAT,LON for lat/lon tracks (default: the first
+    /// fix, placed at the scenario's initial position).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    origin: Option<Vec<f64>>,
+    /// Longest gap between rows accepted, s.
+    #[arg(long, default_value_t = 1.0)]
+    max_gap_s: f64,
+    /// Output TOML.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn nuisance(names: &[String]) -> Result<Nuisance> {
+    let mut n = Nuisance::NONE;
+    for name in names {
+        match name.as_str() {
+            "initial-velocity" => n.initial_velocity = true,
+            "initial-heading" => n.initial_heading = true,
+            other => {
+                return Err(Error::invalid(format!(
+                    "--estimate: unknown parameter `{other}`; choose from initial-velocity, initial-heading"
+                )))
+            }
+        }
+    }
+    Ok(n)
+}
+
+/// Runs the command.
+pub fn exec(cmd: Cmd) -> Result<()> {
+    let start = Instant::now();
+    let s = cmd.scenario.load()?;
+    refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
+    if cmd.out == cmd.track {
+        return Err(Error::invalid("--out would overwrite the --track file"));
+    }
+    tables::check_writable(&cmd.out)?;
+    let free = nuisance(&cmd.estimate)?;
+    if !(cmd.max_gap_s.is_finite() && cmd.max_gap_s > 0.0) {
+        return Err(Error::invalid(format!("--max-gap-s must be positive, got {}", cmd.max_gap_s)));
+    }
+    let options = TrackOptions {
+        river_bearing_deg: cmd.river_bearing_deg,
+        heading: cmd.heading,
+        max_gap_s: cmd.max_gap_s,
+    };
+    let mut track = read_track(&cmd.track, &options)?;
+    let offset = match cmd.origin.as_deref() {
+        None => {
+            // Positions relative to the first fix (lat/lon) or absolute (metres).
+            if track.position.first().is_some_and(|_| track.lat_lon) {
+                s.initial.position_m
+            } else {
+                [0.0, 0.0]
+            }
+        }
+        Some([lat0, lon0]) => {
+            drifter_analysis::io::track::relocate(
+                &mut track,
+                *lat0,
+                *lon0,
+                cmd.river_bearing_deg.to_radians(),
+            )?;
+            [0.0, 0.0]
+        }
+        Some(_) => {
+            return Err(Error::invalid("--origin takes a latitude and a longitude in degrees"))
+        }
+    };
+    let theta0 = match cmd.theta0.as_deref() {
+        None => s.initial_estimate(),
+        Some([b1, b2]) if b1.is_finite() && b2.is_finite() => V2::new(*b1, *b2),
+        Some(_) => return Err(Error::invalid("--theta0 takes two finite numbers, e.g. -4.5,-3.5")),
+    };
+    let noise = sensor_of(&s);
+    let (model_scenario, record) = record_of(&s, &track, &noise, offset)?;
+    let est = estimate(&model_scenario, &record, &theta0, cmd.method, free)?;
+    let (_, rms) = residuals(&model_scenario, &record, &est, free)?;
+    let text = result_toml(&cmd, &est, &rms, &record, &s);
+    tables::write(&cmd.out, text.as_bytes())?;
+    let interval = est.half_width_95().map_or("no interval (singular information)".into(), |h| {
+        format!("± ({:.2e}, {:.2e}) (95 %)", h[0], h[1])
+    });
+    one_line(&format!(
+        "{:?} from {} rows ({:.1} s): Θ̂ = ({:.5}, {:.5}) {interval}; {}; {} ({:.2} s)",
+        est.method,
+        track.t.len(),
+        track.t.last().copied().unwrap_or(0.0),
+        est.theta.x,
+        est.theta.y,
+        if est.converged { "converged" } else { "NOT converged" },
+        cmd.out.display(),
+        start.elapsed().as_secs_f64()
+    ));
+    if !est.converged {
+        return Err(Error::invalid(format!("the estimate did not converge: {}", est.termination)));
+    }
+    Ok(())
+}
+
+fn result_toml(
+    cmd: &Cmd,
+    est: &drifter_analysis::studies::estimation::Estimate,
+    rms: &[(&str, f64)],
+    record: &drifter::mle::Record,
+    s: &drifter::scenario::Scenario,
+) -> String {
+    let mut t = String::new();
+    let _ = writeln!(t, "# drifter estimate: Θ = (β1, β2) of eq (7), 1/m");
+    let _ = writeln!(t, "track = {:?}", cmd.track.display().to_string());
+    let _ = writeln!(t, "scenario = {:?}", s.name);
+    let _ = writeln!(t, "method = {:?}", format!("{:?}", est.method).to_lowercase());
+    let _ = writeln!(t, "converged = {}", est.converged);
+    let _ = writeln!(t, "termination = {:?}", est.termination);
+    let _ = writeln!(t, "samples = {}", record.t.len());
+    let _ = writeln!(t, "measured = {:?}", record.measured.name());
+    let _ = writeln!(t, "theta = [{:e}, {:e}]", est.theta.x, est.theta.y);
+    if let Some(c) = est.covariance {
+        let _ = writeln!(
+            t,
+            "covariance = [[{:e}, {:e}], [{:e}, {:e}]]",
+            c[(0, 0)],
+            c[(0, 1)],
+            c[(1, 0)],
+            c[(1, 1)]
+        );
+        let h = est.half_width_95().expect("covariance");
+        let _ = writeln!(
+            t,
+            "interval_95 = [[{:e}, {:e}], [{:e}, {:e}]]",
+            est.theta.x - h[0],
+            est.theta.x + h[0],
+            est.theta.y - h[1],
+            est.theta.y + h[1]
+        );
+    }
+    let star = s.theta_star();
+    let _ = writeln!(
+        t,
+        "# Θ of the scenario's rudder areas (the truth, if the track was simulated from it)"
+    );
+    let _ = writeln!(t, "scenario_theta = [{:e}, {:e}]", star.x, star.y);
+    if !est.nuisance.is_empty() {
+        let _ = writeln!(t, "nuisance = {:?}", cmd.estimate);
+        let _ = writeln!(t, "nuisance_values = {:?}", est.nuisance);
+    }
+    let _ = writeln!(t, "\n[residual_rms]");
+    for (name, v) in rms {
+        let _ = writeln!(t, "{name} = {v:e}");
+    }
+    t
+}

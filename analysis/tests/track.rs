@@ -1,0 +1,157 @@
+//! Estimating Θ from a recorded track: simulated tracks round-trip through the file format and
+//! the estimators with the coverage the MLE claims, lat/lon tracks agree with metre tracks, and
+//! bad tracks are refused with the row and column named and nothing written.
+
+use std::path::Path;
+use std::process::Command;
+
+use drifter::identifiability::Nuisance;
+use drifter::measurement::Sampled;
+use drifter::scenario::{Case, Scenario};
+use drifter_analysis::io::track::{
+    read_track, relocate, track_frame, write_track, HeadingConvention, PositionForm, TrackOptions,
+};
+use drifter_analysis::studies::estimation::{
+    estimate, record_of, simulate_track, Method, Sampling,
+};
+use rayon::prelude::*;
+
+const OPTIONS: TrackOptions =
+    TrackOptions { river_bearing_deg: 0.0, heading: HeadingConvention::Model, max_gap_s: 1.0 };
+
+/// χ² quantile with 2 degrees of freedom at 95 %.
+const CHI2_2_95: f64 = 5.991_464_547_107_979;
+
+/// Seeds of the round trip, and the band its coverage must fall in (95 % ± 2.3 binomial
+/// standard deviations of 400 seeds).
+const SEEDS: u64 = 400;
+
+fn sampling() -> Sampling {
+    Sampling { horizon_s: 30.0, dropout: 0.0, jitter_s: 0.0 }
+}
+
+#[test]
+fn round_trip_through_csv_covers_the_truth_in_92_5_to_97_5_percent_of_400_seeds() {
+    let s = Scenario::paper(Case::UniformSinusoidal);
+    let dir = tempfile::tempdir().unwrap();
+    let covered: Vec<bool> = (0..SEEDS)
+        .into_par_iter()
+        .map(|seed| {
+            let noise = Sampled::gnss_imu(seed);
+            let track = simulate_track(&s, &noise, sampling()).unwrap();
+            let path = dir.path().join(format!("track-{seed}.csv"));
+            write_track(&path, &mut track_frame(&track, PositionForm::Metres).unwrap()).unwrap();
+            let back = read_track(&path, &OPTIONS).unwrap();
+            let (m, record) = record_of(&s, &back, &noise, [0.0, 0.0]).unwrap();
+            let est =
+                estimate(&m, &record, &s.initial_estimate(), Method::Mle, Nuisance::NONE).unwrap();
+            assert!(est.converged, "seed {seed}: {}", est.termination);
+            let e = est.theta - s.theta_star();
+            let info = est.covariance.unwrap().try_inverse().unwrap();
+            (e.transpose() * info * e)[(0, 0)] <= CHI2_2_95
+        })
+        .collect();
+    let c = covered.iter().filter(|&&c| c).count() as f64 / SEEDS as f64;
+    eprintln!("round trip: coverage {c:.4} over {SEEDS} seeds");
+    assert!((0.925..=0.975).contains(&c), "coverage {c}");
+}
+
+/// The same track written as lat/lon about an origin with the river running at 35° gives the
+/// same estimate as in metres. The positions agree to a few nm (degrees printed with 16
+/// digits); the estimates agree to 1e-6 relative, not to the 1e-9 the tracker asked for: the
+/// adaptive step control of the integration makes the model output a discontinuous function of
+/// Θ at its 1e-8 tolerance, so two fits whose iterates differ by 1e-10 can stop 1e-6 apart
+/// (1e-4 of their standard error).
+#[test]
+fn a_lat_lon_track_with_a_river_bearing_gives_the_estimate_of_the_metre_track() {
+    let s = Scenario::paper(Case::ParabolicSinusoidal);
+    let noise = Sampled::gnss_imu(11);
+    let track = simulate_track(&s, &noise, sampling()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (m_path, l_path) = (dir.path().join("m.csv"), dir.path().join("l.parquet"));
+    write_track(&m_path, &mut track_frame(&track, PositionForm::Metres).unwrap()).unwrap();
+    let form = PositionForm::LatLon { lat0: 52.2, lon0: 0.12, river_bearing_deg: 35.0 };
+    write_track(&l_path, &mut track_frame(&track, form).unwrap()).unwrap();
+    let a = read_track(&m_path, &OPTIONS).unwrap();
+    let mut b = read_track(&l_path, &TrackOptions { river_bearing_deg: 35.0, ..OPTIONS }).unwrap();
+    relocate(&mut b, 52.2, 0.12, 35f64.to_radians()).unwrap();
+    for (p, q) in a.position.iter().zip(&b.position) {
+        assert!((p[0] - q[0]).abs() < 1e-8 && (p[1] - q[1]).abs() < 1e-8, "{p:?} {q:?}");
+    }
+    let fit = |t| {
+        let (m, r) = record_of(&s, t, &noise, [0.0, 0.0]).unwrap();
+        estimate(&m, &r, &s.initial_estimate(), Method::Mle, Nuisance::NONE).unwrap().theta
+    };
+    let (ta, tb) = (fit(&a), fit(&b));
+    let rel = (ta - tb).norm() / ta.norm();
+    eprintln!("metres {ta:?}, lat/lon {tb:?}: relative difference {rel:e}");
+    assert!(rel < 1e-6, "{rel}");
+}
+
+/// A heading that wraps at ±π in the log is unwrapped (a step of more than π is a wrap), so the
+/// estimate is the one of the continuous heading.
+#[test]
+fn a_wrapped_heading_is_unwrapped_to_the_same_estimate() {
+    let s = Scenario::paper(Case::UniformConstant);
+    let noise = Sampled::gnss_imu(2);
+    let track = simulate_track(&s, &noise, sampling()).unwrap();
+    let mut wrapped = track.clone();
+    for h in wrapped.heading.as_mut().unwrap() {
+        *h = (*h + 3.0 + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI
+            - 3.0;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("w.csv");
+    write_track(&path, &mut track_frame(&wrapped, PositionForm::Metres).unwrap()).unwrap();
+    let back = read_track(&path, &OPTIONS).unwrap();
+    let h0 = track.heading.as_ref().unwrap();
+    for (a, b) in h0.iter().zip(back.heading.as_ref().unwrap()) {
+        assert!((a - b).abs() < 1e-12, "{a} {b}");
+    }
+}
+
+/// A bad track through the CLI: it must fail, name what is wrong, and write nothing.
+fn refused(csv: &str, expect: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let track = dir.path().join("bad.csv");
+    std::fs::write(&track, csv).unwrap();
+    let out = dir.path().join("result.toml");
+    let run = Command::new(env!("CARGO_BIN_EXE_drifter"))
+        .args(["estimate", "--case", "uniform-constant", "--track"])
+        .arg(&track)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "accepted: {csv}");
+    for e in expect {
+        assert!(err.contains(e), "`{e}` not in: {err}");
+    }
+    assert!(!Path::new(&out).exists(), "wrote a result for a bad track");
+}
+
+const HEADER: &str = "t_s,x_m,y_m,phi1_rad,phi2_rad\n";
+
+fn rows(r: &[&str]) -> String {
+    format!("{HEADER}{}\n", r.join("\n"))
+}
+
+#[test]
+fn bad_tracks_are_refused_with_row_and_column_and_nothing_written() {
+    let ok = ["0,0,0,1.47,1.67", "0.1,0,0.01,1.47,1.67", "0.2,0,0.02,1.47,1.67"];
+    refused(&rows(&[ok[0], ok[2], ok[1]]), &["row 3", "t_s", "increase"]);
+    refused(&rows(&[ok[0], ok[1], ok[1]]), &["row 3", "t_s"]);
+    refused(&rows(&[ok[0], "0.1,NaN,0.01,1.47,1.67", ok[2]]), &["row 2", "`x_m`", "NaN"]);
+    refused(&rows(&[ok[0], "0.1,abc,0.01,1.47,1.67", ok[2]]), &["row 2", "`x_m`", "abc"]);
+    refused("t_s,x_m,y_m,phi1_rad\n0,0,0,1.47\n0.1,0,0,1.47\n0.2,0,0,1.47\n", &["phi2_rad"]);
+    refused(
+        "t_s,phi1_rad,phi2_rad\n0,1.47,1.67\n0.1,1.47,1.67\n0.2,1.47,1.67\n",
+        &["x_m", "lat_deg"],
+    );
+    refused(HEADER, &["no rows"]);
+    refused("", &["bad.csv"]);
+    refused(&rows(&[ok[0], ok[1], "5.0,0,0.02,1.47,1.67"]), &["gap", "--max-gap-s"]);
+    refused(&rows(&[ok[0], ok[1]]), &["2 rows", "at least 3"]);
+}
