@@ -50,6 +50,9 @@ pub struct Cmd {
     /// Output TOML.
     #[arg(long)]
     out: PathBuf,
+    /// Also draw the estimate (track over the model, residuals, Θ̂(t), 95 % ellipse) as SVG.
+    #[arg(long)]
+    figure: Option<PathBuf>,
 }
 
 fn nuisance(names: &[String]) -> Result<Nuisance> {
@@ -117,9 +120,26 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     let noise = sensor_of(&s);
     let (model_scenario, record) = record_of(&s, &track, &noise, offset)?;
     let est = estimate(&model_scenario, &record, &theta0, cmd.method, free)?;
-    let (_, rms) = residuals(&model_scenario, &record, &est, free)?;
+    let (model, rms) = residuals(&model_scenario, &record, &est, free)?;
     let text = result_toml(&cmd, &est, &rms, &record, &s);
     tables::write(&cmd.out, text.as_bytes())?;
+    if let Some(path) = &cmd.figure {
+        let rows = record.measured.rows(&record.noise);
+        drifter_analysis::figures::estimate_fig::draw(
+            &drifter_analysis::figures::estimate_fig::EstimateFigure {
+                title: format!("{:?} estimate from {} · {}", est.method, cmd.track.display(), s.name),
+                t: &record.t,
+                measured: &record.z,
+                model: &model,
+                rows: &rows,
+                theta_track: &est.theta_track,
+                theta: est.theta,
+                covariance: est.covariance,
+                reference: s.theta_star(),
+            },
+            path,
+        )?;
+    }
     let interval = est.half_width_95().map_or("no interval (singular information)".into(), |h| {
         format!("± ({:.2e}, {:.2e}) (95 %)", h[0], h[1])
     });

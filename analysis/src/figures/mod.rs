@@ -7,6 +7,7 @@
 
 mod common;
 mod convergence_map;
+pub mod estimate_fig;
 mod estimators_fig;
 mod flow_profile;
 mod identifiability_fig;
