@@ -41,8 +41,8 @@ use crate::model::PlantState;
 use crate::plane::V2;
 use crate::scenario::{Scenario, ScenarioError};
 
-/// `(rtol, atol)` of the integrations behind the bound ([`fisher`]) and inside the estimators
-/// (the MLE's residuals, the EKF's prediction). Looser than the scenario's own (10⁻¹⁰, 10⁻¹²),
+/// `(rtol, atol)` of the integrations behind the bound ([`fisher`]) and the EKF's prediction
+/// (the MLE integrates with fixed steps, [`sensitivities_at_fixed_step`]). Looser than the scenario's own (10⁻¹⁰, 10⁻¹²),
 /// which the maps need for their convergence times: a bound or an estimate only needs its
 /// model output well below the measurement noise (10⁻⁸ of a metre against centimetres), and
 /// this makes one fit about ten times faster. Records themselves
@@ -318,6 +318,59 @@ pub fn sensitivities_at<P: ParametricSystem>(
         x = end.x.as_slice().to_vec();
         s = end.s.clone();
         out.push(end);
+        t0 = t1;
+    }
+    Ok(out)
+}
+
+/// Longest step of [`sensitivities_at_fixed_step`], s.
+pub const FIXED_STEP_S: f64 = 0.01;
+
+/// `(x, S)` at each of `times` by the classical fourth-order Runge–Kutta method with fixed
+/// steps: each interval between samples is cut into the fewest equal steps of at most
+/// [`FIXED_STEP_S`]. Unlike adaptive step control, whose step sequence changes with `Θ`, this
+/// makes the model output a smooth function of `Θ`, so that an optimiser's result depends
+/// smoothly on the data (two records that differ by nanometres give estimates that differ by
+/// about as little). Sample instants are step boundaries, so a tabulated input's corners at
+/// the samples cost no accuracy.
+pub fn sensitivities_at_fixed_step<P: ParametricSystem>(
+    sys: &P,
+    x0: &[f64],
+    s0: &DMatrix<f64>,
+    times: &[f64],
+) -> Result<Vec<SensitivitySample>, IdentifiabilityError> {
+    let (n, p) = (sys.states(), sys.parameters());
+    let mut z = DVector::zeros(n + n * p + 1);
+    z.as_mut_slice()[..n].copy_from_slice(x0);
+    z.as_mut_slice()[n..n + n * p].copy_from_slice(s0.as_slice());
+    let mut out = Vec::with_capacity(times.len());
+    let mut t0 = 0.0;
+    for &t1 in times {
+        let span = t1 - t0;
+        if span.is_nan() || span <= 0.0 {
+            return Err(IdentifiabilityError::Integration {
+                time_s: t1,
+                reason: format!("sample times must increase from 0; {t1} s follows {t0} s"),
+            });
+        }
+        let steps = (span / FIXED_STEP_S).ceil().max(1.0);
+        let h = span / steps;
+        z[n + n * p] = t0;
+        // `Rk4` takes ⌈(end − start)/h⌉ steps: half a step short of the end makes that exact.
+        let mut rk =
+            ode_solvers::Rk4::new(Augmented(sys), t0, z.clone(), t0 + (steps - 0.5) * h, h);
+        rk.integrate()
+            .map_err(|e| IdentifiabilityError::Integration { time_s: t0, reason: e.to_string() })?;
+        z = rk.y_out().last().expect("a step records its end").clone();
+        let x = DVector::from_column_slice(&z.as_slice()[..n]);
+        let s = DMatrix::from_column_slice(n, p, &z.as_slice()[n..n + n * p]);
+        if !(x.iter().chain(s.iter()).all(|v| v.is_finite())) {
+            return Err(IdentifiabilityError::Integration {
+                time_s: t1,
+                reason: "non-finite value".into(),
+            });
+        }
+        out.push(SensitivitySample { t: t1, x, s });
         t0 = t1;
     }
     Ok(out)

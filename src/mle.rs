@@ -9,7 +9,10 @@
 //!
 //! have the least sum of squares. Their Jacobian is `−R^{-1/2} H S_k` with the forward
 //! sensitivities `S_k = ∂x/∂Θ` of [`crate::identifiability`], so Levenberg–Marquardt (the
-//! `levenberg-marquardt` crate) needs no finite differences of whole simulations. At the
+//! `levenberg-marquardt` crate) needs no finite differences of whole simulations. The model
+//! output is integrated with fixed steps of at most 10 ms
+//! ([`crate::identifiability::sensitivities_at_fixed_step`]), which keeps it a smooth function of
+//! `Θ`: the optimum then depends smoothly on the data and not on where the optimiser started. At the
 //! optimum, `JᵀJ` is the Fisher information of the record at `Θ̂` and its inverse the estimate's
 //! covariance. The initial state is taken as known (the record starts at rest) unless
 //! [`fit_with_nuisance`] frees the initial velocity or heading.
@@ -21,8 +24,8 @@ use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{storage::Owned, DMatrix, DVector, Dyn, Matrix2};
 
 use crate::identifiability::{
-    integrate_sensitivities, sensitivities_at, DrifterPlant, IdentifiabilityError, Measured,
-    Nuisance, WithInitialState, ESTIMATION_TOLERANCES,
+    integrate_sensitivities, sensitivities_at, sensitivities_at_fixed_step, DrifterPlant,
+    IdentifiabilityError, Measured, Nuisance, WithInitialState,
 };
 use crate::measurement::Sampled;
 use crate::plane::V2;
@@ -179,10 +182,9 @@ impl Problem<'_> {
             let s = with_parameters(self.scenario, &self.params, &self.free)?;
             let sys =
                 WithInitialState { plant: DrifterPlant::new(&s).ok()?, free: self.free.clone() };
-            let (rtol, atol) = ESTIMATION_TOLERANCES;
             let x0 = sys.plant.initial_state();
             let s0 = sys.initial_sensitivity();
-            let samples = sensitivities_at(&sys, &x0, &s0, &self.record.t, rtol, atol).ok()?;
+            let samples = sensitivities_at_fixed_step(&sys, &x0, &s0, &self.record.t).ok()?;
             let p = self.params.len();
             let m = self.record.t.len() * self.rows.len();
             let (mut r, mut j) = (DVector::zeros(m), DMatrix::zeros(m, p));

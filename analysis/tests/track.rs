@@ -57,11 +57,9 @@ fn round_trip_through_csv_covers_the_truth_in_92_5_to_97_5_percent_of_400_seeds(
 }
 
 /// The same track written as lat/lon about an origin with the river running at 35° gives the
-/// same estimate as in metres. The positions agree to a few nm (degrees printed with 16
-/// digits); the estimates agree to 1e-6 relative, not to the 1e-9 the tracker asked for: the
-/// adaptive step control of the integration makes the model output a discontinuous function of
-/// Θ at its 1e-8 tolerance, so two fits whose iterates differ by 1e-10 can stop 1e-6 apart
-/// (1e-4 of their standard error).
+/// same estimate as in metres, to 1e-9 relative: the positions agree to a few nm (degrees
+/// printed with 16 digits), and the fit's fixed-step model output is smooth in Θ, so nm in the
+/// data move the estimate by about as little.
 #[test]
 fn a_lat_lon_track_with_a_river_bearing_gives_the_estimate_of_the_metre_track() {
     let s = Scenario::paper(Case::ParabolicSinusoidal);
@@ -85,7 +83,7 @@ fn a_lat_lon_track_with_a_river_bearing_gives_the_estimate_of_the_metre_track() 
     let (ta, tb) = (fit(&a), fit(&b));
     let rel = (ta - tb).norm() / ta.norm();
     eprintln!("metres {ta:?}, lat/lon {tb:?}: relative difference {rel:e}");
-    assert!(rel < 1e-6, "{rel}");
+    assert!(rel < 1e-9, "{rel}");
 }
 
 /// A heading that wraps at ±π in the log is unwrapped (a step of more than π is a wrap), so the

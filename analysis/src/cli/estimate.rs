@@ -127,7 +127,12 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         let rows = record.measured.rows(&record.noise);
         drifter_analysis::figures::estimate_fig::draw(
             &drifter_analysis::figures::estimate_fig::EstimateFigure {
-                title: format!("{:?} estimate from {} · {}", est.method, cmd.track.display(), s.name),
+                title: format!(
+                    "{:?} estimate from {} · {}",
+                    est.method,
+                    cmd.track.display(),
+                    s.name
+                ),
                 t: &record.t,
                 measured: &record.z,
                 model: &model,

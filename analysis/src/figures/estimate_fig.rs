@@ -57,7 +57,8 @@ fn ellipse(centre: V2, c: &Matrix2<f64>) -> Vec<(f64, f64)> {
             let a = i as f64 * std::f64::consts::TAU / 72.0;
             let mut p = centre;
             for j in 0..2 {
-                let r = k * eig.eigenvalues[j].max(0.0).sqrt() * if j == 0 { a.cos() } else { a.sin() };
+                let r =
+                    k * eig.eigenvalues[j].max(0.0).sqrt() * if j == 0 { a.cos() } else { a.sin() };
                 p += eig.eigenvectors.column(j).into_owned() * r;
             }
             (p.x, p.y)
@@ -117,7 +118,8 @@ pub fn draw(f: &EstimateFigure, out: &Path) -> Result<()> {
         .draw()
         .map_err(plot_err)?;
     let names = ["x", "y", "vx", "vy", "heading", "turn rate"];
-    let colours = [BLUE, RGBColor(0x17, 0xBE, 0xCF), ORANGE, RGBColor(0xBC, 0xBD, 0x22), GREEN, RED];
+    let colours =
+        [BLUE, RGBColor(0x17, 0xBE, 0xCF), ORANGE, RGBColor(0xBC, 0xBD, 0x22), GREEN, RED];
     for &(r, sigma) in f.rows {
         let col = colours[r];
         c.draw_series(f.t.iter().zip(f.measured.iter().zip(f.model)).map(|(&t, (z, m))| {
@@ -131,24 +133,25 @@ pub fn draw(f: &EstimateFigure, out: &Path) -> Result<()> {
     // (c) Θ̂(t).
     let mut c = ChartBuilder::on(&panels[2])
         .caption(
-            if f.theta_track.is_empty() { "Θ̂: one batch estimate (MLE)" } else { "Θ̂(t) of the filter" },
+            if f.theta_track.is_empty() {
+                "Θ̂: one batch estimate (MLE)"
+            } else {
+                "Θ̂(t) of the filter"
+            },
             (FONT, 15),
         )
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(60)
-        .build_cartesian_2d(
-            0.0..t_end,
-            {
-                let (lo, hi) = span(
-                    f.theta_track
-                        .iter()
-                        .flat_map(|(_, v)| [v.x, v.y])
-                        .chain([f.theta.x, f.theta.y, f.reference.x, f.reference.y]),
-                );
-                lo..hi
-            },
-        )
+        .build_cartesian_2d(0.0..t_end, {
+            let (lo, hi) = span(f.theta_track.iter().flat_map(|(_, v)| [v.x, v.y]).chain([
+                f.theta.x,
+                f.theta.y,
+                f.reference.x,
+                f.reference.y,
+            ]));
+            lo..hi
+        })
         .map_err(plot_err)?;
     c.configure_mesh()
         .x_desc("time since the first row (s)")
@@ -160,10 +163,13 @@ pub fn draw(f: &EstimateFigure, out: &Path) -> Result<()> {
     for (i, (col, name)) in [(BLUE, "β₁"), (ORANGE, "β₂")].into_iter().enumerate() {
         let pick = |v: &V2| if i == 0 { v.x } else { v.y };
         if !f.theta_track.is_empty() {
-            c.draw_series(LineSeries::new(f.theta_track.iter().map(|(t, v)| (*t, pick(v))), col.stroke_width(2)))
-                .map_err(plot_err)?
-                .label(format!("{name}(t)"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+            c.draw_series(LineSeries::new(
+                f.theta_track.iter().map(|(t, v)| (*t, pick(v))),
+                col.stroke_width(2),
+            ))
+            .map_err(plot_err)?
+            .label(format!("{name}(t)"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
         }
         let est = pick(&f.theta);
         c.draw_series(DashedLineSeries::new([(0.0, est), (t_end, est)], 6, 4, col.stroke_width(1)))

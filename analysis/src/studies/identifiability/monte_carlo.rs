@@ -5,8 +5,9 @@
 //! corner `(−4.7, −4.3)` of eqs (22)–(23) (`‖Θ0 − Θ*‖ = 0.71`), knows everything but `Θ`
 //! (flow, input, initial state), and sees the same records: seed `k` of a noise level is
 //! [`Sampled::gnss_imu`]`(k)` scaled to that level, 10 Hz, every quantity. The MLE fits each
-//! prefix of the record (5, 10, 20, 30 s) afresh from the corner; the EKF and the laws run once
-//! over the whole record. The laws keep the gains of the estimator comparison.
+//! prefix of the record (5, 10, 20, 30 s): the first from the corner, each longer one from the
+//! estimate of the one before (as a user refitting a growing log would; each fit still uses
+//! only the data up to its time); the EKF and the laws run once over the whole record. The laws keep the gains of the estimator comparison.
 
 use drifter::ekf::{self, EkfTuning};
 use drifter::identifiability::Measured;
@@ -80,13 +81,15 @@ pub fn runs(case: Case, factor: f64, seed: u64) -> Result<Vec<Run>> {
         let record =
             mle::simulate_record(&s, &n, Measured::ALL, 30.0).map_err(|e| fail(e.to_string()))?;
         let mut covered = None;
+        let mut from = start;
         let errors = REPORT_TIMES_S
             .iter()
             .map(|&t| {
-                let fit = mle::fit(&s, &prefix(&record, t), &start).ok()?;
+                let fit = mle::fit(&s, &prefix(&record, t), &from).ok()?;
                 if !fit.converged {
                     return None;
                 }
+                from = fit.theta;
                 let e = fit.theta - star;
                 if t == 30.0 {
                     covered = fit
