@@ -110,6 +110,18 @@ pub fn simulate_record_at(
     Ok(record)
 }
 
+/// The plant's output `(p, ṗ, θ, ω)` at `times` (ascending, after the start at `t = 0`), by the
+/// same fixed-step integration as the fit's residuals.
+pub fn model_output(
+    scenario: &Scenario,
+    times: &[f64],
+) -> Result<Vec<[f64; 6]>, IdentifiabilityError> {
+    let plant = DrifterPlant::new(scenario)?;
+    let s0 = nalgebra::DMatrix::zeros(6, 2);
+    let samples = sensitivities_at_fixed_step(&plant, &plant.initial_state(), &s0, times)?;
+    Ok(samples.iter().map(|s| [s.x[0], s.x[1], s.x[2], s.x[3], s.x[4], s.x[5]]).collect())
+}
+
 /// How a fit ended.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fit {

@@ -22,6 +22,9 @@ use rand_core::{Rng, SeedableRng};
 use crate::error::{Error, Result};
 use crate::io::track::Track;
 
+/// Length of the first stage of a long record's MLE fit, s (see [`estimate`]).
+pub const PREFIX_S: f64 = 60.0;
+
 /// The estimators `drifter estimate` offers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Method {
@@ -209,7 +212,23 @@ pub fn estimate(
     };
     match method {
         Method::Mle => {
-            let f = mle::fit_with_nuisance(scenario, record, theta0, nuisance).map_err(fail)?;
+            // A long record is fitted in two stages: its first PREFIX_S from `theta0`, then the
+            // whole record from that estimate, which takes a few iterations instead of about
+            // ten over the whole record.
+            let mut start = *theta0;
+            if record.t.last().is_some_and(|&t| t > 2.0 * PREFIX_S) {
+                let k = record.t.partition_point(|&t| t <= PREFIX_S);
+                let head = Record {
+                    t: record.t[..k].to_vec(),
+                    z: record.z[..k].to_vec(),
+                    ..record.clone()
+                };
+                let f = mle::fit_with_nuisance(scenario, &head, theta0, nuisance).map_err(fail)?;
+                if f.converged {
+                    start = f.theta;
+                }
+            }
+            let f = mle::fit_with_nuisance(scenario, record, &start, nuisance).map_err(fail)?;
             Ok(Estimate {
                 method,
                 theta: f.theta,
@@ -259,19 +278,8 @@ pub fn residuals(
             _ => s.initial.heading_rad = est.nuisance[j],
         }
     }
-    let model = mle::simulate_record_at(
-        &s,
-        &Sampled {
-            position_sigma_m: 0.0,
-            velocity_sigma_m_s: 0.0,
-            heading_sigma_rad: 0.0,
-            angular_velocity_sigma_rad_s: 0.0,
-            ..record.noise
-        },
-        record.measured,
-        &record.t,
-    )
-    .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+    let model = mle::model_output(&s, &record.t)
+        .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
     let m = record.measured;
     let mut out = Vec::new();
     let rms = |rows: &[usize]| {
@@ -279,7 +287,7 @@ pub fn residuals(
         let sq: f64 = record
             .z
             .iter()
-            .zip(&model.z)
+            .zip(&model)
             .map(|(z, y)| rows.iter().map(|&r| (z[r] - y[r]).powi(2)).sum::<f64>())
             .sum();
         (sq / n as f64).sqrt()
@@ -296,5 +304,5 @@ pub fn residuals(
     if m.turn_rate {
         out.push(("turn_rate_rad_s", rms(&[5])));
     }
-    Ok((model.z, out))
+    Ok((model, out))
 }
