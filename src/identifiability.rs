@@ -399,6 +399,22 @@ impl<'a> DrifterPlant<'a> {
         }
     }
 
+    /// `f(t, x)` with `flow` in place of the scenario's.
+    pub fn rhs_with_flow(&self, t: f64, x: &[f64], dx: &mut [f64], flow: &crate::flow::FlowConfig) {
+        let s = Self::state(x);
+        let input = &self.scenario.input;
+        let phi = [input.angle(0, t), input.angle(1, t)];
+        let (p_ddot, theta_ddot, _) = self.drifter.two_rudder_dynamics(&s, flow, &phi);
+        dx.copy_from_slice(&[
+            s.velocity.x,
+            s.velocity.y,
+            p_ddot.x,
+            p_ddot.y,
+            s.angular_velocity,
+            theta_ddot,
+        ]);
+    }
+
     /// The known initial state `(p, ṗ, θ, ω)(0)`.
     pub fn initial_state(&self) -> [f64; 6] {
         let i = &self.scenario.initial;
@@ -423,19 +439,7 @@ impl ParametricSystem for DrifterPlant<'_> {
     }
 
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        let s = Self::state(x);
-        let input = &self.scenario.input;
-        let phi = [input.angle(0, t), input.angle(1, t)];
-        let (p_ddot, theta_ddot, _) =
-            self.drifter.two_rudder_dynamics(&s, &self.scenario.flow, &phi);
-        dx.copy_from_slice(&[
-            s.velocity.x,
-            s.velocity.y,
-            p_ddot.x,
-            p_ddot.y,
-            s.angular_velocity,
-            theta_ddot,
-        ]);
+        self.rhs_with_flow(t, x, dx, &self.scenario.flow);
     }
 
     /// Columns `(0, g_i, 0, (m/I) g_iᵀ K ρ_i)`.
@@ -456,6 +460,24 @@ impl ParametricSystem for DrifterPlant<'_> {
     }
 }
 
+/// The speed parameter of a flow: the parabolic profile's peak speed or the uniform speed, m/s.
+pub fn flow_speed(flow: &crate::flow::FlowConfig) -> f64 {
+    match flow {
+        crate::flow::FlowConfig::Parabolic(p) => p.peak_speed_m_s,
+        crate::flow::FlowConfig::Uniform(u) => u.speed_m_s,
+    }
+}
+
+/// `flow` with its speed parameter set to `speed`.
+pub fn with_flow_speed(flow: &crate::flow::FlowConfig, speed: f64) -> crate::flow::FlowConfig {
+    let mut f = *flow;
+    match &mut f {
+        crate::flow::FlowConfig::Parabolic(p) => p.peak_speed_m_s = speed,
+        crate::flow::FlowConfig::Uniform(u) => u.speed_m_s = speed,
+    }
+    f
+}
+
 /// Which parts of the initial state are unknown and estimated with `Θ` (nuisance parameters).
 /// The paper's setting, and the default everywhere, is [`Nuisance::NONE`]: the drifter starts at
 /// rest with a known heading.
@@ -465,13 +487,23 @@ pub struct Nuisance {
     pub initial_velocity: bool,
     /// `θ(0)`.
     pub initial_heading: bool,
+    /// The flow's speed: the parabolic profile's peak speed, or the uniform speed (its shape and
+    /// the river's width stay known).
+    pub flow_speed: bool,
 }
 
 impl Nuisance {
     /// Nothing but `Θ` is estimated.
-    pub const NONE: Nuisance = Nuisance { initial_velocity: false, initial_heading: false };
+    pub const NONE: Nuisance =
+        Nuisance { initial_velocity: false, initial_heading: false, flow_speed: false };
 
-    /// State indices of the freed initial values, in parameter order after `β_1, β_2`.
+    /// Number of nuisance parameters: the freed initial values, then the flow speed.
+    pub fn count(&self) -> usize {
+        self.states().len() + usize::from(self.flow_speed)
+    }
+
+    /// State indices of the freed initial values, in parameter order after `β_1, β_2` (the flow
+    /// speed, if freed, comes after them).
     pub fn states(&self) -> Vec<usize> {
         let mut v = Vec::new();
         if self.initial_velocity {
@@ -492,6 +524,9 @@ impl Nuisance {
         if self.initial_heading {
             parts.push("initial-heading");
         }
+        if self.flow_speed {
+            parts.push("flow-speed");
+        }
         if parts.is_empty() {
             "none".into()
         } else {
@@ -500,13 +535,28 @@ impl Nuisance {
     }
 }
 
-/// The plant with parameters `(β_1, β_2, freed initial values…)`: the sensitivities to the
-/// freed initial values start as unit columns, `∂f/∂(initial value)` is zero.
+/// The plant with parameters `(β_1, β_2, freed initial values…, [flow speed])`: the
+/// sensitivities to the freed initial values start as unit columns and have `∂f/∂(initial
+/// value)` zero; the flow speed's column starts at zero and has `∂f/∂(speed)` by a central
+/// difference of the right-hand side over the speed (the flow is linear in it).
 pub struct WithInitialState<'a> {
     /// The plant.
     pub plant: DrifterPlant<'a>,
     /// State indices freed ([`Nuisance::states`]).
     pub free: Vec<usize>,
+    /// Whether the flow speed is a parameter (the last one).
+    pub flow_speed: bool,
+}
+
+impl<'a> WithInitialState<'a> {
+    /// The plant of `scenario` with the parameters of `nuisance`.
+    pub fn new(scenario: &'a Scenario, nuisance: Nuisance) -> Result<Self, ScenarioError> {
+        Ok(WithInitialState {
+            plant: DrifterPlant::new(scenario)?,
+            free: nuisance.states(),
+            flow_speed: nuisance.flow_speed,
+        })
+    }
 }
 
 impl WithInitialState<'_> {
@@ -525,14 +575,35 @@ impl ParametricSystem for WithInitialState<'_> {
         6
     }
     fn parameters(&self) -> usize {
-        2 + self.free.len()
+        2 + self.free.len() + usize::from(self.flow_speed)
     }
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         self.plant.rhs(t, x, dx);
     }
     fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64> {
-        let mut out = DMatrix::zeros(6, self.parameters());
+        let p = self.parameters();
+        let mut out = DMatrix::zeros(6, p);
         out.view_mut((0, 0), (6, 2)).copy_from(&self.plant.d_theta(t, x));
+        if self.flow_speed {
+            let speed = flow_speed(&self.plant.scenario.flow);
+            let h = 1e-6 * speed.abs().max(1e-3);
+            let (mut up, mut down) = ([0.0; 6], [0.0; 6]);
+            self.plant.rhs_with_flow(
+                t,
+                x,
+                &mut up,
+                &with_flow_speed(&self.plant.scenario.flow, speed + h),
+            );
+            self.plant.rhs_with_flow(
+                t,
+                x,
+                &mut down,
+                &with_flow_speed(&self.plant.scenario.flow, speed - h),
+            );
+            for i in 0..6 {
+                out[(i, p - 1)] = (up[i] - down[i]) / (2.0 * h);
+            }
+        }
         out
     }
 }
@@ -548,7 +619,7 @@ pub fn fisher_with_nuisance(
     nuisance: Nuisance,
 ) -> Result<FisherRecord, IdentifiabilityError> {
     let rows = measured.checked_rows(noise)?;
-    let sys = WithInitialState { plant: DrifterPlant::new(scenario)?, free: nuisance.states() };
+    let sys = WithInitialState::new(scenario, nuisance)?;
     let (rtol, atol) = ESTIMATION_TOLERANCES;
     let x0 = sys.plant.initial_state();
     let s0 = sys.initial_sensitivity();

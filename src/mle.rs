@@ -15,7 +15,7 @@
 //! `Θ`: the optimum then depends smoothly on the data and not on where the optimiser started. At the
 //! optimum, `JᵀJ` is the Fisher information of the record at `Θ̂` and its inverse the estimate's
 //! covariance. The initial state is taken as known (the record starts at rest) unless
-//! [`fit_with_nuisance`] frees the initial velocity or heading.
+//! [`fit_with_nuisance`] frees the initial velocity or heading, or the flow's speed.
 //!
 //! References: Ljung, *System Identification* (1999), §7.3 (output-error models); Maine & Iliff,
 //! *Identification of Dynamic Systems* (NASA RP-1138, 1985), ch. 5.
@@ -130,7 +130,8 @@ pub struct Fit {
     /// The `Θ` block of `(JᵀJ)⁻¹` at the optimum: the estimate's covariance, with the nuisance
     /// parameters' uncertainty included (`None` if the information is singular).
     pub covariance: Option<Matrix2<f64>>,
-    /// Estimated nuisance values, in the order of [`Nuisance::states`] (empty without any).
+    /// Estimated nuisance values: the initial values in the order of [`Nuisance::states`], then
+    /// the flow speed (empty without any).
     pub nuisance: Vec<f64>,
     /// Why the optimiser stopped, in the crate's words.
     pub termination: String,
@@ -157,10 +158,15 @@ pub fn with_theta(scenario: &Scenario, theta: &V2) -> Option<Scenario> {
     Some(s)
 }
 
-/// The scenario with `Θ` and the freed initial values of the parameter vector
+/// The scenario with `Θ`, the freed initial values and the flow speed of the parameter vector
 /// `(β_1, β_2, nuisance…)` set.
-fn with_parameters(scenario: &Scenario, params: &DVector<f64>, free: &[usize]) -> Option<Scenario> {
+fn with_parameters(
+    scenario: &Scenario,
+    params: &DVector<f64>,
+    nuisance: Nuisance,
+) -> Option<Scenario> {
     let mut s = with_theta(scenario, &V2::new(params[0], params[1]))?;
+    let free = nuisance.states();
     for (j, &r) in free.iter().enumerate() {
         let v = params[2 + j];
         if !v.is_finite() {
@@ -170,8 +176,15 @@ fn with_parameters(scenario: &Scenario, params: &DVector<f64>, free: &[usize]) -
             2 => s.initial.velocity_m_s[0] = v,
             3 => s.initial.velocity_m_s[1] = v,
             4 => s.initial.heading_rad = v,
-            _ => unreachable!("only velocity and heading are nuisance parameters"),
+            _ => unreachable!("only velocity and heading are nuisance initial values"),
         }
+    }
+    if nuisance.flow_speed {
+        let v = params[2 + free.len()];
+        if !v.is_finite() {
+            return None;
+        }
+        s.flow = crate::identifiability::with_flow_speed(&s.flow, v);
     }
     Some(s)
 }
@@ -180,7 +193,7 @@ struct Problem<'a> {
     scenario: &'a Scenario,
     record: &'a Record,
     rows: Vec<(usize, f64)>,
-    free: Vec<usize>,
+    nuisance: Nuisance,
     params: DVector<f64>,
     /// Residuals and Jacobian at `params`, or `None` if the model could not be integrated there.
     at: Option<(DVector<f64>, DMatrix<f64>)>,
@@ -191,9 +204,8 @@ impl Problem<'_> {
     fn evaluate(&mut self) {
         self.evaluations += 1;
         self.at = (|| {
-            let s = with_parameters(self.scenario, &self.params, &self.free)?;
-            let sys =
-                WithInitialState { plant: DrifterPlant::new(&s).ok()?, free: self.free.clone() };
+            let s = with_parameters(self.scenario, &self.params, self.nuisance)?;
+            let sys = WithInitialState::new(&s, self.nuisance).ok()?;
             let x0 = sys.plant.initial_state();
             let s0 = sys.initial_sensitivity();
             let samples = sensitivities_at_fixed_step(&sys, &x0, &s0, &self.record.t).ok()?;
@@ -270,11 +282,14 @@ pub fn fit_with_nuisance(
             _ => i.heading_rad,
         });
     }
+    if nuisance.flow_speed {
+        params.push(crate::identifiability::flow_speed(&scenario.flow));
+    }
     let mut problem = Problem {
         scenario,
         record,
         rows,
-        free,
+        nuisance,
         params: DVector::from_vec(params),
         at: None,
         evaluations: 0,

@@ -97,7 +97,7 @@ fn freeing_initial_values_never_lowers_the_bound() {
             plain.information.last().unwrap(),
             max_relative = 1e-9
         );
-        let free = Nuisance { initial_velocity: true, initial_heading: true };
+        let free = Nuisance { initial_velocity: true, initial_heading: true, ..Nuisance::NONE };
         let freed = fisher_with_nuisance(&s, &noise, Measured::ALL, 10.0, free).unwrap();
         let (k, f) = (known.information.last().unwrap(), freed.information.last().unwrap());
         let (lo, _) = drifter::estimator::symmetric_eigenvalues(&(k - f));
@@ -109,4 +109,42 @@ fn freeing_initial_values_never_lowers_the_bound() {
         );
         assert!(bf >= bk);
     }
+}
+
+/// The flow speed's sensitivity column (a central difference over the speed) against a central
+/// difference of whole simulations with the speed changed.
+#[test]
+fn flow_speed_sensitivity_matches_finite_differences_of_whole_simulations() {
+    use drifter::identifiability::{
+        flow_speed, sensitivities_at_fixed_step, with_flow_speed, Nuisance, WithInitialState,
+    };
+    use drifter::mle::model_output;
+    let s = Scenario::paper(Case::ParabolicSinusoidal);
+    let times: Vec<f64> = (1..=100).map(|k| k as f64 * 0.1).collect();
+    let sys = WithInitialState::new(&s, Nuisance { flow_speed: true, ..Nuisance::NONE }).unwrap();
+    let sens = sensitivities_at_fixed_step(
+        &sys,
+        &sys.plant.initial_state(),
+        &sys.initial_sensitivity(),
+        &times,
+    )
+    .unwrap();
+    let v = flow_speed(&s.flow);
+    let h = 1e-5 * v;
+    let at = |speed: f64| {
+        let mut t = s.clone();
+        t.flow = with_flow_speed(&s.flow, speed);
+        model_output(&t, &times).unwrap()
+    };
+    let (up, down) = (at(v + h), at(v - h));
+    let mut worst: f64 = 0.0;
+    for k in (9..100).step_by(10) {
+        for i in 0..6 {
+            let fd = (up[k][i] - down[k][i]) / (2.0 * h);
+            let col = sens[k].s[(i, 2)];
+            worst = worst.max((fd - col).abs() / fd.abs().max(1e-3));
+        }
+    }
+    eprintln!("flow-speed sensitivity against whole-simulation differences: worst {worst:e}");
+    assert!(worst < 1e-5, "{worst}");
 }

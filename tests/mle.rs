@@ -83,7 +83,7 @@ fn nuisance_initial_velocity_and_heading_are_recovered_with_theta() {
     let mut record = simulate_record(&truth, &noise, Measured::ALL, 10.0).unwrap();
     record.noise = Sampled::gnss_imu(0);
     let believed = Scenario::paper(Case::ParabolicSinusoidal);
-    let free = Nuisance { initial_velocity: true, initial_heading: true };
+    let free = Nuisance { initial_velocity: true, initial_heading: true, ..Nuisance::NONE };
     let f = fit_with_nuisance(&believed, &record, &V2::new(-4.7, -4.3), free).unwrap();
     assert!(f.converged, "{}", f.termination);
     approx::assert_relative_eq!(f.theta, truth.theta_star(), epsilon = 1e-6);
@@ -93,4 +93,32 @@ fn nuisance_initial_velocity_and_heading_are_recovered_with_theta() {
     // Believing the wrong initial state instead biases Θ̂ far beyond the bound.
     let wrong = fit(&believed, &record, &V2::new(-4.7, -4.3)).unwrap();
     assert!((wrong.theta - truth.theta_star()).norm() > 1e-3, "{:?}", wrong.theta);
+}
+
+/// The river runs faster than the scenario believes: with the flow speed freed, a noise-free
+/// record gives back the true speed and `Θ*`, in both flows.
+#[test]
+fn a_nuisance_flow_speed_is_recovered_with_theta() {
+    use drifter::identifiability::{flow_speed, with_flow_speed, Nuisance};
+    use drifter::mle::fit_with_nuisance;
+    for case in [Case::ParabolicConstant, Case::UniformSinusoidal] {
+        let believed = Scenario::paper(case);
+        let mut truth = believed.clone();
+        let speed = 1.2 * flow_speed(&believed.flow);
+        truth.flow = with_flow_speed(&believed.flow, speed);
+        let mut noise = Sampled::gnss_imu(0);
+        noise.position_sigma_m = 1e-9;
+        noise.velocity_sigma_m_s = 1e-9;
+        noise.heading_sigma_rad = 1e-9;
+        noise.angular_velocity_sigma_rad_s = 1e-9;
+        let mut record = simulate_record(&truth, &noise, Measured::ALL, 10.0).unwrap();
+        record.noise = Sampled::gnss_imu(0);
+        let free = Nuisance { flow_speed: true, ..Nuisance::NONE };
+        let f = fit_with_nuisance(&believed, &record, &V2::new(-4.7, -4.3), free).unwrap();
+        assert!(f.converged, "{}: {}", case.name(), f.termination);
+        // 1e-5: the fit's fixed 10-ms steps against the record's adaptive 1e-10 integration
+        // differ by a few 1e-6 in Θ at this faster flow (the bound at the default noise is 6e-3).
+        approx::assert_relative_eq!(f.theta, truth.theta_star(), epsilon = 1e-5);
+        approx::assert_relative_eq!(f.nuisance[0], speed, epsilon = 1e-6);
+    }
 }

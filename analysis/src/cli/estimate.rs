@@ -28,7 +28,7 @@ pub struct Cmd {
     #[arg(long, value_enum, default_value = "mle")]
     method: Method,
     /// Nuisance parameters estimated with Θ (MLE only), comma-separated: initial-velocity,
-    /// initial-heading.
+    /// initial-heading, flow-speed (the parabolic peak speed or the uniform speed).
     #[arg(long, value_delimiter = ',')]
     estimate: Vec<String>,
     /// Start of the estimate β1,β2 (default: the scenario's `initial_estimate`).
@@ -61,9 +61,10 @@ fn nuisance(names: &[String]) -> Result<Nuisance> {
         match name.as_str() {
             "initial-velocity" => n.initial_velocity = true,
             "initial-heading" => n.initial_heading = true,
+            "flow-speed" => n.flow_speed = true,
             other => {
                 return Err(Error::invalid(format!(
-                    "--estimate: unknown parameter `{other}`; choose from initial-velocity, initial-heading"
+                    "--estimate: unknown parameter `{other}`; choose from initial-velocity, initial-heading, flow-speed"
                 )))
             }
         }
@@ -121,7 +122,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     let (model_scenario, record) = record_of(&s, &track, &noise, offset)?;
     let est = estimate(&model_scenario, &record, &theta0, cmd.method, free)?;
     let (model, rms) = residuals(&model_scenario, &record, &est, free)?;
-    let text = result_toml(&cmd, &est, &rms, &record, &s);
+    let text = result_toml(&cmd, &est, &rms, &record, &s, free);
     tables::write(&cmd.out, text.as_bytes())?;
     if let Some(path) = &cmd.figure {
         let rows = record.measured.rows(&record.noise);
@@ -171,6 +172,7 @@ fn result_toml(
     rms: &[(&str, f64)],
     record: &drifter::mle::Record,
     s: &drifter::scenario::Scenario,
+    free: Nuisance,
 ) -> String {
     let mut t = String::new();
     let _ = writeln!(t, "# drifter estimate: Θ = (β1, β2) of eq (7), 1/m");
@@ -208,8 +210,25 @@ fn result_toml(
     );
     let _ = writeln!(t, "scenario_theta = [{:e}, {:e}]", star.x, star.y);
     if !est.nuisance.is_empty() {
-        let _ = writeln!(t, "nuisance = {:?}", cmd.estimate);
-        let _ = writeln!(t, "nuisance_values = {:?}", est.nuisance);
+        // The estimated nuisance values, in the order of the parameter vector.
+        let _ = writeln!(t, "\n[nuisance]");
+        let mut k = 0;
+        if free.initial_velocity {
+            let _ = writeln!(
+                t,
+                "initial_velocity_m_s = [{:e}, {:e}]",
+                est.nuisance[k],
+                est.nuisance[k + 1]
+            );
+            k += 2;
+        }
+        if free.initial_heading {
+            let _ = writeln!(t, "initial_heading_rad = {:e}", est.nuisance[k]);
+            k += 1;
+        }
+        if free.flow_speed {
+            let _ = writeln!(t, "flow_speed_m_s = {:e}", est.nuisance[k]);
+        }
     }
     let _ = writeln!(t, "\n[residual_rms]");
     for (name, v) in rms {

@@ -272,11 +272,15 @@ pub fn residuals(
 ) -> Result<(Vec<[f64; 6]>, Vec<ResidualRms>)> {
     let mut s = mle::with_theta(scenario, &est.theta)
         .ok_or_else(|| Error::invalid("Θ̂ gives a non-positive rudder area"))?;
-    for (j, &r) in nuisance.states().iter().enumerate() {
+    let free = nuisance.states();
+    for (j, &r) in free.iter().enumerate() {
         match r {
             2 | 3 => s.initial.velocity_m_s[r - 2] = est.nuisance[j],
             _ => s.initial.heading_rad = est.nuisance[j],
         }
+    }
+    if nuisance.flow_speed {
+        s.flow = drifter::identifiability::with_flow_speed(&s.flow, est.nuisance[free.len()]);
     }
     let model = mle::model_output(&s, &record.t)
         .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;

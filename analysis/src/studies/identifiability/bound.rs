@@ -270,9 +270,14 @@ pub fn directions(case: Case, samples: &[SensitivitySample]) -> Result<Direction
 
 /// The freed initial values of the nuisance table: none, the velocity, the heading, both.
 pub fn nuisances() -> [Nuisance; 4] {
-    let v = Nuisance { initial_velocity: true, initial_heading: false };
-    let h = Nuisance { initial_velocity: false, initial_heading: true };
-    [Nuisance::NONE, v, h, Nuisance { initial_velocity: true, initial_heading: true }]
+    let v = Nuisance { initial_velocity: true, ..Nuisance::NONE };
+    let h = Nuisance { initial_heading: true, ..Nuisance::NONE };
+    [
+        Nuisance::NONE,
+        v,
+        h,
+        Nuisance { initial_velocity: true, initial_heading: true, ..Nuisance::NONE },
+    ]
 }
 
 /// `(√tr, √c11, √c22)` of the bound at [`HORIZON_S`] with each of [`nuisances`] unknown, the
