@@ -8,7 +8,7 @@ use super::template::fill;
 use crate::error::Result;
 use crate::io::markdown::table;
 use crate::studies::identifiability::bound::{
-    BoundRow, GOALS, LONG_HORIZON_S, NOISE_LEVELS, RATES_HZ,
+    BoundRow, GOALS, LONG_HORIZON_S, NOISE_LEVELS, RATES_HZ, START_UNKNOWN,
 };
 use crate::studies::identifiability::monte_carlo::{
     estimator_names, DEFAULT_SEEDS, NUISANCE_SEEDS, OTHER_SEEDS, REPORT_TIMES_S,
@@ -400,7 +400,7 @@ fn nuisance(study: &Identifiability) -> (String, String) {
         let Some(b) = study.nuisance_bounds.get(&case) else { continue };
         let mut row = vec![case.name().to_string()];
         row.extend(b.iter().map(|(_, v)| opt(v.map(|v| v.0), sci)));
-        let both = b.last().and_then(|x| x.1.map(|v| v.0));
+        let both = b.iter().find(|(n, _)| *n == START_UNKNOWN).and_then(|x| x.1.map(|v| v.0));
         if let (Some(none), Some(both)) = (b[0].1.map(|v| v.0), both) {
             ratios.push(both / none);
         }
@@ -422,14 +422,26 @@ fn nuisance(study: &Identifiability) -> (String, String) {
         .iter()
         .filter_map(|c| {
             let (rms, _) = study.nuisance_mle.get(c)?;
-            let both = study.nuisance_bounds.get(c)?.last()?.1?.0;
+            let both =
+                study.nuisance_bounds.get(c)?.iter().find(|(n, _)| *n == START_UNKNOWN)?.1?.0;
             Some(rms.as_ref()?.rms / both)
         })
         .collect();
     let e_hi = effs.iter().copied().fold(0.0, f64::max);
     let e_lo = effs.iter().copied().fold(f64::INFINITY, f64::min);
+    let flow_ratio: Vec<f64> = Case::ALL
+        .iter()
+        .filter_map(|c| {
+            let b = study.nuisance_bounds.get(c)?;
+            let none = b[0].1?.0;
+            let flow = b.iter().find(|(n, _)| n.flow_speed && n.states().is_empty())?.1?.0;
+            Some(flow / none)
+        })
+        .collect();
+    let f_lo = flow_ratio.iter().copied().fold(f64::INFINITY, f64::min);
+    let f_hi = flow_ratio.iter().copied().fold(0.0, f64::max);
     let finding = format!(
-        "Not knowing the initial velocity and heading raises the bound at 30 s by {lo:.1}–{hi:.1}×. The MLE that estimates them with Θ has an efficiency of {e_lo:.2}–{e_hi:.2} against that larger bound, so a record that starts in motion costs information, not the estimator's accuracy."
+        "Not knowing the initial velocity and heading raises the bound at 30 s by {lo:.1}–{hi:.1}×. The MLE that estimates them with Θ has an efficiency of {e_lo:.2}–{e_hi:.2} against that larger bound, so a record that starts in motion costs information, not the estimator's accuracy. Not knowing the flow's speed raises it by {f_lo:.1}–{f_hi:.1}×: the drag and the speed of the water both set how fast the drifter takes up the flow, so a current meter beside the drifter is worth having."
     );
     (
         table(
@@ -439,6 +451,8 @@ fn nuisance(study: &Identifiability) -> (String, String) {
                 "velocity unknown",
                 "heading unknown",
                 "both unknown",
+                "flow speed unknown",
+                "all three unknown",
                 "MLE, both unknown: RMS (eff.)",
                 "its 95 % ellipse covers",
             ],

@@ -268,16 +268,17 @@ pub fn directions(case: Case, samples: &[SensitivitySample]) -> Result<Direction
     })
 }
 
-/// The freed initial values of the nuisance table: none, the velocity, the heading, both.
-pub fn nuisances() -> [Nuisance; 4] {
+/// The initial velocity and heading unknown: the nuisance of the MLE's Monte Carlo.
+pub const START_UNKNOWN: Nuisance =
+    Nuisance { initial_velocity: true, initial_heading: true, flow_speed: false };
+
+/// The unknowns of the nuisance table: none, the initial velocity, the initial heading, both,
+/// the flow speed, and all three.
+pub fn nuisances() -> [Nuisance; 6] {
     let v = Nuisance { initial_velocity: true, ..Nuisance::NONE };
     let h = Nuisance { initial_heading: true, ..Nuisance::NONE };
-    [
-        Nuisance::NONE,
-        v,
-        h,
-        Nuisance { initial_velocity: true, initial_heading: true, ..Nuisance::NONE },
-    ]
+    let f = Nuisance { flow_speed: true, ..Nuisance::NONE };
+    [Nuisance::NONE, v, h, START_UNKNOWN, f, Nuisance { flow_speed: true, ..START_UNKNOWN }]
 }
 
 /// `(√tr, √c11, √c22)` of the bound at [`HORIZON_S`] with each of [`nuisances`] unknown, the

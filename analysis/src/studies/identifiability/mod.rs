@@ -248,7 +248,10 @@ pub fn results_frame(study: &Identifiability) -> Result<DataFrame> {
             *c.nuisance.last_mut().expect("just pushed") = n.name();
         }
         if let Some((rms, _)) = study.nuisance_mle.get(case) {
-            let both = bounds.last().and_then(|x| x.1.map(|v| v.0));
+            let both = bounds
+                .iter()
+                .find(|(n, _)| *n == bound::START_UNKNOWN)
+                .and_then(|x| x.1.map(|v| v.0));
             c.push_mc(&McRow {
                 case: *case,
                 noise_factor: 1.0,
@@ -258,7 +261,7 @@ pub fn results_frame(study: &Identifiability) -> Result<DataFrame> {
                 rms: rms.clone(),
                 bound: both,
             });
-            *c.nuisance.last_mut().expect("just pushed") = bound::nuisances()[3].name();
+            *c.nuisance.last_mut().expect("just pushed") = bound::START_UNKNOWN.name();
         }
     }
     c.frame()

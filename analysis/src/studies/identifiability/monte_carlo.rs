@@ -175,11 +175,7 @@ pub fn nuisance_run(case: Case, seed: u64) -> Result<Option<(f64, bool)>> {
     let s = Scenario::paper(case);
     let record = mle::simulate_record(&s, &noise(1.0, seed), Measured::ALL, 30.0)
         .map_err(|e| Error::study(format!("{} seed {seed}", s.name), e.to_string()))?;
-    let free = drifter::identifiability::Nuisance {
-        initial_velocity: true,
-        initial_heading: true,
-        ..drifter::identifiability::Nuisance::NONE
-    };
+    let free = super::bound::START_UNKNOWN;
     let Ok(fit) = mle::fit_with_nuisance(&s, &record, &s.initial_estimate(), free) else {
         return Ok(None);
     };
