@@ -25,7 +25,7 @@ use nalgebra::{storage::Owned, DMatrix, DVector, Dyn, Matrix2};
 
 use crate::identifiability::{
     integrate_sensitivities, sensitivities_at, sensitivities_at_fixed_step, DrifterPlant,
-    IdentifiabilityError, Measured, Nuisance, WithInitialState,
+    IdentifiabilityError, Measured, Nuisance, SensitivitySample, WithInitialState,
 };
 use crate::measurement::Sampled;
 use crate::plane::V2;
@@ -63,21 +63,7 @@ pub fn simulate_record(
         i.rtol,
         i.atol,
     )?;
-    let mut rng = noise.noise();
-    let mut record = Record { t: vec![], z: vec![], measured, noise: *noise };
-    for s in samples.iter().skip(1) {
-        let m = rng.measure(&DrifterPlant::state(s.x.as_slice()));
-        record.t.push(s.t);
-        record.z.push([
-            m.position.x,
-            m.position.y,
-            m.velocity.x,
-            m.velocity.y,
-            m.heading,
-            m.angular_velocity,
-        ]);
-    }
-    Ok(record)
+    Ok(measure(samples.iter().skip(1).map(|s| (s.t, s)), noise, measured))
 }
 
 /// A record of `scenario`'s plant at its own `Θ*` sampled at `times` (ascending, all after
@@ -93,9 +79,18 @@ pub fn simulate_record_at(
     let i = &scenario.integrator;
     let s0 = nalgebra::DMatrix::zeros(6, 2);
     let samples = sensitivities_at(&plant, &plant.initial_state(), &s0, times, i.rtol, i.atol)?;
+    Ok(measure(times.iter().copied().zip(&samples), noise, measured))
+}
+
+/// The record of the true states `(t, x(t))`, with the noise of `noise` drawn in sample order.
+fn measure<'a>(
+    truth: impl Iterator<Item = (f64, &'a SensitivitySample)>,
+    noise: &Sampled,
+    measured: Measured,
+) -> Record {
     let mut rng = noise.noise();
     let mut record = Record { t: vec![], z: vec![], measured, noise: *noise };
-    for (s, &t) in samples.iter().zip(times) {
+    for (t, s) in truth {
         let m = rng.measure(&DrifterPlant::state(s.x.as_slice()));
         record.t.push(t);
         record.z.push([
@@ -107,7 +102,7 @@ pub fn simulate_record_at(
             m.angular_velocity,
         ]);
     }
-    Ok(record)
+    record
 }
 
 /// The plant's output `(p, ṗ, θ, ω)` at `times` (ascending, after the start at `t = 0`), by the

@@ -7,15 +7,22 @@ use drifter::mle::{fit, simulate_record};
 use drifter::plane::V2;
 use drifter::scenario::{Case, Scenario};
 
-#[test]
-fn a_noise_free_record_gives_back_the_true_parameters() {
-    let s = Scenario::paper(Case::ParabolicConstant);
-    // Noise-free values, but a positive σ to weight the residuals.
+/// The default sensor with (almost) no noise: records that are the truth, to be weighted
+/// afterwards with the default σ.
+fn noise_free() -> Sampled {
     let mut noise = Sampled::gnss_imu(0);
     noise.position_sigma_m = 1e-9;
     noise.velocity_sigma_m_s = 1e-9;
     noise.heading_sigma_rad = 1e-9;
     noise.angular_velocity_sigma_rad_s = 1e-9;
+    noise
+}
+
+#[test]
+fn a_noise_free_record_gives_back_the_true_parameters() {
+    let s = Scenario::paper(Case::ParabolicConstant);
+    // Noise-free values, but a positive σ to weight the residuals.
+    let noise = noise_free();
     let mut record = simulate_record(&s, &noise, Measured::ALL, 10.0).unwrap();
     record.noise = Sampled::gnss_imu(0);
     let f = fit(&s, &record, &V2::new(-4.7, -4.3)).unwrap();
@@ -75,11 +82,7 @@ fn nuisance_initial_velocity_and_heading_are_recovered_with_theta() {
     let mut truth = Scenario::paper(Case::ParabolicSinusoidal);
     truth.initial.velocity_m_s = [0.1, -0.05];
     truth.initial.heading_rad = 0.3;
-    let mut noise = Sampled::gnss_imu(0);
-    noise.position_sigma_m = 1e-9;
-    noise.velocity_sigma_m_s = 1e-9;
-    noise.heading_sigma_rad = 1e-9;
-    noise.angular_velocity_sigma_rad_s = 1e-9;
+    let noise = noise_free();
     let mut record = simulate_record(&truth, &noise, Measured::ALL, 10.0).unwrap();
     record.noise = Sampled::gnss_imu(0);
     let believed = Scenario::paper(Case::ParabolicSinusoidal);
@@ -106,11 +109,7 @@ fn a_nuisance_flow_speed_is_recovered_with_theta() {
         let mut truth = believed.clone();
         let speed = 1.2 * flow_speed(&believed.flow);
         truth.flow = with_flow_speed(&believed.flow, speed);
-        let mut noise = Sampled::gnss_imu(0);
-        noise.position_sigma_m = 1e-9;
-        noise.velocity_sigma_m_s = 1e-9;
-        noise.heading_sigma_rad = 1e-9;
-        noise.angular_velocity_sigma_rad_s = 1e-9;
+        let noise = noise_free();
         let mut record = simulate_record(&truth, &noise, Measured::ALL, 10.0).unwrap();
         record.noise = Sampled::gnss_imu(0);
         let free = Nuisance { flow_speed: true, ..Nuisance::NONE };

@@ -11,7 +11,7 @@ use polars::prelude::{Column, DataFrame};
 use super::output::{emit_table, one_line, refuse_overwriting_inputs, ScenarioArgs};
 
 /// The Cramér–Rao bound on Θ against record length: Fisher information of the sampled, noisy
-/// measurement from the forward sensitivities of the plant (src/identifiability.rs).
+/// measurement from the forward sensitivities of the plant (src/identifiability/).
 #[derive(Args)]
 pub struct Cmd {
     #[command(flatten)]

@@ -1,0 +1,242 @@
+//! The scenario's drifter as a [`ParametricSystem`] in `Θ`, and the nuisance parameters (the
+//! initial velocity and heading, the flow's speed) that can be estimated with it.
+
+use nalgebra::DMatrix;
+
+use super::sensitivity::ParametricSystem;
+use crate::input::RudderInput;
+use crate::model::PlantState;
+use crate::plane::V2;
+use crate::scenario::{Scenario, ScenarioError};
+
+/// The scenario's plant as a [`ParametricSystem`] in `Θ` (the rudder areas through eq (7)).
+pub struct DrifterPlant<'a> {
+    scenario: &'a Scenario,
+    drifter: crate::model::Drifter,
+}
+
+impl<'a> DrifterPlant<'a> {
+    /// The plant of `scenario` at its own `Θ*`.
+    pub fn new(scenario: &'a Scenario) -> Result<Self, ScenarioError> {
+        scenario.validate()?;
+        Ok(DrifterPlant { scenario, drifter: scenario.drifter() })
+    }
+
+    /// The plant state stored as `(p, ṗ, θ, ω)` in `x`.
+    pub fn state(x: &[f64]) -> PlantState {
+        PlantState {
+            position: V2::new(x[0], x[1]),
+            velocity: V2::new(x[2], x[3]),
+            heading: x[4],
+            angular_velocity: x[5],
+        }
+    }
+
+    /// `f(t, x)` with `flow` in place of the scenario's.
+    pub fn rhs_with_flow(&self, t: f64, x: &[f64], dx: &mut [f64], flow: &crate::flow::FlowConfig) {
+        let s = Self::state(x);
+        let input = &self.scenario.input;
+        let phi = [input.angle(0, t), input.angle(1, t)];
+        let (p_ddot, theta_ddot, _) = self.drifter.two_rudder_dynamics(&s, flow, &phi);
+        dx.copy_from_slice(&[
+            s.velocity.x,
+            s.velocity.y,
+            p_ddot.x,
+            p_ddot.y,
+            s.angular_velocity,
+            theta_ddot,
+        ]);
+    }
+
+    /// The known initial state `(p, ṗ, θ, ω)(0)`.
+    pub fn initial_state(&self) -> [f64; 6] {
+        let i = &self.scenario.initial;
+        [
+            i.position_m[0],
+            i.position_m[1],
+            i.velocity_m_s[0],
+            i.velocity_m_s[1],
+            i.heading_rad,
+            i.angular_velocity_rad_s,
+        ]
+    }
+}
+
+impl ParametricSystem for DrifterPlant<'_> {
+    fn states(&self) -> usize {
+        6
+    }
+
+    fn parameters(&self) -> usize {
+        2
+    }
+
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.rhs_with_flow(t, x, dx, &self.scenario.flow);
+    }
+
+    /// Columns `(0, g_i, 0, (m/I) g_iᵀ K ρ_i)`.
+    fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64> {
+        let s = Self::state(x);
+        let input = &self.scenario.input;
+        let k = self.drifter.convention.matrix();
+        let p = &self.drifter.physical;
+        let mut out = DMatrix::zeros(6, 2);
+        for i in 0..2 {
+            let kin = self.drifter.rudder_kinematics(&s, &self.scenario.flow, i, input.angle(i, t));
+            let g = kin.regressor_column();
+            out[(2, i)] = g.x;
+            out[(3, i)] = g.y;
+            out[(5, i)] = p.added_mass_kg / p.added_inertia_kg_m2 * g.dot(&(k * kin.offset));
+        }
+        out
+    }
+}
+
+/// The speed parameter of a flow: the parabolic profile's peak speed or the uniform speed, m/s.
+pub fn flow_speed(flow: &crate::flow::FlowConfig) -> f64 {
+    match flow {
+        crate::flow::FlowConfig::Parabolic(p) => p.peak_speed_m_s,
+        crate::flow::FlowConfig::Uniform(u) => u.speed_m_s,
+    }
+}
+
+/// `flow` with its speed parameter set to `speed`.
+pub fn with_flow_speed(flow: &crate::flow::FlowConfig, speed: f64) -> crate::flow::FlowConfig {
+    let mut f = *flow;
+    match &mut f {
+        crate::flow::FlowConfig::Parabolic(p) => p.peak_speed_m_s = speed,
+        crate::flow::FlowConfig::Uniform(u) => u.speed_m_s = speed,
+    }
+    f
+}
+
+/// Which parts of the initial state are unknown and estimated with `Θ` (nuisance parameters).
+/// The paper's setting, and the default everywhere, is [`Nuisance::NONE`]: the drifter starts at
+/// rest with a known heading.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Nuisance {
+    /// Both components of `ṗ(0)`.
+    pub initial_velocity: bool,
+    /// `θ(0)`.
+    pub initial_heading: bool,
+    /// The flow's speed: the parabolic profile's peak speed, or the uniform speed (its shape and
+    /// the river's width stay known).
+    pub flow_speed: bool,
+}
+
+impl Nuisance {
+    /// Nothing but `Θ` is estimated.
+    pub const NONE: Nuisance =
+        Nuisance { initial_velocity: false, initial_heading: false, flow_speed: false };
+
+    /// Number of nuisance parameters: the freed initial values, then the flow speed.
+    pub fn count(&self) -> usize {
+        self.states().len() + usize::from(self.flow_speed)
+    }
+
+    /// State indices of the freed initial values, in parameter order after `β_1, β_2` (the flow
+    /// speed, if freed, comes after them).
+    pub fn states(&self) -> Vec<usize> {
+        let mut v = Vec::new();
+        if self.initial_velocity {
+            v.extend([2, 3]);
+        }
+        if self.initial_heading {
+            v.push(4);
+        }
+        v
+    }
+
+    /// A short name, e.g. `initial-velocity+initial-heading` (`none` for [`Nuisance::NONE`]).
+    pub fn name(&self) -> String {
+        let mut parts = Vec::new();
+        if self.initial_velocity {
+            parts.push("initial-velocity");
+        }
+        if self.initial_heading {
+            parts.push("initial-heading");
+        }
+        if self.flow_speed {
+            parts.push("flow-speed");
+        }
+        if parts.is_empty() {
+            "none".into()
+        } else {
+            parts.join("+")
+        }
+    }
+}
+
+/// The plant with parameters `(β_1, β_2, freed initial values…, [flow speed])`: the
+/// sensitivities to the freed initial values start as unit columns and have `∂f/∂(initial
+/// value)` zero; the flow speed's column starts at zero and has `∂f/∂(speed)` by a central
+/// difference of the right-hand side over the speed (the flow is linear in it).
+pub struct WithInitialState<'a> {
+    /// The plant.
+    pub plant: DrifterPlant<'a>,
+    /// State indices freed ([`Nuisance::states`]).
+    pub free: Vec<usize>,
+    /// Whether the flow speed is a parameter (the last one).
+    pub flow_speed: bool,
+}
+
+impl<'a> WithInitialState<'a> {
+    /// The plant of `scenario` with the parameters of `nuisance`.
+    pub fn new(scenario: &'a Scenario, nuisance: Nuisance) -> Result<Self, ScenarioError> {
+        Ok(WithInitialState {
+            plant: DrifterPlant::new(scenario)?,
+            free: nuisance.states(),
+            flow_speed: nuisance.flow_speed,
+        })
+    }
+}
+
+impl WithInitialState<'_> {
+    /// `S(0)`: zero for `Θ`, a unit column for each freed initial value.
+    pub fn initial_sensitivity(&self) -> DMatrix<f64> {
+        let mut s0 = DMatrix::zeros(6, self.parameters());
+        for (j, &r) in self.free.iter().enumerate() {
+            s0[(r, 2 + j)] = 1.0;
+        }
+        s0
+    }
+}
+
+impl ParametricSystem for WithInitialState<'_> {
+    fn states(&self) -> usize {
+        6
+    }
+    fn parameters(&self) -> usize {
+        2 + self.free.len() + usize::from(self.flow_speed)
+    }
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.plant.rhs(t, x, dx);
+    }
+    fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64> {
+        let p = self.parameters();
+        let mut out = DMatrix::zeros(6, p);
+        out.view_mut((0, 0), (6, 2)).copy_from(&self.plant.d_theta(t, x));
+        if self.flow_speed {
+            let speed = flow_speed(&self.plant.scenario.flow);
+            let h = 1e-6 * speed.abs().max(1e-3);
+            let (mut up, mut down) = ([0.0; 6], [0.0; 6]);
+            self.plant.rhs_with_flow(
+                t,
+                x,
+                &mut up,
+                &with_flow_speed(&self.plant.scenario.flow, speed + h),
+            );
+            self.plant.rhs_with_flow(
+                t,
+                x,
+                &mut down,
+                &with_flow_speed(&self.plant.scenario.flow, speed - h),
+            );
+            for i in 0..6 {
+                out[(i, p - 1)] = (up[i] - down[i]) / (2.0 * h);
+            }
+        }
+        out
+    }
+}
