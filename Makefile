@@ -55,7 +55,7 @@ ESTIMATOR_FIGURES := $(ESTIMATOR_MAPS:%=$(FIG)/%.svg) $(FIG)/estimators-summary.
 	$(CASES:%=$(FIG)/estimators-conditioning-%.svg)
 
 IDENTIFIABILITY_FIGURES := $(FIG)/identifiability-bound.svg $(FIG)/identifiability-rms.svg \
-	$(FIG)/identifiability-efficiency.svg
+	$(FIG)/identifiability-efficiency.svg $(CASES:%=$(FIG)/identifiability-ellipses-%.svg)
 
 FIGURES := $(FIG)/fig2-flow-profile.svg \
 	$(FIG)/fig3-parabolic-constant.svg $(FIG)/fig4-parabolic-sinusoidal.svg \
@@ -122,7 +122,7 @@ $(ESTIMATOR_DATA) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) &: $(CORE_SRC) 
 # leave-one-out, and the Monte Carlo of the MLE, the EKF and every law (924 records).
 identifiability: $(IDENTIFIABILITY_REPORT) $(IDENTIFIABILITY_FIGURES)
 
-$(DATA)/identifiability.csv $(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/identifiability/*.rs) analysis/src/report/identifiability.rs analysis/src/report/templates/identifiability.md | build
+$(DATA)/identifiability.csv $(DATA)/identifiability-ellipses.csv $(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/identifiability/*.rs) analysis/src/report/identifiability.rs analysis/src/report/templates/identifiability.md | build
 	$(DRIFTER) identifiability --data $(DATA) --csv $(IDENTIFIABILITY_CSV) --report $(IDENTIFIABILITY_REPORT)
 
 # ---- draw stage: one rule per registry entry
@@ -167,6 +167,9 @@ $(FIG)/estimators-%.svg: $(DATA)/estimators-%.csv analysis/src/figures/convergen
 
 $(FIG)/identifiability-%.svg: $(DATA)/identifiability.csv analysis/src/figures/identifiability_fig.rs $(DRAW_COMMON) | build
 	$(DRIFTER) figure identifiability-$* --data $(DATA) --out $@
+
+$(FIG)/identifiability-ellipses-%.svg: $(DATA)/sweep-%.csv $(DATA)/identifiability-ellipses.csv analysis/src/figures/identifiability_fig.rs analysis/src/figures/convergence_map.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure identifiability-ellipses-$* --data $(DATA) --out $@
 
 # ---- numbers
 $(SUMMARY)/summary.csv: $(SWEEPS) analysis/src/studies/summary.rs | build

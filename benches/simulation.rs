@@ -24,6 +24,8 @@ fn rhs(c: &mut Criterion) {
         estimator: &est,
         origin: Default::default(),
         measurement: Default::default(),
+        regression: Default::default(),
+        heading0: 0.0,
     };
     let x =
         initial_state::<_, { integrated_dim(PAPER_STATE_DIM) }>(&s, &est, &s.initial_estimate());

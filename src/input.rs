@@ -5,6 +5,14 @@
 //!   `a = [0.1, 0.1]` rad and `ω = [1, 2]` rad/s.
 //! * [`Table`]: angles logged or scheduled at given times, linear in between (not in the
 //!   paper; a recorded track's rudder angles replay through it).
+//! * [`Piecewise`]: a pair of angles held over each of N equal segments, with a smooth slew
+//!   between segments (not in the paper; the experiment design's first family).
+//! * [`SumOfSinusoids`]: per rudder, a mean plus any number of sinusoids with their own
+//!   amplitude, frequency and phase (not in the paper; eq (28) is the one-term case with zero
+//!   phase).
+//!
+//! Every schedule must stay within the scenario's rudder limits (`Scenario::rudder_limits_rad`),
+//! which the scenario's validation checks with a bound that holds for all `t`.
 //!
 //! Angles are measured in the body frame from the first body axis, as `α_i = ∠v¹ − φ_i` of
 //! eq (8) requires.
@@ -115,6 +123,87 @@ impl RudderInput for Table {
     }
 }
 
+/// A pair of angles per segment: `φ_i(t) = angles_rad[i][k]` on segment `k`, i.e. for
+/// `k·segment_s ≤ t < (k+1)·segment_s`, the last segment's angles held after the end. A
+/// rudder servo cannot jump, so the first `slew_s` of each segment after the first blend from
+/// the previous segment's angles by the smoothstep `3u² − 2u³` (continuous in angle and
+/// rate). The paper has no such schedule; a slew of 0.2 s is the order of a hobby servo's
+/// 60° in 0.15–0.2 s.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Piecewise {
+    /// Length of each segment, s.
+    pub segment_s: f64,
+    /// Duration of the blend at the start of each segment after the first, s (at most
+    /// `segment_s`).
+    #[serde(default = "default_slew")]
+    pub slew_s: f64,
+    /// `angles_rad[i][k]`: `φ_i` on segment `k`, rad.
+    pub angles_rad: Vec<Vec<f64>>,
+}
+
+/// Slew of [`Piecewise`] when the key is absent, s.
+pub const DEFAULT_SLEW_S: f64 = 0.2;
+
+fn default_slew() -> f64 {
+    DEFAULT_SLEW_S
+}
+
+impl Piecewise {
+    /// Number of segments.
+    pub fn segments(&self) -> usize {
+        self.angles_rad.first().map_or(0, Vec::len)
+    }
+}
+
+impl RudderInput for Piecewise {
+    #[inline]
+    fn angle(&self, rudder: usize, t: f64) -> f64 {
+        let a = &self.angles_rad[rudder];
+        let n = a.len();
+        let k = ((t / self.segment_s).floor().max(0.0) as usize).min(n - 1);
+        let into = t - k as f64 * self.segment_s;
+        if k == 0 || into >= self.slew_s || self.slew_s <= 0.0 {
+            return a[k];
+        }
+        let u = into / self.slew_s;
+        a[k - 1] + (a[k] - a[k - 1]) * u * u * (3.0 - 2.0 * u)
+    }
+    fn len(&self) -> usize {
+        self.angles_rad.len()
+    }
+}
+
+/// `φ_i(t) = φ̄_i + Σ_j a_ij sin(ω_ij t + ψ_ij)`: any number of sinusoids per rudder.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SumOfSinusoids {
+    /// Mean angles `φ̄_i`, rad.
+    pub mean_rad: Vec<f64>,
+    /// `amplitude_rad[i][j]`: `a_ij`, rad.
+    pub amplitude_rad: Vec<Vec<f64>>,
+    /// `angular_frequency_rad_s[i][j]`: `ω_ij`, rad/s.
+    pub angular_frequency_rad_s: Vec<Vec<f64>>,
+    /// `phase_rad[i][j]`: `ψ_ij`, rad.
+    pub phase_rad: Vec<Vec<f64>>,
+}
+
+impl RudderInput for SumOfSinusoids {
+    #[inline]
+    fn angle(&self, rudder: usize, t: f64) -> f64 {
+        let (a, w, p) = (
+            &self.amplitude_rad[rudder],
+            &self.angular_frequency_rad_s[rudder],
+            &self.phase_rad[rudder],
+        );
+        self.mean_rad[rudder]
+            + a.iter().zip(w).zip(p).map(|((a, w), p)| a * (w * t + p).sin()).sum::<f64>()
+    }
+    fn len(&self) -> usize {
+        self.mean_rad.len()
+    }
+}
+
 /// The inputs a scenario can name.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
@@ -125,6 +214,34 @@ pub enum InputConfig {
     Sinusoidal(Sinusoidal),
     /// See [`Table`].
     Table(Table),
+    /// See [`Piecewise`].
+    Piecewise(Piecewise),
+    /// See [`SumOfSinusoids`].
+    SumOfSinusoids(SumOfSinusoids),
+}
+
+impl InputConfig {
+    /// For rudder `i`: a range `[lo, hi]` that holds `φ_i(t)` for every `t` (exact for every
+    /// kind but the sums of sinusoids, whose bound `φ̄ ± Σ|a|` may not be reached).
+    pub fn angle_range(&self, rudder: usize) -> (f64, f64) {
+        let span = |v: &[f64]| {
+            v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)))
+        };
+        match self {
+            InputConfig::Constant(c) => (c.angles_rad[rudder], c.angles_rad[rudder]),
+            InputConfig::Sinusoidal(s) => {
+                let a = s.amplitude_rad[rudder].abs();
+                (s.mean_rad[rudder] - a, s.mean_rad[rudder] + a)
+            }
+            InputConfig::Table(t) => span(&t.angles_rad[rudder]),
+            // The smoothstep blend stays between its end values.
+            InputConfig::Piecewise(p) => span(&p.angles_rad[rudder]),
+            InputConfig::SumOfSinusoids(s) => {
+                let a: f64 = s.amplitude_rad[rudder].iter().map(|a| a.abs()).sum();
+                (s.mean_rad[rudder] - a, s.mean_rad[rudder] + a)
+            }
+        }
+    }
 }
 
 impl RudderInput for InputConfig {
@@ -134,6 +251,8 @@ impl RudderInput for InputConfig {
             InputConfig::Constant(c) => c.angle(rudder, t),
             InputConfig::Sinusoidal(s) => s.angle(rudder, t),
             InputConfig::Table(s) => s.angle(rudder, t),
+            InputConfig::Piecewise(s) => s.angle(rudder, t),
+            InputConfig::SumOfSinusoids(s) => s.angle(rudder, t),
         }
     }
     fn len(&self) -> usize {
@@ -141,6 +260,8 @@ impl RudderInput for InputConfig {
             InputConfig::Constant(c) => c.len(),
             InputConfig::Sinusoidal(s) => s.len(),
             InputConfig::Table(s) => s.len(),
+            InputConfig::Piecewise(s) => s.len(),
+            InputConfig::SumOfSinusoids(s) => s.len(),
         }
     }
 }
@@ -158,6 +279,36 @@ mod tests {
         assert_relative_eq!(t.angle(0, 1.0), 2.0);
         assert_relative_eq!(t.angle(0, 2.0), 1.0);
         assert_relative_eq!(t.angle(0, 9.0), 0.0);
+    }
+
+    #[test]
+    fn piecewise_holds_each_segment_and_slews_smoothly_between_them() {
+        let p = Piecewise { segment_s: 10.0, slew_s: 0.2, angles_rad: vec![vec![1.0, 2.0, 0.5]] };
+        assert_relative_eq!(p.angle(0, 0.0), 1.0);
+        assert_relative_eq!(p.angle(0, 9.99), 1.0);
+        assert_relative_eq!(p.angle(0, 10.1), 1.5, epsilon = 1e-9);
+        assert_relative_eq!(p.angle(0, 10.2), 2.0);
+        assert_relative_eq!(p.angle(0, 25.0), 0.5);
+        assert_relative_eq!(p.angle(0, 99.0), 0.5);
+        // No jump at a segment boundary.
+        assert_relative_eq!(p.angle(0, 10.0), 1.0);
+        assert_eq!(InputConfig::Piecewise(p).angle_range(0), (0.5, 2.0));
+    }
+
+    #[test]
+    fn one_term_sum_of_sinusoids_without_phase_is_eq28() {
+        let e = Sinusoidal::eq28();
+        let s = SumOfSinusoids {
+            mean_rad: e.mean_rad.clone(),
+            amplitude_rad: e.amplitude_rad.iter().map(|&a| vec![a]).collect(),
+            angular_frequency_rad_s: e.angular_frequency_rad_s.iter().map(|&w| vec![w]).collect(),
+            phase_rad: vec![vec![0.0], vec![0.0]],
+        };
+        for t in [0.0, 0.7, 3.1, 29.0] {
+            for i in 0..2 {
+                assert_relative_eq!(s.angle(i, t), e.angle(i, t));
+            }
+        }
     }
 
     #[test]

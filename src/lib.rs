@@ -22,6 +22,7 @@
 //! | (12)–(15) | `y`, `Φ` as state-space filters | [`filter::FilterState`], [`simulate::Signals`] |
 //! | (14), (21) | `Θ*` | [`model::Drifter::theta_star`] |
 //! | (16)–(20), (24) | normalized gradient | [`estimator::NormalizedGradient`] |
+//! | (6), (13) | the angular regression, alone or stacked with eq (13)'s | [`regression`] |
 //! | Section 5 | faster laws (least squares, HOT, DREM, Kreisselmeier, concurrent learning, longitudinal only) | [`estimator`] |
 //! | – | sampled, noisy measurement | [`measurement::Measurement`] |
 //! | (22)–(23) | grid of initial estimates | [`sweep::Grid::paper`] |
@@ -55,6 +56,7 @@ pub mod measurement;
 pub mod mle;
 pub mod model;
 pub mod plane;
+pub mod regression;
 pub mod scenario;
 pub mod simulate;
 pub mod sweep;

@@ -276,6 +276,27 @@ impl Drifter {
         (p_ddot, theta_ddot, Matrix2::new(g0.x, g0.y, g1.x, g1.y))
     }
 
+    /// [`Self::two_rudder_dynamics`] together with the angular regressor `h` of
+    /// [`crate::regression`]: `h_i = (m/I) g_iᵀ K ρ_i`, so that `θ̈ = hᵀ Θ*` (eq (6) with
+    /// `A_i` written through `β_i` of eq (7)).
+    #[inline]
+    pub fn two_rudder_dynamics_with_angular<F: Flow + ?Sized>(
+        &self,
+        state: &PlantState,
+        flow: &F,
+        phi: &[f64; 2],
+    ) -> (V2, f64, Matrix2<f64>, V2) {
+        let k0 = self.rudder_kinematics(state, flow, 0, phi[0]);
+        let k1 = self.rudder_kinematics(state, flow, 1, phi[1]);
+        let (g0, g1) = (k0.regressor_column(), k1.regressor_column());
+        let (p_ddot, theta_ddot) =
+            self.accelerations_from_columns(&[(k0.offset, g0), (k1.offset, g1)]);
+        let k = self.convention.matrix();
+        let scale = self.physical.added_mass_kg / self.physical.added_inertia_kg_m2;
+        let h = V2::new(g0.dot(&(k * k0.offset)), g1.dot(&(k * k1.offset))) * scale;
+        (p_ddot, theta_ddot, Matrix2::new(g0.x, g0.y, g1.x, g1.y), h)
+    }
+
     /// The unfiltered regressor `G` of eq (10) for two rudders; see [`Self::two_rudder_dynamics`].
     pub fn regressor<F: Flow + ?Sized>(
         &self,

@@ -19,6 +19,7 @@ use crate::input::{Constant, InputConfig, Sinusoidal};
 use crate::measurement::Measurement;
 use crate::model::{Convention, Drifter, Physical, Rudder};
 use crate::plane::V2;
+use crate::regression::{Outputs, Regression};
 use crate::validate::{
     all_finite, finite, invalid, multiple_of, non_negative, positive, same_len, FieldError,
 };
@@ -214,12 +215,24 @@ pub struct Scenario {
     pub initial: InitialState,
     /// `Λ(s)` of eq (11).
     pub filter: Lambda,
+    /// The range `[lo, hi]` every rudder angle must stay in, rad (same reference as the angles:
+    /// from the first body axis). The paper gives no limits, and its inputs swing by ±0.2 rad
+    /// about π/2. The default `[0, π]` admits every orientation of the rudder's plane once
+    /// (a plane at φ and at φ + π is the same plane), so it restricts nothing physical; a
+    /// scenario for a real servo narrows it. Written to TOML only when it differs.
+    #[serde(default = "full_turn", skip_serializing_if = "is_full_turn")]
+    pub rudder_limits_rad: [f64; 2],
     /// Adaptation law.
     pub estimator: EstimatorConfig,
     /// What the filters are driven by. The paper assumes the exact state
     /// ([`Measurement::Exact`], the default when the key is absent).
     #[serde(default)]
     pub measurement: Measurement,
+    /// Which regressions the law learns from: eq (13)'s translational one (the paper's, the
+    /// default when the section is absent), the angular one of eq (6), or both
+    /// ([`crate::regression`]). Written to TOML only when it differs from the paper's.
+    #[serde(default, skip_serializing_if = "Regression::is_paper")]
+    pub regression: Regression,
     /// `Θ0` for a single simulation (sweeps replace it). The paper does not show single runs;
     /// the default is the grid corner `(−4.7, −4.3)` of eqs (22)–(23), the farthest point from
     /// `Θ*` on the grid's diagonal.
@@ -236,6 +249,15 @@ pub struct Scenario {
     pub grid: Option<GridBounds>,
     /// Numerical integration.
     pub integrator: IntegratorConfig,
+}
+
+/// The default rudder limits `[0, π]`.
+pub fn full_turn() -> [f64; 2] {
+    [0.0, std::f64::consts::PI]
+}
+
+fn is_full_turn(l: &[f64; 2]) -> bool {
+    *l == full_turn()
 }
 
 impl Scenario {
@@ -279,8 +301,10 @@ impl Scenario {
                 angular_velocity_rad_s: 0.0,
             },
             filter: Lambda::eq25(),
+            rudder_limits_rad: full_turn(),
             estimator: EstimatorConfig::NormalizedGradient(NormalizedGradient::eq24()),
             measurement: Measurement::Exact,
+            regression: Regression::default(),
             initial_estimate: [-4.7, -4.3],
             convergence: ConvergenceCriterion { threshold: 0.01, horizon_s: 30.0 },
             grid: None,
@@ -337,6 +361,53 @@ impl Scenario {
     /// Checks every field's domain; the error names the first offending field.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         Ok(self.check_fields()?)
+    }
+
+    /// Every rudder angle of the input within [`Scenario::rudder_limits_rad`], at all times.
+    fn check_rudder_limits(&self) -> Result<(), FieldError> {
+        let [lo, hi] = self.rudder_limits_rad;
+        finite("rudder_limits_rad[0]", lo)?;
+        finite("rudder_limits_rad[1]", hi)?;
+        if lo >= hi {
+            return invalid(
+                "rudder_limits_rad",
+                format!("the lower limit {lo} rad must lie below the upper limit {hi} rad"),
+            );
+        }
+        let inside = |x: f64| (lo - 1e-12..=hi + 1e-12).contains(&x);
+        let outside = |field: String, what: String| {
+            invalid(&field, format!("{what} lies outside rudder_limits_rad = [{lo}, {hi}] rad"))
+        };
+        for i in 0..crate::input::RudderInput::len(&self.input) {
+            let (a, b) = self.input.angle_range(i);
+            if inside(a) && inside(b) {
+                continue;
+            }
+            return match &self.input {
+                InputConfig::Constant(_) => {
+                    outside(format!("input.angles_rad[{i}]"), format!("φ = {a} rad"))
+                }
+                InputConfig::Table(t) => {
+                    let k = t.angles_rad[i].iter().position(|&x| !inside(x)).unwrap_or(0);
+                    outside(
+                        format!("input.angles_rad[{i}][{k}]"),
+                        format!("φ = {} rad at t = {} s", t.angles_rad[i][k], t.t_s[k]),
+                    )
+                }
+                InputConfig::Piecewise(p) => {
+                    let k = p.angles_rad[i].iter().position(|&x| !inside(x)).unwrap_or(0);
+                    outside(
+                        format!("input.angles_rad[{i}][{k}]"),
+                        format!("φ = {} rad on segment {k}", p.angles_rad[i][k]),
+                    )
+                }
+                InputConfig::Sinusoidal(_) | InputConfig::SumOfSinusoids(_) => outside(
+                    format!("input.amplitude_rad[{i}]"),
+                    format!("the swing of rudder {i}, [{a:.6}, {b:.6}] rad,"),
+                ),
+            };
+        }
+        Ok(())
     }
 
     fn check_fields(&self) -> Result<(), FieldError> {
@@ -403,7 +474,61 @@ impl Scenario {
                     all_finite(&format!("input.angles_rad[{i}]"), a)?;
                 }
             }
+            InputConfig::Piecewise(p) => {
+                positive("input.segment_s", p.segment_s)?;
+                non_negative("input.slew_s", p.slew_s)?;
+                if p.slew_s > p.segment_s {
+                    return invalid(
+                        "input.slew_s",
+                        format!(
+                            "the slew ({} s) must not exceed a segment ({} s)",
+                            p.slew_s, p.segment_s
+                        ),
+                    );
+                }
+                same_len("input.angles_rad", p.angles_rad.len(), n)?;
+                let k = p.segments();
+                if k == 0 {
+                    return invalid("input.angles_rad", "the schedule has no segments".into());
+                }
+                for (i, a) in p.angles_rad.iter().enumerate() {
+                    if a.len() != k {
+                        return invalid(
+                            &format!("input.angles_rad[{i}]"),
+                            format!(
+                                "every rudder needs one angle per segment ({k}), got {}",
+                                a.len()
+                            ),
+                        );
+                    }
+                    all_finite(&format!("input.angles_rad[{i}]"), a)?;
+                }
+            }
+            InputConfig::SumOfSinusoids(q) => {
+                same_len("input.mean_rad", q.mean_rad.len(), n)?;
+                same_len("input.amplitude_rad", q.amplitude_rad.len(), n)?;
+                same_len("input.angular_frequency_rad_s", q.angular_frequency_rad_s.len(), n)?;
+                same_len("input.phase_rad", q.phase_rad.len(), n)?;
+                all_finite("input.mean_rad", &q.mean_rad)?;
+                for i in 0..n {
+                    let terms = q.amplitude_rad[i].len();
+                    for (name, v) in [
+                        ("angular_frequency_rad_s", &q.angular_frequency_rad_s[i]),
+                        ("phase_rad", &q.phase_rad[i]),
+                    ] {
+                        if v.len() != terms {
+                            return invalid(
+                                &format!("input.{name}[{i}]"),
+                                format!("needs one entry per term of input.amplitude_rad[{i}] ({terms}), got {}", v.len()),
+                            );
+                        }
+                        all_finite(&format!("input.{name}[{i}]"), v)?;
+                    }
+                    all_finite(&format!("input.amplitude_rad[{i}]"), &q.amplitude_rad[i])?;
+                }
+            }
         }
+        self.check_rudder_limits()?;
         let i = &self.initial;
         all_finite("initial.position_m", &i.position_m)?;
         all_finite("initial.velocity_m_s", &i.velocity_m_s)?;
@@ -422,6 +547,18 @@ impl Scenario {
         }
         positive("integrator.output_interval_s", self.integrator.output_interval_s)?;
         self.estimator.validate(self.integrator.output_interval_s)?;
+        self.regression.validate()?;
+        if self.regression.outputs != Outputs::Translational
+            && matches!(self.estimator, EstimatorConfig::Longitudinal(_))
+        {
+            return invalid(
+                "regression.outputs",
+                format!(
+                    "the longitudinal law adapts on the along-river position only; it needs outputs = \"translational\", got \"{}\"",
+                    self.regression.outputs.name()
+                ),
+            );
+        }
         if let Measurement::Sampled(m) = &self.measurement {
             positive("measurement.rate_hz", m.rate_hz)?;
             non_negative("measurement.position_sigma_m", m.position_sigma_m)?;
@@ -480,6 +617,40 @@ mod tests {
             let back = Scenario::from_toml_str(&s.to_toml_string()).unwrap();
             assert_eq!(back, s, "{case}");
         }
+    }
+
+    #[test]
+    fn new_input_kinds_round_trip_and_every_input_must_respect_the_rudder_limits() {
+        use crate::input::{Piecewise, SumOfSinusoids};
+        let mut s = Scenario::paper(Case::UniformSinusoidal);
+        s.input = InputConfig::Piecewise(Piecewise {
+            segment_s: 5.0,
+            slew_s: 0.2,
+            angles_rad: vec![vec![1.2, 1.9], vec![1.6, 1.0]],
+        });
+        s.validate().unwrap();
+        assert_eq!(Scenario::from_toml_str(&s.to_toml_string()).unwrap(), s);
+        s.rudder_limits_rad = [1.1, 2.0];
+        assert_eq!(field_of(s.validate().unwrap_err()), "input.angles_rad[1][1]");
+        s.input = InputConfig::SumOfSinusoids(SumOfSinusoids {
+            mean_rad: vec![1.5, 1.6],
+            amplitude_rad: vec![vec![0.2, 0.1], vec![0.3]],
+            angular_frequency_rad_s: vec![vec![1.0, 3.0], vec![0.5]],
+            phase_rad: vec![vec![0.0, 1.0], vec![2.0]],
+        });
+        s.validate().unwrap();
+        assert_eq!(Scenario::from_toml_str(&s.to_toml_string()).unwrap(), s);
+        if let InputConfig::SumOfSinusoids(q) = &mut s.input {
+            q.amplitude_rad[0][1] = 0.35; // 1.5 + 0.2 + 0.35 > 2.0
+        }
+        assert_eq!(field_of(s.validate().unwrap_err()), "input.amplitude_rad[0]");
+        if let InputConfig::SumOfSinusoids(q) = &mut s.input {
+            q.phase_rad[1] = vec![];
+        }
+        assert_eq!(field_of(s.validate().unwrap_err()), "input.phase_rad[1]");
+        s.input = InputConfig::Constant(crate::input::Constant::eq26());
+        s.rudder_limits_rad = [2.0, 1.0];
+        assert_eq!(field_of(s.validate().unwrap_err()), "rudder_limits_rad");
     }
 
     #[test]

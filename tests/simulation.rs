@@ -127,6 +127,8 @@ fn a_non_finite_value_is_reported_with_its_time_and_state() {
         estimator: &est,
         origin: V2::zeros(),
         measurement: Default::default(),
+        regression: Default::default(),
+        heading0: 0.0,
     };
     let x0 =
         initial_state::<_, { integrated_dim(PAPER_STATE_DIM) }>(&s, &est, &s.initial_estimate());

@@ -37,6 +37,8 @@ pub const ESTIMATORS_SUMMARY_FILE: &str = "estimators-summary.csv";
 
 /// The identifiability study's table (the same bytes as `results/identifiability.csv`).
 pub const IDENTIFIABILITY_FILE: &str = "identifiability.csv";
+/// Data file of the Cramér–Rao ellipses drawn over the convergence maps.
+pub const IDENTIFIABILITY_ELLIPSES_FILE: &str = "identifiability-ellipses.csv";
 
 /// The SVG of a data file's figure: `stem.csv` → `stem.svg` with an optional prefix.
 pub fn figure_file(prefix: &str, stem: &str) -> String {

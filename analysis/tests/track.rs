@@ -152,4 +152,8 @@ fn bad_tracks_are_refused_with_row_and_column_and_nothing_written() {
     refused("", &["bad.csv"]);
     refused(&rows(&[ok[0], ok[1], "5.0,0,0.02,1.47,1.67"]), &["gap", "--max-gap-s"]);
     refused(&rows(&[ok[0], ok[1]]), &["2 rows", "at least 3"]);
+    refused(
+        &rows(&[ok[0], "0.1,0,0.01,1.47,3.5", ok[2]]),
+        &["row 2", "`phi2_rad`", "rudder_limits_rad"],
+    );
 }

@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix2, SVector};
 
-use super::layout::{state_dim, SIGNALS_DIM};
+use super::layout::{state_dim, ANGULAR_DIM, SIGNALS_DIM};
 use crate::estimator::Estimator;
 use crate::filter::{FilterState, Lambda};
 use crate::flow::Flow;
@@ -11,6 +11,7 @@ use crate::input::RudderInput;
 use crate::measurement::{Measurement, Noise};
 use crate::model::{Drifter, PlantState};
 use crate::plane::V2;
+use crate::regression::Regression;
 use crate::scenario::Scenario;
 
 /// The last measurement, kept until the next one (sampled measurement only).
@@ -113,6 +114,56 @@ impl Signals {
     }
 }
 
+/// The filters of the angular regression ([`crate::regression`]) and the inputs held since the
+/// last measurement: [`ANGULAR_DIM`] numbers, placed after the estimator's state and present
+/// only when the scenario's regression uses the angular output.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AngularSignals {
+    /// `1/Λ` block driven by `θ − θ(0)`; `y_θ` is read from it.
+    pub heading_filter: FilterState,
+    /// `1/Λ` blocks driven by `h_i`; `φ_θ,i` is `z1` of block `i`.
+    pub regressor_filter: [FilterState; 2],
+    /// Measured turn rate at the last sample, rad/s (sampled measurement only).
+    pub held_turn_rate: f64,
+    /// `h` at the measured state of the last sample (sampled measurement only).
+    pub held_regressor: V2,
+}
+
+impl AngularSignals {
+    /// Reads [`ANGULAR_DIM`] entries of `x` from `at`.
+    pub fn unpack(x: &[f64], at: usize) -> AngularSignals {
+        let x = &x[at..at + ANGULAR_DIM];
+        let f = |k: usize| FilterState { z1: x[k], z2: x[k + 1] };
+        AngularSignals {
+            heading_filter: f(0),
+            regressor_filter: [f(2), f(4)],
+            held_turn_rate: x[6],
+            held_regressor: V2::new(x[7], x[8]),
+        }
+    }
+
+    /// Writes [`ANGULAR_DIM`] entries of `x` from `at`.
+    pub fn pack(&self, x: &mut [f64], at: usize) {
+        let (h, r) = (&self.heading_filter, &self.regressor_filter);
+        x[at..at + ANGULAR_DIM].copy_from_slice(&[
+            h.z1,
+            h.z2,
+            r[0].z1,
+            r[0].z2,
+            r[1].z1,
+            r[1].z2,
+            self.held_turn_rate,
+            self.held_regressor.x,
+            self.held_regressor.y,
+        ]);
+    }
+
+    /// `φ_θ = 1/Λ(s) h`.
+    pub fn phi(&self) -> V2 {
+        V2::new(self.regressor_filter[0].z1, self.regressor_filter[1].z1)
+    }
+}
+
 /// The closed loop as a right-hand side.
 #[derive(Debug, Clone, Copy)]
 pub struct ClosedLoop<'a, F, U, E> {
@@ -130,6 +181,10 @@ pub struct ClosedLoop<'a, F, U, E> {
     pub origin: V2,
     /// What the filters are driven by.
     pub measurement: Measurement,
+    /// Which regressions the law learns from ([`crate::regression`]).
+    pub regression: Regression,
+    /// `θ(0)`, the reference of the angular regression's heading filter.
+    pub heading0: f64,
 }
 
 impl<F: Flow, U: RudderInput, E: Estimator> ClosedLoop<'_, F, U, E> {
@@ -150,13 +205,54 @@ impl<F: Flow, U: RudderInput, E: Estimator> ClosedLoop<'_, F, U, E> {
         }
     }
 
+    /// Index of the angular block in the state vector (right after the estimator's state).
+    #[inline]
+    pub fn angular_at(&self) -> usize {
+        state_dim::<E>()
+    }
+
+    /// Length of the closed-loop state: the signals, the law's state and, if the regression
+    /// uses the angular output, [`ANGULAR_DIM`] more.
+    pub fn dim(&self) -> usize {
+        state_dim::<E>() + if self.regression.outputs.uses_angular() { ANGULAR_DIM } else { 0 }
+    }
+
+    /// `y_θ` as the estimator sees it (see [`ClosedLoop::y`]).
+    #[inline]
+    fn y_theta(&self, s: &Signals, a: &AngularSignals) -> f64 {
+        match self.measurement {
+            Measurement::Exact => a
+                .heading_filter
+                .second_derivative_output(&self.filter, s.plant.heading - self.heading0),
+            Measurement::Sampled(_) => a.heading_filter.z1,
+        }
+    }
+
+    /// The 2 × 2 regression `(Φ, y)` the law sees at state `x`: eq (13)'s, or its combination
+    /// with the angular one ([`Regression::combine`]).
+    #[inline]
+    pub fn regression_at(&self, x: &[f64]) -> (Matrix2<f64>, V2) {
+        let s = Signals::unpack(x);
+        let (phi, y) = (s.phi(), self.y(&s));
+        if !self.regression.outputs.uses_angular() {
+            return (phi, y);
+        }
+        let a = AngularSignals::unpack(x, self.angular_at());
+        self.regression.combine(&phi, &y, &a.phi(), self.y_theta(&s, &a))
+    }
+
     /// `ẋ = f(t, x)` for the whole closed loop.
     pub fn derivative(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         let s = Signals::unpack(x);
         let phi_in = self.rudder_angles(t);
+        let angular = self.regression.outputs.uses_angular();
         // Plant, eqs (2), (6), (9): kinematics of both rudders once, then forces and torques.
-        let (p_ddot, theta_ddot, g_true) =
-            self.drifter.two_rudder_dynamics(&s.plant, self.flow, &phi_in);
+        let (p_ddot, theta_ddot, g_true, h_true) = if angular {
+            self.drifter.two_rudder_dynamics_with_angular(&s.plant, self.flow, &phi_in)
+        } else {
+            let (p, th, g) = self.drifter.two_rudder_dynamics(&s.plant, self.flow, &phi_in);
+            (p, th, g, V2::zeros())
+        };
         // With a sampled measurement the filters are driven only by the impulses applied at
         // the sample instants (`ClosedLoop::jump`).
         let (d, g) = match self.measurement {
@@ -190,11 +286,29 @@ impl<F: Flow, U: RudderInput, E: Estimator> ClosedLoop<'_, F, U, E> {
             held: Held { velocity: V2::zeros(), regressor: Matrix2::zeros() },
         };
         ds.pack(dx);
+        if angular {
+            // y_θ = s²/Λ (θ − θ(0)) and φ_θ = 1/Λ h, the angular counterpart of eq (13).
+            let a = AngularSignals::unpack(x, self.angular_at());
+            let (d_theta, h) = match self.measurement {
+                Measurement::Exact => (s.plant.heading - self.heading0, h_true),
+                Measurement::Sampled(_) => (0.0, V2::zeros()),
+            };
+            AngularSignals {
+                heading_filter: a.heading_filter.derivative(lambda, d_theta),
+                regressor_filter: [
+                    a.regressor_filter[0].derivative(lambda, h.x),
+                    a.regressor_filter[1].derivative(lambda, h.y),
+                ],
+                held_turn_rate: 0.0,
+                held_regressor: V2::zeros(),
+            }
+            .pack(dx, self.angular_at());
+        }
         // Estimator, eqs (16)–(20) or another law.
-        let y = self.y(&s);
+        let (phi, y) = self.regression_at(x);
         let (sig, aff) = estimator_parts::<E>(x);
         let (dsig, daff) = dx[SIGNALS_DIM..state_dim::<E>()].split_at_mut(E::SIGNAL_DIM);
-        self.estimator.derivative(&s.phi(), &y, sig, aff, dsig, daff);
+        self.estimator.derivative(&phi, &y, sig, aff, dsig, daff);
     }
 
     /// `(Θ, Θ̇)` at state `x`.
@@ -203,10 +317,10 @@ impl<F: Flow, U: RudderInput, E: Estimator> ClosedLoop<'_, F, U, E> {
         let n = E::SIGNAL_DIM + E::AFFINE_DIM;
         let mut rate = [0.0; 128];
         let rate = &mut rate[..n];
-        let s = Signals::unpack(x);
+        let (phi, y) = self.regression_at(x);
         let (sig, aff) = estimator_parts::<E>(x);
         let (dsig, daff) = rate.split_at_mut(E::SIGNAL_DIM);
-        self.estimator.derivative(&s.phi(), &self.y(&s), sig, aff, dsig, daff);
+        self.estimator.derivative(&phi, &y, sig, aff, dsig, daff);
         (self.estimator.estimate(sig, aff), self.estimator.estimate_rate(sig, dsig, aff, daff))
     }
 
@@ -229,10 +343,25 @@ impl<F: Flow, U: RudderInput, E: Estimator> ClosedLoop<'_, F, U, E> {
             if let (Some(noise), Measurement::Sampled(m)) = (noise.as_mut(), self.measurement) {
                 let mut s = Signals::unpack(x);
                 let seen = noise.measure(&s.plant);
-                let now = Held {
-                    velocity: seen.velocity,
-                    regressor: self.drifter.regressor(&seen, self.flow, &self.rudder_angles(t)),
-                };
+                let angles = self.rudder_angles(t);
+                let (_, _, g_seen, h_seen) =
+                    self.drifter.two_rudder_dynamics_with_angular(&seen, self.flow, &angles);
+                let now = Held { velocity: seen.velocity, regressor: g_seen };
+                if self.regression.outputs.uses_angular() {
+                    // The same impulses for the angular regression: the turn-rate increment,
+                    // and h integrated over the interval by the trapezoidal rule.
+                    let at = self.angular_at();
+                    let mut a = AngularSignals::unpack(x, at);
+                    if t > 0.0 {
+                        a.heading_filter.z2 += seen.angular_velocity - a.held_turn_rate;
+                        let hh = (h_seen + a.held_regressor) * (0.5 * m.period_s());
+                        a.regressor_filter[0].z2 += hh.x;
+                        a.regressor_filter[1].z2 += hh.y;
+                    }
+                    a.held_turn_rate = seen.angular_velocity;
+                    a.held_regressor = h_seen;
+                    a.pack(x, at);
+                }
                 if t > 0.0 {
                     // Velocity increment, and the regressor integrated over the interval by the
                     // trapezoidal rule: Δv ≈ (h Ḡ)ᵀ Θ*, so y ≈ Φᵀ Θ* is kept (eq (15)).
@@ -250,8 +379,7 @@ impl<F: Flow, U: RudderInput, E: Estimator> ClosedLoop<'_, F, U, E> {
             }
         }
         if law {
-            let s = Signals::unpack(x);
-            let (phi, y) = (s.phi(), self.y(&s));
+            let (phi, y) = self.regression_at(x);
             let sig = &mut x[SIGNALS_DIM..SIGNALS_DIM + E::SIGNAL_DIM];
             self.estimator.jump(&phi, &y, sig);
         }
@@ -311,6 +439,8 @@ pub fn closed_loop<'a, E>(
         estimator,
         origin: V2::new(scenario.initial.position_m[0], scenario.initial.position_m[1]),
         measurement: scenario.measurement,
+        regression: scenario.regression,
+        heading0: scenario.initial.heading_rad,
     }
 }
 

@@ -170,9 +170,11 @@ pub fn convergence_time(
 ) -> Result<(Outcome, IntegratorStats), ScenarioError> {
     scenario.validate()?;
     let drifter = scenario.drifter();
-    Ok(crate::with_estimator!(&scenario.estimator, est, LIT, SUP, {
-        decide::<_, LIT>(scenario, &closed_loop(scenario, &drifter, est), theta0)
-    }))
+    Ok(
+        crate::with_estimator!(angular: scenario.regression.outputs.uses_angular(); &scenario.estimator, est, LIT, SUP, {
+            decide::<_, LIT>(scenario, &closed_loop(scenario, &drifter, est), theta0)
+        }),
+    )
 }
 
 fn decide<E: Estimator, const D: usize>(

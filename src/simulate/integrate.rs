@@ -42,7 +42,7 @@ use nalgebra::SVector;
 use ode_solvers::{Dop853, Dopri5, OutputType, System};
 
 use super::closed_loop::ClosedLoop;
-use super::layout::{integrated_dim, state_dim, IntegratorStats, SimError, SIGNALS_DIM};
+use super::layout::{integrated_dim, IntegratorStats, SimError, SIGNALS_DIM};
 use crate::estimator::Estimator;
 use crate::flow::Flow;
 use crate::input::RudderInput;
@@ -142,7 +142,7 @@ where
     E: Estimator,
 {
     const { assert!(D > SIGNALS_DIM) };
-    assert_eq!(D, integrated_dim(state_dim::<E>()), "state dimension must match the estimator");
+    assert_eq!(D, integrated_dim(cl.dim()), "state dimension must match the estimator");
     let dx = config.output_interval_s;
     let (mut noise, measured) = match cl.measurement {
         Measurement::Exact => (None, None),

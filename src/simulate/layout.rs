@@ -9,6 +9,10 @@ use crate::scenario::ScenarioError;
 /// Number of states in [`Signals`].
 pub const SIGNALS_DIM: usize = 24;
 
+/// Number of states of the angular regression ([`super::AngularSignals`]), present only when
+/// the scenario's regression uses the angular output.
+pub const ANGULAR_DIM: usize = 9;
+
 /// Closed-loop dimension with the paper's normalized gradient.
 pub const PAPER_STATE_DIM: usize = state_dim::<NormalizedGradient>();
 
@@ -27,36 +31,52 @@ pub const fn integrated_dim(closed_loop_dim: usize) -> usize {
 /// `$sup` set to the integrated dimensions of the literal closed loop and of its superposed
 /// form (the sweep's `Superposed`). Stable Rust cannot compute these dimensions from a generic
 /// type, so the dispatch is generated from the list of [`for_each_law!`](crate::for_each_law).
+///
+/// With `angular: FLAG;` first, both dimensions include the [`ANGULAR_DIM`] states of the
+/// angular regression when `FLAG` is true (the body is instantiated for both); without it they
+/// never do.
 #[macro_export]
 macro_rules! with_estimator {
+    (angular: $angular:expr; $config:expr, $est:ident, $lit:ident, $sup:ident, $body:expr) => {
+        $crate::for_each_law!(with_estimator_arms { $angular, $config, $est, $lit, $sup, $body })
+    };
     ($config:expr, $est:ident, $lit:ident, $sup:ident, $body:expr) => {
-        $crate::for_each_law!(with_estimator_arms { $config, $est, $lit, $sup, $body })
+        $crate::for_each_law!(with_estimator_arms { false, $config, $est, $lit, $sup, $body })
     };
 }
 
 #[macro_export]
 #[doc(hidden)]
 macro_rules! with_estimator_arms {
-    ({ $config:expr, $est:ident, $lit:ident, $sup:ident, $body:expr } $($variant:ident : $ty:ty),* $(,)?) => {{
+    ({ $angular:expr, $config:expr, $est:ident, $lit:ident, $sup:ident, $body:expr } $($variant:ident : $ty:ty),* $(,)?) => {{
         match $config {
             $(
                 $crate::estimator::EstimatorConfig::$variant($est) => {
-                    #[allow(dead_code)]
-                    const $lit: usize = $crate::simulate::integrated_dim(
-                        $crate::simulate::SIGNALS_DIM
-                            + <$ty as $crate::estimator::Estimator>::SIGNAL_DIM
-                            + <$ty as $crate::estimator::Estimator>::AFFINE_DIM,
-                    );
-                    #[allow(dead_code)]
-                    const $sup: usize = $crate::simulate::integrated_dim(
-                        $crate::simulate::SIGNALS_DIM
-                            + <$ty as $crate::estimator::Estimator>::SIGNAL_DIM
-                            + 3 * <$ty as $crate::estimator::Estimator>::AFFINE_DIM,
-                    );
-                    $body
+                    if $angular {
+                        $crate::with_estimator_arms!(@dims $ty, $crate::simulate::ANGULAR_DIM, $lit, $sup, $body)
+                    } else {
+                        $crate::with_estimator_arms!(@dims $ty, 0, $lit, $sup, $body)
+                    }
                 }
             )*
         }
+    }};
+    (@dims $ty:ty, $extra:expr, $lit:ident, $sup:ident, $body:expr) => {{
+        #[allow(dead_code)]
+        const $lit: usize = $crate::simulate::integrated_dim(
+            $crate::simulate::SIGNALS_DIM
+                + <$ty as $crate::estimator::Estimator>::SIGNAL_DIM
+                + <$ty as $crate::estimator::Estimator>::AFFINE_DIM
+                + $extra,
+        );
+        #[allow(dead_code)]
+        const $sup: usize = $crate::simulate::integrated_dim(
+            $crate::simulate::SIGNALS_DIM
+                + <$ty as $crate::estimator::Estimator>::SIGNAL_DIM
+                + 3 * <$ty as $crate::estimator::Estimator>::AFFINE_DIM
+                + $extra,
+        );
+        $body
     }};
 }
 

@@ -35,10 +35,12 @@ mod integrate;
 mod layout;
 mod record;
 
-pub use closed_loop::{closed_loop, estimator_parts, initial_state, ClosedLoop, Held, Signals};
+pub use closed_loop::{
+    closed_loop, estimator_parts, initial_state, AngularSignals, ClosedLoop, Held, Signals,
+};
 pub use convergence::{convergence_time, crossing_in_interval, first_entry_time, Outcome};
 pub use integrate::{integrate, StopRule};
 pub use layout::{
-    integrated_dim, state_dim, IntegratorStats, SimError, PAPER_STATE_DIM, SIGNALS_DIM,
+    integrated_dim, state_dim, IntegratorStats, SimError, ANGULAR_DIM, PAPER_STATE_DIM, SIGNALS_DIM,
 };
 pub use record::{simulate, simulate_from, Sample, Trajectory};

@@ -73,7 +73,7 @@ pub fn simulate(scenario: &Scenario) -> Result<Trajectory, SimError> {
 pub fn simulate_from(scenario: &Scenario, theta0: &V2) -> Result<Trajectory, SimError> {
     scenario.validate()?;
     let drifter = scenario.drifter();
-    crate::with_estimator!(&scenario.estimator, est, LIT, SUP, {
+    crate::with_estimator!(angular: scenario.regression.outputs.uses_angular(); &scenario.estimator, est, LIT, SUP, {
         record::<_, LIT>(scenario, &closed_loop(scenario, &drifter, est), theta0)
     })
 }

@@ -8,7 +8,7 @@ use crate::plane::V2;
 use crate::scenario::{ConvergenceCriterion, Scenario};
 use crate::simulate::{
     closed_loop, crossing_in_interval, estimator_parts, initial_state, integrate, IntegratorStats,
-    Outcome, Signals, StopRule,
+    Outcome, StopRule,
 };
 
 use super::error::SweepError;
@@ -330,11 +330,15 @@ fn first_inside(n: usize, outside: impl Fn(usize) -> bool) -> usize {
 /// Integrates plant, filters and the superposed estimator once and samples `M`, `c`.
 pub fn superposition_basis(scenario: &Scenario) -> Result<Basis, SweepError> {
     scenario.validate()?;
-    crate::with_estimator!(&scenario.estimator, est, LIT, SUP, basis_for::<_, SUP>(scenario, est))
+    let angular = scenario.regression.outputs.uses_angular();
+    crate::with_estimator!(angular: angular; &scenario.estimator, est, LIT, SUP, {
+        basis_for::<_, SUP>(scenario, est)
+    })
 }
 
 /// [`superposition_basis`] for any estimator; `D` is the integrated dimension
-/// `integrated_dim(SIGNALS_DIM + E::SIGNAL_DIM + 3 · E::AFFINE_DIM)`. Refuses estimators that
+/// `integrated_dim(SIGNALS_DIM + E::SIGNAL_DIM + 3 · E::AFFINE_DIM)`, plus [`ANGULAR_DIM`](crate::simulate::ANGULAR_DIM)
+/// if the scenario's regression uses the angular output. Refuses estimators that
 /// are not affine in `Θ0`.
 pub fn basis_for<E: Estimator + Copy, const D: usize>(
     scenario: &Scenario,
@@ -360,11 +364,11 @@ pub fn basis_for<E: Estimator + Copy, const D: usize>(
                 .zip(xs)
                 .map(|(&t, x)| {
                     let x = x.as_slice();
-                    let s = Signals::unpack(x);
+                    let (phi, y) = cl.regression_at(x);
                     let (sig, z) = estimator_parts::<Superposed<E>>(x);
                     let mut rate = [0.0; 128];
                     let (ds, dz) = rate[..E::SIGNAL_DIM + 3 * n].split_at_mut(E::SIGNAL_DIM);
-                    sup.derivative(&s.phi(), &cl.y(&s), sig, z, ds, dz);
+                    sup.derivative(&phi, &y, sig, z, ds, dz);
                     let est = |j: usize| estimator.estimate(sig, &z[j * n..(j + 1) * n]);
                     let est_rate = |j: usize| {
                         let r = j * n..(j + 1) * n;

@@ -74,14 +74,16 @@ prop_compose! {
 pub fn arb_input() -> impl Strategy<Value = InputConfig> {
     let constant = (0.0..PI, 0.0..PI)
         .prop_map(|(a, b)| InputConfig::Constant(Constant { angles_rad: vec![a, b] }));
-    let sinusoidal = (0.0..PI, 0.0..PI, 0.0..0.3f64, 0.0..0.3f64, 0.1..3.0f64, 0.1..3.0f64)
-        .prop_map(|(m1, m2, a1, a2, w1, w2)| {
-            InputConfig::Sinusoidal(Sinusoidal {
-                mean_rad: vec![m1, m2],
-                amplitude_rad: vec![a1, a2],
-                angular_frequency_rad_s: vec![w1, w2],
-            })
-        });
+    // Means kept 0.3 rad inside the default rudder limits [0, π], so that every swing is legal.
+    let sinusoidal =
+        (0.3..PI - 0.3, 0.3..PI - 0.3, 0.0..0.3f64, 0.0..0.3f64, 0.1..3.0f64, 0.1..3.0f64)
+            .prop_map(|(m1, m2, a1, a2, w1, w2)| {
+                InputConfig::Sinusoidal(Sinusoidal {
+                    mean_rad: vec![m1, m2],
+                    amplitude_rad: vec![a1, a2],
+                    angular_frequency_rad_s: vec![w1, w2],
+                })
+            });
     prop_oneof![constant, sinusoidal]
 }
 

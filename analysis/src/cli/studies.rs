@@ -159,7 +159,7 @@ pub struct Identifiability {
 /// Runs `identifiability`.
 pub fn identifiability(cmd: Identifiability) -> Result<()> {
     use drifter_analysis::studies::identifiability as ident;
-    let bar = Progress::new(ident::job_count(), "records", "identifiability Monte Carlo");
+    let bar = Progress::new(ident::job_count(), "jobs", "identifiability Monte Carlo");
     let start = Instant::now();
     let study = ident::run(&|done, _| bar.set(done))?;
     bar.finish();
@@ -178,6 +178,11 @@ pub fn identifiability(cmd: Identifiability) -> Result<()> {
     let bytes = tables::csv_with_provenance(&mut frame, &prov)?;
     tables::write(&cmd.csv, &bytes)?;
     tables::write(&cmd.data.join(paths::IDENTIFIABILITY_FILE), &bytes)?;
+    let mut ellipses = ident::ellipses_frame(&study)?;
+    tables::write(
+        &cmd.data.join(paths::IDENTIFIABILITY_ELLIPSES_FILE),
+        &tables::csv_with_provenance(&mut ellipses, &prov)?,
+    )?;
     tables::write(&cmd.report, report::identifiability::report(&study)?.as_bytes())?;
     let summary: Vec<String> = Case::ALL
         .iter()
@@ -203,11 +208,12 @@ pub fn identifiability(cmd: Identifiability) -> Result<()> {
         })
         .collect();
     one_line(&format!(
-        "identifiability at 30 s, default noise: {}; report {} ({:.1} s wall, {} Monte Carlo records)",
+        "identifiability at 30 s, default noise: {}; report {} ({:.1} s wall, of which the Monte Carlo of {} records {:.1} s)",
         summary.join("; "),
         cmd.report.display(),
         start.elapsed().as_secs_f64(),
-        ident::job_count()
+        ident::record_count(),
+        study.monte_carlo_wall_s
     ));
     Ok(())
 }

@@ -59,12 +59,32 @@ pub fn scenario_title(s: &drifter::scenario::Scenario) -> String {
         InputConfig::Constant(_) => "constant rudders",
         InputConfig::Sinusoidal(_) => "sinusoidal rudders",
         InputConfig::Table(_) => "tabulated rudders",
+        InputConfig::Piecewise(_) => "piecewise-constant rudders",
+        InputConfig::SumOfSinusoids(_) => "rudders by a sum of sinusoids",
     };
     format!("{} · {flow}, {input}", s.name)
 }
 
+/// The map's plotting area in `(β₁, β₂)` coordinates.
+pub type MapArea<'a> = DrawingArea<SVGBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+/// The header above the map, where legends go.
+pub type Header<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+/// Something drawn over a map after its cells: on the map, and its legend in the header.
+pub type Overlay<'o> = &'o dyn Fn(&MapArea<'_>, &Header<'_>) -> Result<()>;
+
 /// Draws the convergence map of sweep table `t` under `heading`, with the trench if `trench`.
 pub fn draw_table(t: &Table, heading: &str, out: &Path, trench: bool) -> Result<()> {
+    draw_table_with(t, heading, out, trench, &|_, _| Ok(()))
+}
+
+/// [`draw_table`] with `overlay` drawn over the cells (and Θ*), before the header legend.
+pub fn draw_table_with(
+    t: &Table,
+    heading: &str,
+    out: &Path,
+    trench: bool,
+    overlay: Overlay<'_>,
+) -> Result<()> {
     let b1 = t.f64s_dense("beta1_0")?;
     let b2 = t.f64s_dense("beta2_0")?;
     let time = t.f64s("convergence_time_s")?;
@@ -170,6 +190,7 @@ pub fn draw_table(t: &Table, heading: &str, out: &Path, trench: bool) -> Result<
             [lo1 - h1 / 2.0, hi1 + h1 / 2.0, lo2 - h2 / 2.0, hi2 + h2 / 2.0],
         )?;
     }
+    overlay(chart.plotting_area(), &title)?;
     let paper = t.scenario.name.starts_with("paper/");
     header_legend(&title, &star, inside, paper, &outcome, horizon)?;
     colour_bar(&bar_area, vmax, "convergence time t₁ (s)")?;

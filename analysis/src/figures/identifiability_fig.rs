@@ -313,3 +313,95 @@ pub fn draw_efficiency(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()>
     draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
     root.present().map_err(plot_err)
 }
+
+/// χ² quantile with 2 degrees of freedom at 95 %: the ellipse `Δᵀ C⁻¹ Δ = 5.99` holds 95 % of
+/// an efficient estimator's estimates.
+const CHI2_2_95: f64 = 5.991_464_547_107_979;
+
+/// One ellipse: its outline in `(β₁, β₂)`, solid (every quantity) or dashed, and its label.
+type Ellipse = (Vec<(f64, f64)>, bool, String);
+
+/// The Cramér–Rao 95 % ellipses of one case at [`ELLIPSE_TIMES_S`] drawn over its convergence
+/// map (Figs 3–6): solid for every quantity measured, dashed for position and velocity only.
+/// Ellipses that would leave the map are left out (the map's title says which were drawn).
+///
+/// [`ELLIPSE_TIMES_S`]: crate::studies::identifiability::bound::ELLIPSE_TIMES_S
+pub fn draw_ellipses(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
+    use super::convergence_map::{draw_table_with, Header, MapArea};
+    let case = spec.case.ok_or_else(|| crate::error::Error::invalid("ellipses without a case"))?;
+    let map = read_table(&data.join(&spec.inputs[0]))?;
+    let e = read_table(&data.join(&spec.inputs[1]))?;
+    let (cases, measured, times) =
+        (e.strings("case")?, e.strings("measured")?, e.f64s_dense("time_s")?);
+    let c = [e.f64s("crlb_11")?, e.f64s("crlb_12")?, e.f64s("crlb_22")?];
+    let all = drifter::identifiability::Measured::ALL.name();
+    let star = map.scenario.theta_star();
+    // (points, solid, label) per ellipse of this case.
+    let mut ellipses = Vec::new();
+    for k in (0..cases.len()).filter(|&k| cases[k] == case.name()) {
+        let (Some(c11), Some(c12), Some(c22)) = (c[0][k], c[1][k], c[2][k]) else { continue };
+        let eig = nalgebra::Matrix2::new(c11, c12, c12, c22).symmetric_eigen();
+        if eig.eigenvalues.iter().any(|&l| l <= 0.0) {
+            continue;
+        }
+        let axes: Vec<nalgebra::Vector2<f64>> = (0..2)
+            .map(|j| eig.eigenvectors.column(j) * (CHI2_2_95 * eig.eigenvalues[j]).sqrt())
+            .collect();
+        let points: Vec<(f64, f64)> = (0..=96)
+            .map(|i| {
+                let a = std::f64::consts::TAU * i as f64 / 96.0;
+                let p = star + axes[0] * a.cos() + axes[1] * a.sin();
+                (p.x, p.y)
+            })
+            .collect();
+        ellipses.push((points, measured[k] == all, format!("{} s", times[k])));
+    }
+    let b1 = map.f64s_dense("beta1_0")?;
+    let b2 = map.f64s_dense("beta2_0")?;
+    let fits = |pts: &[(f64, f64)]| {
+        let (lo1, hi1) =
+            b1.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        let (lo2, hi2) =
+            b2.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        pts.iter().all(|&(x, y)| (lo1..=hi1).contains(&x) && (lo2..=hi2).contains(&y))
+    };
+    let drawn: Vec<&Ellipse> = ellipses.iter().filter(|e| fits(&e.0)).collect();
+    let overlay = |area: &MapArea<'_>, _header: &Header<'_>| -> Result<()> {
+        let ink = RGBColor(0xD6, 0x27, 0x28);
+        for (pts, solid, label) in &drawn {
+            if *solid {
+                area.draw(&PathElement::new(pts.clone(), WHITE.stroke_width(4)))
+                    .map_err(plot_err)?;
+                area.draw(&PathElement::new(pts.clone(), ink.stroke_width(2))).map_err(plot_err)?;
+            } else {
+                area.draw(&plotters::element::DashedPathElement::new(
+                    pts.clone(),
+                    6,
+                    4,
+                    WHITE.stroke_width(4),
+                ))
+                .map_err(plot_err)?;
+                area.draw(&plotters::element::DashedPathElement::new(
+                    pts.clone(),
+                    6,
+                    4,
+                    ink.stroke_width(2),
+                ))
+                .map_err(plot_err)?;
+            }
+            // The label at the ellipse's rightmost point.
+            let right =
+                pts.iter()
+                    .copied()
+                    .fold((f64::NEG_INFINITY, 0.0), |m, p| if p.0 > m.0 { p } else { m });
+            area.draw(&Text::new(label.clone(), right, (FONT, 13).into_font().color(&BLACK)))
+                .map_err(plot_err)?;
+        }
+        Ok(())
+    };
+    let heading = format!(
+        "{} · Cramér–Rao 95 % ellipses (— all quantities, - - position and velocity; 10 Hz, default noise)",
+        case_title(case)
+    );
+    draw_table_with(&map, &heading, out, false, &overlay)
+}

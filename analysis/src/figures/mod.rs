@@ -168,6 +168,17 @@ pub fn registry() -> Vec<FigureSpec> {
             draw,
         });
     }
+    for case in Case::ALL {
+        figs.push(FigureSpec {
+            id: format!("identifiability-ellipses-{}", case.name()),
+            paper_figure: Some(["3", "4", "5", "6"][case.paper_figure() as usize - 3]),
+            inputs: vec![sweep_file(case), paths::IDENTIFIABILITY_ELLIPSES_FILE.into()],
+            output: format!("identifiability-ellipses-{}.svg", case.name()),
+            module: "analysis/src/figures/identifiability_fig.rs",
+            case: Some(case),
+            draw: identifiability_fig::draw_ellipses,
+        });
+    }
     figs
 }
 

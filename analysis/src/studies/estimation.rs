@@ -146,6 +146,17 @@ pub fn record_of(
             "the scenario must have two rudders for a track's phi1_rad, phi2_rad",
         ));
     }
+    let [lo, hi] = s.rudder_limits_rad;
+    for (i, angles) in track.rudders.iter().enumerate() {
+        if let Some(k) = angles.iter().position(|a| !(lo..=hi).contains(a)) {
+            return Err(Error::invalid(format!(
+                "row {}, column `phi{}_rad`: {} rad lies outside the scenario's rudder_limits_rad = [{lo}, {hi}] rad",
+                k + 1,
+                i + 1,
+                angles[k]
+            )));
+        }
+    }
     s.input =
         InputConfig::Table(Table { t_s: track.t.clone(), angles_rad: track.rudders.to_vec() });
     s.measurement = Measurement::Sampled(*noise);

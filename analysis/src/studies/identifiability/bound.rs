@@ -268,6 +268,42 @@ pub fn directions(case: Case, samples: &[SensitivitySample]) -> Result<Direction
     })
 }
 
+/// Record lengths at which the ellipses over the convergence maps are drawn, s.
+pub const ELLIPSE_TIMES_S: [f64; 4] = [1.0, 2.0, 5.0, 30.0];
+
+/// The Cramér–Rao covariance `F(t)⁻¹` of one case, one measured set and one record length (the
+/// default sensor at 10 Hz), for the ellipses over the convergence map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EllipseRow {
+    /// Paper case.
+    pub case: Case,
+    /// Measured quantities ([`Measured::name`]).
+    pub measured: String,
+    /// Record length, s.
+    pub time_s: f64,
+    /// `F⁻¹` as `(c11, c12, c22)`, 1/m², or `None` where `F` is singular.
+    pub covariance: Option<(f64, f64, f64)>,
+}
+
+/// [`EllipseRow`]s of one case: every quantity, and position and velocity only (what the
+/// translational regression of eqs (13)–(15) sees), at [`ELLIPSE_TIMES_S`].
+pub fn ellipse_rows(case: Case, samples: &[SensitivitySample]) -> Vec<EllipseRow> {
+    let translational = Measured { heading: false, turn_rate: false, ..Measured::ALL };
+    let mut rows = Vec::new();
+    for m in [Measured::ALL, translational] {
+        let rec = information(samples, &sensor(1.0, 10.0), m);
+        for &t in &ELLIPSE_TIMES_S {
+            let covariance = rec
+                .as_ref()
+                .ok()
+                .and_then(|r| crlb(&r.at(t)))
+                .map(|c| (c[(0, 0)], 0.5 * (c[(0, 1)] + c[(1, 0)]), c[(1, 1)]));
+            rows.push(EllipseRow { case, measured: m.name(), time_s: t, covariance });
+        }
+    }
+    rows
+}
+
 /// The initial velocity and heading unknown: the nuisance of the MLE's Monte Carlo.
 pub const START_UNKNOWN: Nuisance =
     Nuisance { initial_velocity: true, initial_heading: true, flow_speed: false };

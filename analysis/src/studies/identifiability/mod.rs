@@ -6,6 +6,7 @@
 
 pub mod bound;
 pub mod monte_carlo;
+pub mod regression;
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -59,6 +60,8 @@ pub struct Identifiability {
     pub record_lengths: Vec<RecordLength>,
     /// Least-informed direction against the trench, per case.
     pub directions: Vec<Directions>,
+    /// The Cramér–Rao covariances drawn over the convergence maps.
+    pub ellipses: Vec<bound::EllipseRow>,
     /// The Monte Carlo's rows.
     pub monte_carlo: Vec<McRow>,
     /// Per case: the bound at 30 s with each of [`bound::nuisances`] unknown.
@@ -69,6 +72,11 @@ pub struct Identifiability {
     /// MLE coverage of `Θ*` by its 95 % ellipse at 30 s and the default noise: (covered, seeds)
     /// per case.
     pub coverage: BTreeMap<Case, (usize, usize)>,
+    /// Every law on the translational, angular and stacked regressions.
+    pub regression: Vec<regression::RegressionRow>,
+    /// Wall time of the Monte Carlo (the seeded records and the nuisance MLE), s; not part of
+    /// any committed output.
+    pub monte_carlo_wall_s: f64,
 }
 
 /// Seeds at noise level `factor`: one noise-free record at 0 (the laws only).
@@ -82,14 +90,21 @@ pub fn seeds_at(factor: f64) -> u64 {
     }
 }
 
-/// Number of Monte Carlo jobs (case × noise level × seed) of [`run`].
-pub fn job_count() -> usize {
+/// Number of Monte Carlo records (case × noise level × seed) of [`run`].
+pub fn record_count() -> usize {
     Case::ALL.len() * NOISE_LEVELS.iter().map(|&f| seeds_at(f) as usize).sum::<usize>()
+}
+
+/// Number of jobs [`run`] reports progress on: the Monte Carlo records, then the jobs of the
+/// regression comparison ([`regression::job_count`]).
+pub fn job_count() -> usize {
+    record_count() + regression::job_count()
 }
 
 /// Runs the study; `progress(done, total)` is called as Monte Carlo jobs finish.
 pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> {
-    let per_case: Vec<(Vec<BoundRow>, Vec<BoundRow>, Directions)> = Case::ALL
+    type PerCase = (Vec<BoundRow>, Vec<BoundRow>, Directions, Vec<bound::EllipseRow>);
+    let per_case: Vec<PerCase> = Case::ALL
         .par_iter()
         .map(|&case| {
             let samples = bound::sensitivities(case, 10.0, bound::HORIZON_S)?;
@@ -97,6 +112,7 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> 
                 bound::bound_rows(case, &samples),
                 bound::leave_out_rows(case, &samples),
                 bound::directions(case, &samples)?,
+                bound::ellipse_rows(case, &samples),
             ))
         })
         .collect::<Result<_>>()?;
@@ -113,10 +129,12 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> 
     let mut bounds = Vec::new();
     let mut leave_out = Vec::new();
     let mut directions = Vec::new();
-    for (b, l, d) in per_case {
+    let mut ellipses = Vec::new();
+    for (b, l, d, e) in per_case {
         bounds.extend(b);
         leave_out.extend(l);
         directions.push(d);
+        ellipses.extend(e);
     }
     let jobs: Vec<(Case, f64, u64)> = Case::ALL
         .iter()
@@ -125,11 +143,12 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> 
         })
         .collect();
     let done = AtomicUsize::new(0);
+    let mc_start = std::time::Instant::now();
     let results: Vec<Vec<Run>> = jobs
         .par_iter()
         .map(|&(c, f, k)| {
             let r = monte_carlo::runs(c, f, k);
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, jobs.len());
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, job_count());
             r
         })
         .collect::<Result<_>>()?;
@@ -146,6 +165,10 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> 
         .par_iter()
         .map(|&(c, k)| monte_carlo::nuisance_run(c, k))
         .collect::<Result<_>>()?;
+    let monte_carlo_wall_s = mc_start.elapsed().as_secs_f64();
+    let regression = regression::run(&|| {
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1, job_count());
+    });
     let mut nuisance_mle = BTreeMap::new();
     for case in Case::ALL {
         let of: Vec<Option<(f64, bool)>> = nuisance_jobs
@@ -164,10 +187,13 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> 
         leave_out,
         record_lengths,
         directions,
+        ellipses,
         monte_carlo,
         nuisance_bounds,
         nuisance_mle,
         coverage,
+        regression,
+        monte_carlo_wall_s,
     })
 }
 
@@ -221,6 +247,23 @@ fn pool(
         }
     }
     (rows, coverage)
+}
+
+/// The ellipses' table (`identifiability-ellipses.csv` in the data folder): case, measured
+/// set, record length and the covariance `F⁻¹`.
+pub fn ellipses_frame(study: &Identifiability) -> Result<DataFrame> {
+    let e = &study.ellipses;
+    let c = |k: usize| -> Vec<Option<f64>> {
+        e.iter().map(|r| r.covariance.map(|c| [c.0, c.1, c.2][k])).collect()
+    };
+    Ok(DataFrame::new_infer_height(vec![
+        Column::new("case".into(), e.iter().map(|r| r.case.name()).collect::<Vec<_>>()),
+        Column::new("measured".into(), e.iter().map(|r| r.measured.clone()).collect::<Vec<_>>()),
+        Column::new("time_s".into(), e.iter().map(|r| r.time_s).collect::<Vec<_>>()),
+        Column::new("crlb_11".into(), c(0)),
+        Column::new("crlb_12".into(), c(1)),
+        Column::new("crlb_22".into(), c(2)),
+    ])?)
 }
 
 /// `results/identifiability.csv`: the bound rows (estimator `crlb`), the leave-out rows and the

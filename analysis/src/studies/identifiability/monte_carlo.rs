@@ -8,16 +8,24 @@
 //! prefix of the record (5, 10, 20, 30 s): the first from the corner, each longer one from the
 //! estimate of the one before (as a user refitting a growing log would; each fit still uses
 //! only the data up to its time); the EKF and the laws run once over the whole record. The laws keep the gains of the estimator comparison.
+//!
+//! The laws are integrated at the estimators' tolerances
+//! ([`drifter::identifiability::ESTIMATION_TOLERANCES`]) rather than the paper's 1e-10 / 1e-12:
+//! their errors under noise are 0.1–10, so the tighter tolerances change no digit of the tables
+//! and cost a quarter more right-hand sides. The post-processed law reads the basis of the law it
+//! post-processes instead of integrating it again.
 
 use drifter::ekf::{self, EkfTuning};
-use drifter::identifiability::Measured;
+use drifter::identifiability::{Measured, ESTIMATION_TOLERANCES};
 use drifter::measurement::{Measurement, Sampled};
 use drifter::mle::{self, Record};
 use drifter::plane::V2;
+use drifter::regression::Regression;
 use drifter::scenario::{Case, Scenario};
+use drifter::sweep::Basis;
 
 use crate::error::{Error, Result};
-use crate::studies::estimators::law::Law;
+use crate::studies::estimators::law::{Law, POST_PROCESSOR_GATE};
 
 /// Times at which the efficiency is reported, s.
 pub const REPORT_TIMES_S: [f64; 4] = [5.0, 10.0, 20.0, 30.0];
@@ -113,22 +121,59 @@ pub fn runs(case: Case, factor: f64, seed: u64) -> Result<Vec<Run>> {
         };
         out.push(Run { estimator: "ekf".into(), errors, covered: None });
     }
-    for law in Law::all() {
-        let ls = law.scenario(case, Measurement::Sampled(n));
-        let errors = match law.basis(&ls) {
-            Ok(basis) => times_of("law")
-                .iter()
-                .map(|&t| {
-                    let k = basis.samples.partition_point(|b| b.t <= t + 1e-9);
-                    let theta: V2 = basis.samples[k.max(1) - 1].at(&start).0;
-                    Some((theta - star).norm()).filter(|e| e.is_finite())
-                })
-                .collect(),
-            Err(_) => vec![None; 30],
+    for (law, basis) in law_bases(case, Measurement::Sampled(n), Regression::default()) {
+        let errors = match basis {
+            Some(basis) => errors_at(&basis, &start, &star, &times_of("law")),
+            None => vec![None; 30],
         };
         out.push(Run { estimator: law.name(), errors, covered: None });
     }
     Ok(out)
+}
+
+/// The basis of every law of [`Law::all`] on `case` with `measurement` and `regression`, at
+/// the estimators' tolerances; `None` where a law refuses the scenario or its integration fails.
+/// The post-processed law reuses the basis of the law it post-processes.
+pub fn law_bases(
+    case: Case,
+    measurement: Measurement,
+    regression: Regression,
+) -> Vec<(Law, Option<Basis>)> {
+    let mut native: Vec<(String, Option<Basis>)> = Vec::new();
+    Law::all()
+        .into_iter()
+        .map(|law| {
+            let basis = match law {
+                Law::Native(e) => {
+                    let mut ls = law.scenario(case, measurement);
+                    ls.regression = regression;
+                    (ls.integrator.rtol, ls.integrator.atol) = ESTIMATION_TOLERANCES;
+                    let b = law.basis(&ls).ok();
+                    native.push((e.name().to_string(), b.clone()));
+                    b
+                }
+                Law::PostProcessed(e) => native
+                    .iter()
+                    .find(|(name, _)| name == e.name())
+                    .and_then(|(_, b)| b.as_ref())
+                    .map(|b| b.finite_time_post_processed(POST_PROCESSOR_GATE)),
+            };
+            (law, basis)
+        })
+        .collect()
+}
+
+/// `‖Θ(t) − Θ*‖` from `start` at each of `times` (the last sample at or before each), `None`
+/// where it is not finite.
+pub fn errors_at(basis: &Basis, start: &V2, star: &V2, times: &[f64]) -> Vec<Option<f64>> {
+    times
+        .iter()
+        .map(|&t| {
+            let k = basis.samples.partition_point(|b| b.t <= t + 1e-9);
+            let theta: V2 = basis.samples[k.max(1) - 1].at(start).0;
+            Some((theta - star).norm()).filter(|e| e.is_finite())
+        })
+        .collect()
 }
 
 /// RMS error of one estimator at one time over the seeds, with its 95 % interval.
