@@ -25,6 +25,8 @@
 //! | (6), (13) | the angular regression, alone or stacked with eq (13)'s | [`regression`] |
 //! | Section 5 | faster laws (least squares, HOT, DREM, Kreisselmeier, concurrent learning, longitudinal only) | [`estimator`] |
 //! | – | sampled, noisy measurement | [`measurement::Measurement`] |
+//! | – | Fisher information, Cramér–Rao bound, MLE, EKF | [`identifiability`], [`mle`], [`ekf`] |
+//! | (26), (28) and beyond | rudder schedules designed for information | [`design`] |
 //! | (22)–(23) | grid of initial estimates | [`sweep::Grid::paper`] |
 //! | Figs 3–6 | convergence maps, literal and superposition engines | [`sweep::sweep`] |
 //! | (26), (28) | rudder inputs | [`input::Constant`], [`input::Sinusoidal`] |
@@ -46,6 +48,7 @@
 
 #![warn(missing_docs)]
 
+pub mod design;
 pub mod ekf;
 pub mod estimator;
 pub mod filter;

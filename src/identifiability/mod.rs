@@ -146,6 +146,9 @@ pub enum IdentifiabilityError {
     /// No quantity is measured.
     #[error("no quantity is measured")]
     NothingMeasured,
+    /// The record length is not a positive, finite number of seconds.
+    #[error("horizon: the record length must be positive and finite, got {0} s")]
+    RecordLength(f64),
     /// The sensitivity integration failed.
     #[error("sensitivity integration stopped at t = {time_s} s: {reason}")]
     Integration {

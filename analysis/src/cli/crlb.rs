@@ -3,12 +3,11 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use drifter::identifiability::{crlb, fisher, sqrt_trace_crlb, Measured};
-use drifter::measurement::{Measurement, Sampled};
+use drifter::identifiability::{crlb, fisher, sqrt_trace_crlb};
 use drifter_analysis::{Error, Result};
 use polars::prelude::{Column, DataFrame};
 
-use super::output::{emit_table, one_line, refuse_overwriting_inputs, ScenarioArgs};
+use super::output::{emit_table, one_line, refuse_overwriting_inputs, sensor, ScenarioArgs};
 
 /// The Cramér–Rao bound on Θ against record length: Fisher information of the sampled, noisy
 /// measurement from the forward sensitivities of the plant (src/identifiability/).
@@ -34,45 +33,11 @@ pub struct Cmd {
     out: PathBuf,
 }
 
-fn measured(names: &[String]) -> Result<Measured> {
-    let mut m = Measured { position: false, velocity: false, heading: false, turn_rate: false };
-    for n in names {
-        match n.as_str() {
-            "position" => m.position = true,
-            "velocity" => m.velocity = true,
-            "heading" => m.heading = true,
-            "turn-rate" => m.turn_rate = true,
-            other => {
-                return Err(Error::invalid(format!(
-                    "--measured: unknown quantity `{other}`; choose from position, velocity, heading, turn-rate"
-                )))
-            }
-        }
-    }
-    Ok(m)
-}
-
 /// Runs the command.
 pub fn exec(cmd: Cmd) -> Result<()> {
     let s = cmd.scenario.load()?;
     refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
-    let mut noise = match s.measurement {
-        Measurement::Sampled(m) => m,
-        Measurement::Exact => Sampled::gnss_imu(0),
-    };
-    if !(cmd.noise_factor.is_finite() && cmd.noise_factor >= 0.0) {
-        return Err(Error::invalid(format!(
-            "--noise-factor must be ≥ 0, got {}",
-            cmd.noise_factor
-        )));
-    }
-    noise = noise.scaled(cmd.noise_factor);
-    if let Some(r) = cmd.rate_hz {
-        if !(r.is_finite() && r > 0.0 && r <= 1000.0) {
-            return Err(Error::invalid(format!("--rate-hz must be in (0, 1000], got {r}")));
-        }
-        noise.rate_hz = r;
-    }
+    let (noise, which) = sensor(&s, cmd.noise_factor, cmd.rate_hz, &cmd.measured)?;
     let horizon = cmd.horizon.unwrap_or(s.convergence.horizon_s);
     if !(horizon.is_finite() && horizon > 0.0 && horizon * noise.rate_hz <= 1e7) {
         return Err(Error::invalid(format!(
@@ -80,7 +45,6 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             noise.rate_hz
         )));
     }
-    let which = measured(&cmd.measured)?;
     let rec = fisher(&s, &noise, which, horizon).map_err(|e| Error::invalid(e.to_string()))?;
     let bound = |k: usize, i: usize| crlb(&rec.information[k]).map(|c| c[(i, i)].sqrt());
     let n = rec.t.len();

@@ -3,6 +3,7 @@
 
 mod crlb;
 mod data;
+mod design;
 mod engines;
 mod estimate;
 mod map;
@@ -48,6 +49,9 @@ enum Command {
     Map(map::Cmd),
     /// The Cramér–Rao bound on Θ against record length for a scenario's sampled, noisy record.
     Crlb(crlb::Cmd),
+    /// Design a rudder schedule (piecewise or sum of sinusoids) that makes Θ identifiable:
+    /// D-, A- or E-optimal Fisher information over a record length, within the rudder limits.
+    Design(design::Cmd),
     /// Write the parabolic and uniform flow speeds across the river (data of Fig 2).
     FlowProfile(data::FlowProfile),
     /// Draw one figure of the registry from the data folder.
@@ -86,6 +90,7 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Map(c) => map::exec(c),
         Command::Crlb(c) => crlb::exec(c),
+        Command::Design(c) => design::exec(c),
         Command::Scenario(c) => scenario::exec(c),
         Command::Simulate(c) => simulate::exec(c),
         Command::Estimate(c) => estimate::exec(c),

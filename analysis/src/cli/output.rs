@@ -286,6 +286,54 @@ pub fn check_memory(estimate: &(f64, String), limit_gb: f64) -> Result<()> {
     Ok(())
 }
 
+/// The scenario's sensor with the command line's changes.
+pub fn sensor(
+    s: &Scenario,
+    noise_factor: f64,
+    rate_hz: Option<f64>,
+    measured: &[String],
+) -> Result<(drifter::measurement::Sampled, drifter::identifiability::Measured)> {
+    let mut noise = match s.measurement {
+        drifter::measurement::Measurement::Sampled(m) => m,
+        drifter::measurement::Measurement::Exact => drifter::measurement::Sampled::gnss_imu(0),
+    };
+    if !(noise_factor.is_finite() && noise_factor >= 0.0) {
+        return Err(Error::invalid(format!("--noise-factor must be ≥ 0, got {noise_factor}")));
+    }
+    noise = noise.scaled(noise_factor);
+    if let Some(r) = rate_hz {
+        if !(r.is_finite() && r > 0.0 && r <= 1000.0) {
+            return Err(Error::invalid(format!("--rate-hz must be in (0, 1000], got {r}")));
+        }
+        noise.rate_hz = r;
+    }
+    Ok((noise, parse_measured(measured)?))
+}
+
+/// `--measured` as a set of measured quantities: position, velocity, heading, turn-rate.
+pub fn parse_measured(names: &[String]) -> Result<drifter::identifiability::Measured> {
+    let mut m = drifter::identifiability::Measured {
+        position: false,
+        velocity: false,
+        heading: false,
+        turn_rate: false,
+    };
+    for n in names {
+        match n.as_str() {
+            "position" => m.position = true,
+            "velocity" => m.velocity = true,
+            "heading" => m.heading = true,
+            "turn-rate" => m.turn_rate = true,
+            other => {
+                return Err(Error::invalid(format!(
+                    "--measured: unknown quantity `{other}`; choose from position, velocity, heading, turn-rate"
+                )))
+            }
+        }
+    }
+    Ok(m)
+}
+
 /// Refuses an output path that is one of the inputs (the same file, by canonical path).
 pub fn refuse_overwriting_inputs<'a>(
     out: &Path,

@@ -1,0 +1,261 @@
+//! `drifter design`: the rudder schedule of a family that makes the sampled, noisy record carry
+//! the most information about `Θ` (D-, A- or E-optimal), written as a scenario input.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use drifter::design::{evaluate, Criterion, Evaluation, Family};
+use drifter::identifiability::crlb;
+use drifter::input::{Constant, InputConfig, RudderInput, Sinusoidal};
+use drifter_analysis::io::tables;
+use drifter_analysis::studies::design::{design, Settings};
+use drifter_analysis::{Error, Result};
+use polars::prelude::{Column, DataFrame};
+
+use super::output::{one_line, refuse_overwriting_inputs, sensor, Progress, ScenarioArgs};
+
+/// A schedule family on the command line.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum FamilyArg {
+    /// `--segments` equal segments, a pair of held angles each.
+    Piecewise,
+    /// Per rudder a mean and `--terms` sinusoids (amplitude, frequency, phase).
+    SumOfSinusoids,
+}
+
+/// A criterion on the command line.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum CriterionArg {
+    /// Maximise ln det F(T).
+    D,
+    /// Minimise tr F(T)⁻¹.
+    A,
+    /// Maximise λ_min F(T).
+    E,
+}
+
+/// Design a rudder schedule for identifying Θ.
+#[derive(Args)]
+pub struct Cmd {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Schedule family.
+    #[arg(long, value_enum)]
+    family: FamilyArg,
+    /// Segments of the piecewise family.
+    #[arg(long, default_value_t = 6)]
+    segments: usize,
+    /// Sinusoids per rudder of the sum-of-sinusoids family.
+    #[arg(long, default_value_t = 2)]
+    terms: usize,
+    /// Highest frequency of the sum-of-sinusoids family, rad/s.
+    #[arg(long, default_value_t = 3.0)]
+    max_frequency: f64,
+    /// Criterion: d (log det F), a (trace of the bound), e (smallest eigenvalue of F).
+    #[arg(long, value_enum)]
+    criterion: CriterionArg,
+    /// Record length T, s.
+    #[arg(long)]
+    horizon: f64,
+    /// Rudder limits LO,HI in rad (default: the scenario's `rudder_limits_rad`).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    limits: Option<Vec<f64>>,
+    /// Multiply the noise standard deviations by this (the scenario's sampled measurement, or
+    /// the GNSS/IMU defaults if it has none).
+    #[arg(long, default_value_t = 1.0)]
+    noise_factor: f64,
+    /// Samples per second (default: the measurement's rate).
+    #[arg(long)]
+    rate_hz: Option<f64>,
+    /// Measured quantities, comma-separated: position, velocity, heading, turn-rate.
+    #[arg(long, value_delimiter = ',', default_value = "position,velocity,heading,turn-rate")]
+    measured: Vec<String>,
+    /// Optimiser starts.
+    #[arg(long, default_value_t = 8)]
+    starts: usize,
+    /// Seed of the first start.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Nelder–Mead iterations per start.
+    #[arg(long, default_value_t = 400)]
+    iterations: u64,
+    /// Output TOML: the schedule as a scenario `[input]` and its criterion values in `[design]`.
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write the schedule as CSV (t_s, phi1_rad, phi2_rad at the measurement's rate), for
+    /// a drifter's controller.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+}
+
+/// Criterion values of one evaluation, as TOML lines.
+fn values(e: &Evaluation) -> String {
+    let c = crlb(&e.information);
+    let f = &e.information;
+    let num = |x: Option<f64>| x.map_or("nan".to_string(), |v| format!("{v:e}"));
+    format!(
+        "sqrt_trace_crlb = {}\ncrlb_beta1 = {}\ncrlb_beta2 = {}\nlog_det_information = {}\nlambda_min_information = {}\nleaves_river = {}\nmax_lateral_m = {}\n",
+        num(e.sqrt_trace_crlb),
+        num(c.map(|c| c[(0, 0)].sqrt())),
+        num(c.map(|c| c[(1, 1)].sqrt())),
+        num(Some(-Criterion::D.cost(f)).filter(|v| v.is_finite())),
+        num(Some(-Criterion::E.cost(f)).filter(|v| v.is_finite())),
+        e.leaves_river_at_s.is_some(),
+        e.max_lateral_m,
+    )
+}
+
+/// Runs the command.
+pub fn exec(cmd: Cmd) -> Result<()> {
+    let mut s = cmd.scenario.load()?;
+    refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
+    if let Some(l) = &cmd.limits {
+        if l.len() != 2 {
+            return Err(Error::invalid(format!(
+                "--limits takes LO,HI (two numbers), got {}",
+                l.len()
+            )));
+        }
+        s.rudder_limits_rad = [l[0], l[1]];
+        // The scenario's own input need not fit the new limits; it is replaced anyway.
+        s.input = InputConfig::Constant(Constant {
+            angles_rad: vec![0.5 * (l[0] + l[1]); s.rudders.len()],
+        });
+        s.validate().map_err(|e| Error::invalid(format!("--limits: {e}")))?;
+    }
+    let family = match cmd.family {
+        FamilyArg::Piecewise if cmd.segments == 0 => {
+            return Err(Error::invalid("--segments must be at least 1"));
+        }
+        FamilyArg::Piecewise => Family::Piecewise { segments: cmd.segments },
+        FamilyArg::SumOfSinusoids if cmd.terms == 0 => {
+            return Err(Error::invalid("--terms must be at least 1"));
+        }
+        FamilyArg::SumOfSinusoids => {
+            if !(cmd.max_frequency.is_finite() && cmd.max_frequency > 0.0) {
+                return Err(Error::invalid(format!(
+                    "--max-frequency must be positive, got {}",
+                    cmd.max_frequency
+                )));
+            }
+            Family::SumOfSinusoids { terms: cmd.terms, max_frequency_rad_s: cmd.max_frequency }
+        }
+    };
+    let criterion = match cmd.criterion {
+        CriterionArg::D => Criterion::D,
+        CriterionArg::A => Criterion::A,
+        CriterionArg::E => Criterion::E,
+    };
+    if !(cmd.horizon.is_finite() && cmd.horizon > 0.0) {
+        return Err(Error::invalid(format!("--horizon must be positive, got {}", cmd.horizon)));
+    }
+    if cmd.starts == 0 {
+        return Err(Error::invalid("--starts must be at least 1"));
+    }
+    let (noise, measured) = sensor(&s, cmd.noise_factor, cmd.rate_hz, &cmd.measured)?;
+    if cmd.horizon * noise.rate_hz > 1e6 {
+        return Err(Error::invalid(format!(
+            "--horizon: {} s at {} Hz is more than 10⁶ samples",
+            cmd.horizon, noise.rate_hz
+        )));
+    }
+    let settings = Settings {
+        family,
+        criterion,
+        horizon_s: cmd.horizon,
+        noise,
+        measured,
+        starts: cmd.starts,
+        seed: cmd.seed,
+        iterations: cmd.iterations,
+    };
+    let bar = Progress::new(cmd.starts, "starts", "design");
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let start = std::time::Instant::now();
+    let d = design(&s, &settings, &|| {
+        bar.set(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1)
+    })?;
+    bar.finish();
+    // The paper's two inputs with the same sensor, where they fit the limits.
+    let mut paper = String::new();
+    for (name, input) in [
+        ("eq26", InputConfig::Constant(Constant::eq26())),
+        ("eq28", InputConfig::Sinusoidal(Sinusoidal::eq28())),
+    ] {
+        let mut ps = s.clone();
+        ps.input = input;
+        if ps.validate().is_ok() {
+            if let Ok(e) = evaluate(&ps, &noise, measured, cmd.horizon) {
+                paper.push_str(&format!("\n[design.paper_input.{name}]\n{}", values(&e)));
+            }
+        }
+    }
+    if let Some(t) = d.evaluation.leaves_river_at_s {
+        return Err(Error::invalid(format!(
+            "no schedule the design tried keeps the drifter in the river (the best leaves it at t = {t:.2} s); nothing written. Shorten --horizon or narrow --limits"
+        )));
+    }
+    let input_toml = toml::to_string(&d.input).map_err(|e| Error::invalid(e.to_string()))?;
+    let text = format!(
+        "# drifter design: {} schedule, {}-optimal over {} s, for scenario `{}`\n# sensor: {} at {} Hz (σ {} m, {} m/s, {} rad, {} rad/s); rudder limits [{}, {}] rad\n# {} starts from seed {}, {} criterion evaluations\n# Paste [input] into a scenario to use the schedule.\n\n[input]\n{input_toml}\n[design]\nfamily = \"{}\"\ncriterion = \"{}\"\nhorizon_s = {}\nseed = {}\nstarts = {}\nparameters = {:?}\n{}{paper}",
+        family.name(),
+        criterion.name().to_uppercase(),
+        cmd.horizon,
+        s.name,
+        measured.name(),
+        noise.rate_hz,
+        noise.position_sigma_m,
+        noise.velocity_sigma_m_s,
+        noise.heading_sigma_rad,
+        noise.angular_velocity_sigma_rad_s,
+        s.rudder_limits_rad[0],
+        s.rudder_limits_rad[1],
+        cmd.starts,
+        cmd.seed,
+        d.evaluations,
+        family.name(),
+        criterion.name(),
+        cmd.horizon,
+        cmd.seed,
+        cmd.starts,
+        d.p,
+        values(&d.evaluation),
+    );
+    if let Some(csv) = &cmd.csv {
+        refuse_overwriting_inputs(csv, &cmd.scenario.scenario)?;
+        let n = (cmd.horizon * noise.rate_hz).round() as usize;
+        let t: Vec<f64> = (0..=n).map(|k| k as f64 / noise.rate_hz).collect();
+        let phi = |i: usize| t.iter().map(|&x| d.input.angle(i, x)).collect::<Vec<_>>();
+        let mut frame = DataFrame::new_infer_height(vec![
+            Column::new("t_s".into(), t.clone()),
+            Column::new("phi1_rad".into(), phi(0)),
+            Column::new("phi2_rad".into(), phi(1)),
+        ])?;
+        let prov = tables::provenance(
+            &s,
+            &[(
+                "schedule",
+                format!(
+                    "{} {}-optimal over {} s",
+                    family.name(),
+                    criterion.name().to_uppercase(),
+                    cmd.horizon
+                ),
+            )],
+        );
+        tables::write(csv, &tables::csv_with_provenance(&mut frame, &prov)?)?;
+    }
+    tables::write(&cmd.out, text.as_bytes())?;
+    one_line(&format!(
+        "design: {} {}-optimal over {} s: √tr CRLB {} (cost {:.4e}); {} ({:.1} s, {} evaluations)",
+        family.name(),
+        criterion.name().to_uppercase(),
+        cmd.horizon,
+        d.evaluation.sqrt_trace_crlb.map_or("–".into(), |b| format!("{b:.3e}")),
+        d.cost,
+        cmd.out.display(),
+        start.elapsed().as_secs_f64(),
+        d.evaluations
+    ));
+    Ok(())
+}
