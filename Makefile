@@ -7,6 +7,7 @@
 #   make reproduction   the reproduction study (analysis/REPRODUCTION.md; part of make figures)
 #   make estimators     the estimator comparison (analysis/ESTIMATORS.md; part of make figures)
 #   make identifiability the limit under noise (analysis/IDENTIFIABILITY.md; part of make figures)
+#   make design         the experiment design (analysis/DESIGN.md; part of make figures)
 #   make check-engines  both sweep engines on every grid point, and the tolerance study
 #   make lint           rustfmt and clippy, as CI checks them
 #   make slurm-check    a small study on a real single-node Slurm (installs slurm and munge if missing)
@@ -30,6 +31,8 @@ ESTIMATORS_REPORT ?= analysis/ESTIMATORS.md
 NOISE_GRID ?= 21
 IDENTIFIABILITY_REPORT ?= analysis/IDENTIFIABILITY.md
 IDENTIFIABILITY_CSV ?= $(SUMMARY)/identifiability.csv
+DESIGN_REPORT ?= analysis/DESIGN.md
+DESIGN_CSV ?= $(SUMMARY)/design.csv
 
 # The pipeline binary is the test build's (workspace code optimised), so CI compiles once.
 DRIFTER := target/debug/drifter
@@ -57,6 +60,9 @@ ESTIMATOR_FIGURES := $(ESTIMATOR_MAPS:%=$(FIG)/%.svg) $(FIG)/estimators-summary.
 IDENTIFIABILITY_FIGURES := $(FIG)/identifiability-bound.svg $(FIG)/identifiability-rms.svg \
 	$(FIG)/identifiability-efficiency.svg $(CASES:%=$(FIG)/identifiability-ellipses-%.svg)
 
+FLOWS := parabolic uniform
+DESIGN_FIGURES := $(FIG)/design-bound.svg $(FLOWS:%=$(FIG)/design-schedule-%.svg) $(FLOWS:%=$(FIG)/design-map-%.svg)
+
 FIGURES := $(FIG)/fig2-flow-profile.svg \
 	$(FIG)/fig3-parabolic-constant.svg $(FIG)/fig4-parabolic-sinusoidal.svg \
 	$(FIG)/fig5-uniform-constant.svg $(FIG)/fig6-uniform-sinusoidal.svg \
@@ -64,9 +70,10 @@ FIGURES := $(FIG)/fig2-flow-profile.svg \
 	$(CASES:%=$(FIG)/extra-trajectory-%.svg) \
 	$(FIG)/repro-sensitivity.svg $(CASES:%=$(FIG)/repro-trench-%.svg) \
 	$(IDENTIFIABILITY_FIGURES) \
+	$(DESIGN_FIGURES) \
 	$(ESTIMATOR_FIGURES)
 
-.PHONY: all test figures figures-quick bench lint ci check-engines build reproduction estimators identifiability \
+.PHONY: all test figures figures-quick bench lint ci check-engines build reproduction estimators identifiability design \
 	slurm-check studies study-files
 
 all: test
@@ -87,10 +94,10 @@ build:
 	$(CARGO) test --workspace --no-run
 
 figures: $(FIGURES) $(SUMMARY)/summary.csv $(REPORT) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) \
-	$(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT)
+	$(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) $(DESIGN_CSV) $(DESIGN_REPORT)
 
 figures-quick:
-	$(MAKE) figures GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED= REPORT=results/quick/REPRODUCTION.md ESTIMATORS_REPORT=results/quick/ESTIMATORS.md NOISE_GRID=11 IDENTIFIABILITY_REPORT=results/quick/IDENTIFIABILITY.md
+	$(MAKE) figures GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED= REPORT=results/quick/REPRODUCTION.md ESTIMATORS_REPORT=results/quick/ESTIMATORS.md NOISE_GRID=11 IDENTIFIABILITY_REPORT=results/quick/IDENTIFIABILITY.md DESIGN_REPORT=results/quick/DESIGN.md
 
 $(LAWS_MK): $(CORE_SRC) | build
 	@mkdir -p $(dir $@)
@@ -124,6 +131,13 @@ identifiability: $(IDENTIFIABILITY_REPORT) $(IDENTIFIABILITY_FIGURES)
 
 $(DATA)/identifiability.csv $(DATA)/identifiability-ellipses.csv $(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/identifiability/*.rs) analysis/src/report/identifiability.rs analysis/src/report/templates/identifiability.md | build
 	$(DRIFTER) identifiability --data $(DATA) --csv $(IDENTIFIABILITY_CSV) --report $(IDENTIFIABILITY_REPORT)
+
+# The experiment design (about 2 min on 2 cores): A-optimal schedules of two families against
+# the paper's inputs, both flows, two sensors, 10/30/60 s; Monte Carlo on the best design.
+design: $(DESIGN_REPORT) $(DESIGN_FIGURES)
+
+$(DATA)/design.csv $(DATA)/design-schedules.csv $(FLOWS:%=$(DATA)/design-map-%.csv) $(DESIGN_CSV) $(DESIGN_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/design/*.rs) analysis/src/studies/identifiability/monte_carlo.rs analysis/src/report/design.rs analysis/src/report/templates/design.md | build
+	$(DRIFTER) design-study --data $(DATA) --csv $(DESIGN_CSV) --report $(DESIGN_REPORT)
 
 # ---- draw stage: one rule per registry entry
 $(FIG)/fig2-flow-profile.svg: $(DATA)/flow-profile.csv analysis/src/figures/flow_profile.rs $(DRAW_COMMON) | build
@@ -167,6 +181,15 @@ $(FIG)/estimators-%.svg: $(DATA)/estimators-%.csv analysis/src/figures/convergen
 
 $(FIG)/identifiability-%.svg: $(DATA)/identifiability.csv analysis/src/figures/identifiability_fig.rs $(DRAW_COMMON) | build
 	$(DRIFTER) figure identifiability-$* --data $(DATA) --out $@
+
+$(FIG)/design-bound.svg: $(DATA)/design.csv analysis/src/figures/design_fig.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure design-bound --data $(DATA) --out $@
+
+$(FIG)/design-schedule-%.svg: $(DATA)/design-schedules.csv analysis/src/figures/design_fig.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure design-schedule-$* --data $(DATA) --out $@
+
+$(FIG)/design-map-%.svg: $(DATA)/design-map-%.csv analysis/src/figures/design_fig.rs analysis/src/figures/convergence_map.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure design-map-$* --data $(DATA) --out $@
 
 $(FIG)/identifiability-ellipses-%.svg: $(DATA)/sweep-%.csv $(DATA)/identifiability-ellipses.csv analysis/src/figures/identifiability_fig.rs analysis/src/figures/convergence_map.rs $(DRAW_COMMON) | build
 	$(DRIFTER) figure identifiability-ellipses-$* --data $(DATA) --out $@

@@ -100,5 +100,36 @@ fn estimators(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rhs, trajectory, convergence, information, estimators);
+/// One criterion evaluation of the experiment design: `F(30 s)` of a piecewise schedule (three
+/// segments, a slew between them) with the full sensor at 10 Hz, and its D-optimal cost.
+fn design_criterion(c: &mut Criterion) {
+    use drifter::design::{evaluate_schedule, Criterion as Crit, Family};
+    use drifter::identifiability::Measured;
+    use drifter::measurement::Sampled;
+    let mut g = c.benchmark_group("design/criterion, 30 s at 10 Hz");
+    g.sampling_mode(SamplingMode::Flat).sample_size(20).measurement_time(Duration::from_secs(3));
+    let family = Family::Piecewise { segments: 3 };
+    let p = [0.2, 0.8, 0.5, 0.7, 0.3, 0.6];
+    for case in [Case::ParabolicConstant, Case::UniformConstant] {
+        let mut s = Scenario::paper(case);
+        s.rudder_limits_rad = [std::f64::consts::FRAC_PI_4, 3.0 * std::f64::consts::FRAC_PI_4];
+        g.bench_with_input(BenchmarkId::new("d-optimal", case.name()), &s, |b, s| {
+            b.iter(|| {
+                evaluate_schedule(
+                    black_box(s),
+                    &family,
+                    &p,
+                    &Sampled::gnss_imu(0),
+                    Measured::ALL,
+                    30.0,
+                )
+                .unwrap()
+                .cost(Crit::D)
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, rhs, trajectory, convergence, information, estimators, design_criterion);
 criterion_main!(benches);

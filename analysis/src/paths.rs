@@ -37,6 +37,17 @@ pub const ESTIMATORS_SUMMARY_FILE: &str = "estimators-summary.csv";
 
 /// The identifiability study's table (the same bytes as `results/identifiability.csv`).
 pub const IDENTIFIABILITY_FILE: &str = "identifiability.csv";
+/// Data file of the experiment-design study's bounds and Monte Carlo.
+pub const DESIGN_FILE: &str = "design.csv";
+/// Data file of the designed and the paper's schedules with the drifter's paths.
+pub const DESIGN_SCHEDULES_FILE: &str = "design-schedules.csv";
+
+/// Data file of the paper's law's map under the designed schedule of `flow` (`parabolic`,
+/// `uniform`).
+pub fn design_map_file(flow: &str) -> String {
+    format!("design-map-{flow}.csv")
+}
+
 /// Data file of the Cramér–Rao ellipses drawn over the convergence maps.
 pub const IDENTIFIABILITY_ELLIPSES_FILE: &str = "identifiability-ellipses.csv";
 

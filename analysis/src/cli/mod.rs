@@ -73,6 +73,9 @@ enum Command {
     /// quantities, and a seeded Monte Carlo of the MLE, the EKF and every law against it;
     /// writes the table, its copy in the data folder and the report.
     Identifiability(studies::Identifiability),
+    /// The experiment-design study: designed rudder schedules against the paper's inputs
+    /// (analysis/DESIGN.md).
+    DesignStudy(studies::DesignStudy),
     /// Declarative parameter studies: run a study file (or one shard of it), merge shards.
     Study {
         #[command(subcommand)]
@@ -108,6 +111,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Reproduce(c) => studies::reproduce(c),
         Command::Estimators(c) => studies::estimators(c),
         Command::Identifiability(c) => studies::identifiability(c),
+        Command::DesignStudy(c) => studies::design_study(c),
         Command::Study { action } => study::exec(action),
         Command::CheckEngines(c) => engines::check_engines(c),
         Command::Refine(c) => engines::refine(c),

@@ -14,6 +14,11 @@ pub struct Cmd {
     /// names are reserved for the presets).
     #[arg(long)]
     name: Option<String>,
+    /// Replace the input by the rudder schedule in this CSV or Parquet file (`t_s`,
+    /// `phi1_rad`, `phi2_rad`; e.g. from `drifter design --csv` or a controller), linear
+    /// between rows and checked against the scenario's rudder limits.
+    #[arg(long)]
+    input_csv: Option<std::path::PathBuf>,
 }
 
 /// Runs the command.
@@ -30,6 +35,19 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             )));
         }
         s.name = name;
+    }
+    if let Some(path) = &cmd.input_csv {
+        if s.name
+            .strip_prefix("paper/")
+            .is_some_and(|c| c.parse::<drifter::scenario::Case>().is_ok())
+        {
+            return Err(Error::invalid(
+                "--input-csv changes the preset's input, so the result needs a name of its own: add --name",
+            ));
+        }
+        let table = drifter_analysis::io::track::read_schedule(path, s.rudder_limits_rad)?;
+        s.input = drifter::input::InputConfig::Table(table);
+        s.validate().map_err(|e| Error::from(e).in_file(path))?;
     }
     print!("{}", s.to_toml_string());
     Ok(())

@@ -217,3 +217,85 @@ pub fn identifiability(cmd: Identifiability) -> Result<()> {
     ));
     Ok(())
 }
+
+/// The experiment-design study (designed rudder schedules against the paper's inputs).
+#[derive(Args)]
+pub struct DesignStudy {
+    /// Folder for the tables the figures read.
+    #[arg(long)]
+    data: PathBuf,
+    /// Output CSV of the results table.
+    #[arg(long)]
+    csv: PathBuf,
+    /// Output Markdown report.
+    #[arg(long)]
+    report: PathBuf,
+}
+
+/// Runs `design-study`.
+pub fn design_study(cmd: DesignStudy) -> Result<()> {
+    use drifter_analysis::studies::design::study as ds;
+    let bar = Progress::new(ds::job_count(), "jobs", "experiment design");
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let start = Instant::now();
+    let study = ds::run(&|| bar.set(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1))?;
+    bar.finish();
+    let prov = tables::provenance(
+        &ds::base(Case::ParabolicConstant),
+        &[(
+            "study",
+            format!(
+                "experiment design: A-optimal schedules, {} starts of {} Nelder–Mead iterations (seed {}), Monte Carlo of {} seeds",
+                ds::STARTS,
+                ds::ITERATIONS,
+                ds::SEED,
+                ds::MC_SEEDS
+            ),
+        )],
+    );
+    let mut frame = ds::results_frame(&study)?;
+    let bytes = tables::csv_with_provenance(&mut frame, &prov)?;
+    tables::write(&cmd.csv, &bytes)?;
+    tables::write(&cmd.data.join(paths::DESIGN_FILE), &bytes)?;
+    let mut sched = ds::schedules_frame(&study)?;
+    tables::write(
+        &cmd.data.join(paths::DESIGN_SCHEDULES_FILE),
+        &tables::csv_with_provenance(&mut sched, &prov)?,
+    )?;
+    for (flow, s, m) in &study.maps {
+        let mut f = tables::sweep_frame(m)?;
+        let p = tables::provenance(
+            s,
+            &[("design", "the paper's law under the designed schedule".into())],
+        );
+        tables::write(
+            &cmd.data.join(paths::design_map_file(ds::flow_name(*flow))),
+            &tables::csv_with_provenance(&mut f, &p)?,
+        )?;
+    }
+    tables::write(&cmd.report, report::design::report(&study)?.as_bytes())?;
+    let full = ds::sensors()[0].name;
+    let summary: Vec<String> = ds::FLOWS
+        .iter()
+        .map(|&f| {
+            let d = ds::best_design(&study.rows, f, full, 30.0);
+            format!(
+                "{} best designed {} √tr CRLB(30 s) {}",
+                ds::flow_name(f),
+                d.map_or("–", |d| d.input.as_str()),
+                d.and_then(|d| d.evaluation.sqrt_trace_crlb)
+                    .map_or("–".into(), |b| format!("{b:.2e}"))
+            )
+        })
+        .collect();
+    one_line(&format!(
+        "design study: {}; report {} ({:.1} s wall: designs {:.1} s, Monte Carlo {:.1} s, maps {:.1} s)",
+        summary.join("; "),
+        cmd.report.display(),
+        start.elapsed().as_secs_f64(),
+        study.wall_s[0],
+        study.wall_s[1],
+        study.wall_s[2]
+    ));
+    Ok(())
+}

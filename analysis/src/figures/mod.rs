@@ -7,6 +7,7 @@
 
 mod common;
 mod convergence_map;
+mod design_fig;
 pub mod estimate_fig;
 mod estimators_fig;
 mod flow_profile;
@@ -177,6 +178,35 @@ pub fn registry() -> Vec<FigureSpec> {
             module: "analysis/src/figures/identifiability_fig.rs",
             case: Some(case),
             draw: identifiability_fig::draw_ellipses,
+        });
+    }
+    figs.push(FigureSpec {
+        id: "design-bound".into(),
+        paper_figure: None,
+        inputs: vec![paths::DESIGN_FILE.into()],
+        output: "design-bound.svg".into(),
+        module: "analysis/src/figures/design_fig.rs",
+        case: None,
+        draw: design_fig::draw_bound,
+    });
+    for flow in ["parabolic", "uniform"] {
+        figs.push(FigureSpec {
+            id: format!("design-schedule-{flow}"),
+            paper_figure: None,
+            inputs: vec![paths::DESIGN_SCHEDULES_FILE.into()],
+            output: format!("design-schedule-{flow}.svg"),
+            module: "analysis/src/figures/design_fig.rs",
+            case: None,
+            draw: design_fig::draw_schedule,
+        });
+        figs.push(FigureSpec {
+            id: format!("design-map-{flow}"),
+            paper_figure: None,
+            inputs: vec![paths::design_map_file(flow)],
+            output: format!("design-map-{flow}.svg"),
+            module: "analysis/src/figures/design_fig.rs",
+            case: None,
+            draw: design_fig::draw_map,
         });
     }
     figs

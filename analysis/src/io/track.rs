@@ -186,6 +186,43 @@ fn from_flow_frame(xy: [f64; 2], b: f64) -> [f64; 2] {
     [xy[0] * c + xy[1] * s, -xy[0] * s + xy[1] * c]
 }
 
+/// Reads a rudder schedule (CSV or Parquet with `t_s`, `phi1_rad`, `phi2_rad`, as `drifter
+/// design --csv` writes it) as a tabulated input, and checks it against `limits` (rad). Errors
+/// name the row and column.
+pub fn read_schedule(path: &Path, limits: [f64; 2]) -> Result<drifter::input::Table> {
+    let frame = read_frame(path)?;
+    let t = required(path, &frame, "t_s")?;
+    if let Some(k) = t.windows(2).position(|w| w[1] <= w[0]) {
+        return Err(bad(
+            path,
+            format!(
+                "row {}, column `t_s`: {} s does not come after {} s (times must increase strictly)",
+                k + 2,
+                t[k + 1],
+                t[k]
+            ),
+        ));
+    }
+    let mut angles = Vec::new();
+    for name in ["phi1_rad", "phi2_rad"] {
+        let a = required(path, &frame, name)?;
+        if let Some(k) = a.iter().position(|x| !(limits[0]..=limits[1]).contains(x)) {
+            return Err(bad(
+                path,
+                format!(
+                    "row {}, column `{name}`: {} rad lies outside the scenario's rudder_limits_rad = [{}, {}] rad",
+                    k + 1,
+                    a[k],
+                    limits[0],
+                    limits[1]
+                ),
+            ));
+        }
+        angles.push(a);
+    }
+    Ok(drifter::input::Table { t_s: t, angles_rad: angles })
+}
+
 /// Reads and checks a track.
 pub fn read_track(path: &Path, options: &TrackOptions) -> Result<Track> {
     let frame = read_frame(path)?;

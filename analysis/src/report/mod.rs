@@ -1,6 +1,7 @@
 //! Reports: Markdown documents written from a study's results. Prose lives in `templates/`;
 //! every number comes from the study.
 
+pub mod design;
 pub mod estimators;
 pub mod identifiability;
 pub mod reproduction;

@@ -8,6 +8,8 @@
 //! costs falls below [`SD_TOLERANCE`] or after its iteration budget. The best start wins; ties go
 //! to the lower start index, so a run is reproducible bit for bit whatever the thread count.
 
+pub mod study;
+
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use drifter::design::{evaluate_schedule, Criterion, Evaluation, Family};

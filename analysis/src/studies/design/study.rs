@@ -1,0 +1,559 @@
+//! The experiment-design study behind `analysis/DESIGN.md`: the paper's two inputs against
+//! designed schedules of each family, in both flows, for two sensors and three record lengths;
+//! the record length each needs for `√tr CRLB ≤ 0.01`; a seeded Monte Carlo of the MLE, the EKF
+//! and the best adaptation law on the designed schedule; and the paper's law's noise-free map
+//! under it.
+
+use drifter::design::{evaluate, Criterion, Evaluation, Family};
+use drifter::ekf::{self, EkfTuning};
+use drifter::identifiability::{crlb, fisher, Measured};
+use drifter::input::{Constant, InputConfig, Sinusoidal};
+use drifter::measurement::{Measurement, Sampled};
+use drifter::mle;
+use drifter::scenario::{Case, EstimatorConfig, Scenario};
+use drifter::sweep::{sweep, Engine, Grid, Sweep};
+use rayon::prelude::*;
+
+use super::{design, Settings};
+use crate::error::{Error, Result};
+use crate::studies::identifiability::monte_carlo::{errors_at, rms, Rms};
+
+/// Rudder limits of the study, rad: ±45° about the paper's neutral π/2 (eqs (26) and (28)
+/// swing about it). The paper gives no limits; ±45° is the travel of a common hobby or marine
+/// servo, and keeps the rudders from turning broadside to the water.
+pub const DESIGN_LIMITS: [f64; 2] =
+    [std::f64::consts::FRAC_PI_4, 3.0 * std::f64::consts::FRAC_PI_4];
+/// Record lengths designed for, s.
+pub const HORIZONS_S: [f64; 3] = [10.0, 30.0, 60.0];
+/// Optimiser starts per design, their first seed and Nelder–Mead iterations per start.
+pub const STARTS: usize = 4;
+/// Seed of the first start.
+pub const SEED: u64 = 1;
+/// Nelder–Mead iterations per start.
+pub const ITERATIONS: u64 = 250;
+/// Monte Carlo seeds per (flow, sensor, input).
+pub const MC_SEEDS: u64 = 100;
+/// The goal on the bound.
+pub const GOAL: f64 = 0.01;
+/// Longest record searched for the record length to [`GOAL`], s.
+pub const LONGEST_S: f64 = 120.0;
+
+/// The two flows, by the paper case whose flow, drifter and initial state they use (the input
+/// is replaced).
+pub const FLOWS: [Case; 2] = [Case::ParabolicConstant, Case::UniformConstant];
+
+/// The families designed.
+pub fn families() -> [Family; 2] {
+    [
+        Family::Piecewise { segments: 3 },
+        Family::SumOfSinusoids { terms: 1, max_frequency_rad_s: 3.0 },
+    ]
+}
+
+/// A sensor of the study.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensor {
+    /// Short name for tables.
+    pub name: &'static str,
+    /// Its noise and rate.
+    pub noise: Sampled,
+    /// What it measures.
+    pub measured: Measured,
+}
+
+/// The full default GNSS/IMU set at 10 Hz, and a GNSS receiver alone (position at 1 Hz, the
+/// default RTK-grade 2 cm).
+pub fn sensors() -> [Sensor; 2] {
+    let mut gnss = Sampled::gnss_imu(0);
+    gnss.rate_hz = 1.0;
+    [
+        Sensor { name: "gnss-imu-10hz", noise: Sampled::gnss_imu(0), measured: Measured::ALL },
+        Sensor {
+            name: "gnss-position-1hz",
+            noise: gnss,
+            measured: Measured {
+                position: true,
+                velocity: false,
+                heading: false,
+                turn_rate: false,
+            },
+        },
+    ]
+}
+
+/// The flow's scenario with the study's limits.
+pub fn base(flow: Case) -> Scenario {
+    let mut s = Scenario::paper(flow);
+    s.name = format!("design/{}", flow_name(flow));
+    s.rudder_limits_rad = DESIGN_LIMITS;
+    s
+}
+
+/// `parabolic` or `uniform`.
+pub fn flow_name(flow: Case) -> &'static str {
+    match flow {
+        Case::ParabolicConstant | Case::ParabolicSinusoidal => "parabolic",
+        _ => "uniform",
+    }
+}
+
+/// One input on one flow with one sensor at one record length.
+#[derive(Debug, Clone)]
+pub struct Row {
+    /// Flow (its paper case).
+    pub flow: Case,
+    /// Sensor name.
+    pub sensor: &'static str,
+    /// `eq26`, `eq28` or the family's name.
+    pub input: String,
+    /// Record length, s.
+    pub horizon_s: f64,
+    /// The schedule.
+    pub schedule: InputConfig,
+    /// Its information at the horizon and river check.
+    pub evaluation: Evaluation,
+    /// First record length at which `√tr CRLB ≤ GOAL` with this schedule (held beyond its
+    /// horizon), up to [`LONGEST_S`].
+    pub time_to_goal_s: Option<f64>,
+}
+
+impl Row {
+    /// `(√tr, √c11, √c22)` of the bound.
+    pub fn bound(&self) -> Option<(f64, f64, f64)> {
+        crlb(&self.evaluation.information)
+            .map(|c| (c.trace().sqrt(), c[(0, 0)].sqrt(), c[(1, 1)].sqrt()))
+    }
+}
+
+/// An estimator's RMS error at 30 s on one input.
+#[derive(Debug, Clone)]
+pub struct McRow {
+    /// Flow.
+    pub flow: Case,
+    /// Sensor name.
+    pub sensor: &'static str,
+    /// Input name.
+    pub input: String,
+    /// `mle`, `ekf` or the law's name.
+    pub estimator: String,
+    /// RMS error over [`MC_SEEDS`], or `None` if no seed gave one.
+    pub rms: Option<Rms>,
+    /// `√tr CRLB(30 s)` of the input.
+    pub bound: Option<f64>,
+}
+
+/// Everything the report and the figures need.
+#[derive(Debug, Clone)]
+pub struct DesignStudy {
+    /// Every (flow, sensor, input, horizon).
+    pub rows: Vec<Row>,
+    /// The Monte Carlo at 30 s.
+    pub monte_carlo: Vec<McRow>,
+    /// Per flow: the paper's law's noise-free map under the best designed schedule (full
+    /// sensor, 30 s), with its scenario.
+    pub maps: Vec<(Case, Scenario, Sweep)>,
+    /// Per flow: the same map under the paper's eq (26), for comparison.
+    pub paper_maps: Vec<(Case, drifter::sweep::Summary)>,
+    /// Wall time of the designs, the Monte Carlo and the maps, s (not in any committed output).
+    pub wall_s: [f64; 3],
+}
+
+fn paper_inputs() -> [(&'static str, InputConfig); 2] {
+    [
+        ("eq26", InputConfig::Constant(Constant::eq26())),
+        ("eq28", InputConfig::Sinusoidal(Sinusoidal::eq28())),
+    ]
+}
+
+fn time_to_goal(s: &Scenario, sensor: &Sensor) -> Result<Option<f64>> {
+    let rec = fisher(s, &sensor.noise, sensor.measured, LONGEST_S)
+        .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+    Ok(rec
+        .t
+        .iter()
+        .zip(&rec.information)
+        .find(|(_, f)| drifter::identifiability::sqrt_trace_crlb(f).is_some_and(|b| b <= GOAL))
+        .map(|(t, _)| *t))
+}
+
+/// The best designed row of `flow` and `sensor` at `horizon_s` (lowest bound, staying in the
+/// river).
+pub fn best_design<'a>(
+    rows: &'a [Row],
+    flow: Case,
+    sensor: &str,
+    horizon_s: f64,
+) -> Option<&'a Row> {
+    rows.iter()
+        .filter(|r| r.flow == flow && r.sensor == sensor && r.horizon_s == horizon_s)
+        .filter(|r| !r.input.starts_with("eq") && r.evaluation.leaves_river_at_s.is_none())
+        .filter(|r| r.evaluation.sqrt_trace_crlb.is_some())
+        .min_by(|a, b| {
+            a.evaluation.sqrt_trace_crlb.unwrap().total_cmp(&b.evaluation.sqrt_trace_crlb.unwrap())
+        })
+}
+
+/// Number of jobs [`run`] reports on: designs, then Monte Carlo seeds.
+pub fn job_count() -> usize {
+    let designs = FLOWS.len() * sensors().len() * families().len() * HORIZONS_S.len();
+    designs + FLOWS.len() * sensors().len() * 3 * MC_SEEDS as usize
+}
+
+/// Runs the study; `progress()` once per finished job.
+pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
+    let mut jobs = Vec::new();
+    for flow in FLOWS {
+        for sensor in sensors() {
+            for family in families() {
+                for h in HORIZONS_S {
+                    jobs.push((flow, sensor, family, h));
+                }
+            }
+        }
+    }
+    let clock = std::time::Instant::now();
+    let designed: Vec<Row> = jobs
+        .par_iter()
+        .map(|&(flow, sensor, family, h)| {
+            let s = base(flow);
+            let settings = Settings {
+                family,
+                criterion: Criterion::A,
+                horizon_s: h,
+                noise: sensor.noise,
+                measured: sensor.measured,
+                starts: STARTS,
+                seed: SEED,
+                iterations: ITERATIONS,
+            };
+            let d = design(&s, &settings, &|| ())?;
+            let mut ds = s.clone();
+            ds.input = d.input.clone();
+            let row = Row {
+                flow,
+                sensor: sensor.name,
+                input: family.name().to_string(),
+                horizon_s: h,
+                schedule: d.input,
+                evaluation: d.evaluation,
+                time_to_goal_s: time_to_goal(&ds, &sensor)?,
+            };
+            progress();
+            Ok(row)
+        })
+        .collect::<Result<_>>()?;
+    let mut rows = Vec::new();
+    for flow in FLOWS {
+        for sensor in sensors() {
+            for (name, input) in paper_inputs() {
+                let mut s = base(flow);
+                s.input = input.clone();
+                let time_to_goal_s = time_to_goal(&s, &sensor)?;
+                for h in HORIZONS_S {
+                    let evaluation = evaluate(&s, &sensor.noise, sensor.measured, h)
+                        .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+                    rows.push(Row {
+                        flow,
+                        sensor: sensor.name,
+                        input: name.to_string(),
+                        horizon_s: h,
+                        schedule: input.clone(),
+                        evaluation,
+                        time_to_goal_s,
+                    });
+                }
+            }
+        }
+    }
+    rows.extend(designed);
+    let t_designs = clock.elapsed().as_secs_f64();
+    let monte_carlo = monte_carlo(&rows, progress)?;
+    let t_mc = clock.elapsed().as_secs_f64() - t_designs;
+    let maps = FLOWS
+        .iter()
+        .filter_map(|&flow| {
+            best_design(&rows, flow, sensors()[0].name, 30.0).map(|r| (flow, r.schedule.clone()))
+        })
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|(flow, schedule)| {
+            let mut s = base(flow);
+            s.name = format!("design/{}-designed", flow_name(flow));
+            s.input = schedule;
+            let m = sweep(&s, &Grid::paper(101), Engine::Superposition, &|_| ())
+                .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+            Ok((flow, s, m))
+        })
+        .collect::<Result<_>>()?;
+    let paper_maps = FLOWS
+        .par_iter()
+        .map(|&flow| {
+            let s = base(flow);
+            let m = sweep(&s, &Grid::paper(101), Engine::Superposition, &|_| ())
+                .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+            Ok((flow, m.summary()))
+        })
+        .collect::<Result<_>>()?;
+    let t_maps = clock.elapsed().as_secs_f64() - t_designs - t_mc;
+    Ok(DesignStudy { rows, monte_carlo, maps, paper_maps, wall_s: [t_designs, t_mc, t_maps] })
+}
+
+/// The MLE as the identifiability study runs it: fits of the first 5, 10, 20 and 30 s, each
+/// from the estimate of the one before (the first from `start`); the 30-s fit, or `None` if a
+/// fit does not converge.
+fn mle_by_prefixes(
+    s: &Scenario,
+    record: &mle::Record,
+    start: &drifter::plane::V2,
+) -> Option<mle::Fit> {
+    let mut from = *start;
+    let mut last = None;
+    for t_end in crate::studies::identifiability::monte_carlo::REPORT_TIMES_S {
+        let k = record.t.partition_point(|&t| t <= t_end + 1e-9);
+        let prefix =
+            mle::Record { t: record.t[..k].to_vec(), z: record.z[..k].to_vec(), ..record.clone() };
+        let fit = mle::fit(s, &prefix, &from).ok().filter(|f| f.converged)?;
+        from = fit.theta;
+        last = Some(fit);
+    }
+    last
+}
+
+/// Whitened residual RMS below which the MLE's first fit is accepted (1 for a fit at the
+/// truth; the residual of a record of `n` samples scatters by about `1/√(2n)` around it).
+pub const GOOD_FIT_RESIDUAL: f64 = 1.1;
+
+/// The MLE of this study, one rule for every input: the whole record fitted from the EKF's
+/// final estimate; if that fit does not converge or its whitened residual RMS exceeds
+/// [`GOOD_FIT_RESIDUAL`], also from the grid corner and by growing prefixes from the corner
+/// ([`mle_by_prefixes`]), and of the fits that converge the one with the smallest residual
+/// wins. A highly informative schedule makes the likelihood steep and its local minima deep,
+/// and with a 1-Hz record the 5-s prefix may hold too few samples to converge, so no single
+/// start serves every input.
+fn mle_multistart(
+    s: &Scenario,
+    record: &mle::Record,
+    start: &drifter::plane::V2,
+    ekf_end: Option<drifter::plane::V2>,
+) -> Option<drifter::plane::V2> {
+    let mut fits: Vec<mle::Fit> = Vec::new();
+    if let Some(e) = ekf_end {
+        fits.extend(mle::fit(s, record, &e).ok().filter(|f| f.converged));
+    }
+    if !fits.iter().any(|f| f.residual_rms <= GOOD_FIT_RESIDUAL) {
+        fits.extend(mle::fit(s, record, start).ok().filter(|f| f.converged));
+        fits.extend(mle_by_prefixes(s, record, start));
+    }
+    fits.into_iter().min_by(|a, b| a.residual_rms.total_cmp(&b.residual_rms)).map(|f| f.theta)
+}
+
+/// The law of the Monte Carlo: the one with the lowest efficiency at 30 s in the
+/// identifiability study (Kreisselmeier's, in every case there).
+pub fn mc_law() -> EstimatorConfig {
+    EstimatorConfig::all_defaults()
+        .into_iter()
+        .find(|e| e.name() == "kreisselmeier")
+        .expect("the Kreisselmeier law is in the list")
+}
+
+fn monte_carlo(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>> {
+    // Per (flow, sensor): eq26, eq28 and the best design at 30 s.
+    let mut inputs = Vec::new();
+    for flow in FLOWS {
+        for sensor in sensors() {
+            for (name, input) in paper_inputs() {
+                inputs.push((flow, sensor, name.to_string(), input));
+            }
+            if let Some(r) = best_design(rows, flow, sensor.name, 30.0) {
+                inputs.push((flow, sensor, format!("designed ({})", r.input), r.schedule.clone()));
+            }
+        }
+    }
+    let jobs: Vec<(usize, u64)> =
+        (0..inputs.len()).flat_map(|i| (0..MC_SEEDS).map(move |k| (i, k))).collect();
+    let law = mc_law();
+    // Per job: errors of mle, ekf, law (law only with the full sensor).
+    let results: Vec<[Option<f64>; 3]> = jobs
+        .par_iter()
+        .map(|&(i, k)| {
+            let (flow, sensor, _, input) = &inputs[i];
+            let mut s = base(*flow);
+            s.input = input.clone();
+            let mut noise = Sampled::gnss_imu(k);
+            noise.rate_hz = sensor.noise.rate_hz;
+            let (start, star) = (s.initial_estimate(), s.theta_star());
+            let mut out = [None; 3];
+            if let Ok(record) = mle::simulate_record(&s, &noise, sensor.measured, 30.0) {
+                let ekf_end = ekf::run(&s, &record, &start, EkfTuning::rule(&s))
+                    .ok()
+                    .and_then(|t| t.theta.last().copied())
+                    .filter(|th| th.iter().all(|v| v.is_finite()));
+                out[1] = ekf_end.map(|th| (th - star).norm());
+                out[0] = mle_multistart(&s, &record, &start, ekf_end).map(|th| (th - star).norm());
+            }
+            if sensor.measured == Measured::ALL {
+                let mut ls = s.clone();
+                ls.estimator = law;
+                ls.measurement = Measurement::Sampled(noise);
+                (ls.integrator.rtol, ls.integrator.atol) =
+                    drifter::identifiability::ESTIMATION_TOLERANCES;
+                out[2] = drifter::sweep::superposition_basis(&ls)
+                    .ok()
+                    .and_then(|b| errors_at(&b, &start, &star, &[30.0])[0]);
+            }
+            progress();
+            out
+        })
+        .collect();
+    let mut mc = Vec::new();
+    for (i, (flow, sensor, name, _)) in inputs.iter().enumerate() {
+        let bound = rows
+            .iter()
+            .find(|r| {
+                r.flow == *flow
+                    && r.sensor == sensor.name
+                    && r.horizon_s == 30.0
+                    && (r.input == *name
+                        || name.strip_prefix("designed (").and_then(|n| n.strip_suffix(')'))
+                            == Some(r.input.as_str()))
+            })
+            .and_then(|r| r.evaluation.sqrt_trace_crlb);
+        for (j, est) in ["mle", "ekf", law.name()].iter().enumerate() {
+            if j == 2 && sensor.measured != Measured::ALL {
+                continue;
+            }
+            let errors: Vec<Option<f64>> = jobs
+                .iter()
+                .zip(&results)
+                .filter(|((ii, _), _)| *ii == i)
+                .map(|(_, r)| r[j])
+                .collect();
+            mc.push(McRow {
+                flow: *flow,
+                sensor: sensor.name,
+                input: name.clone(),
+                estimator: est.to_string(),
+                rms: rms(&errors),
+                bound,
+            });
+        }
+    }
+    Ok(mc)
+}
+
+/// `results/design.csv`: one row per (flow, sensor, input, horizon) with the bound, then one
+/// per Monte Carlo (flow, sensor, input, estimator) at 30 s.
+pub fn results_frame(study: &DesignStudy) -> Result<polars::prelude::DataFrame> {
+    use polars::prelude::{Column, DataFrame};
+    let mut flow = Vec::new();
+    let mut sensor = Vec::new();
+    let mut input = Vec::new();
+    let mut horizon = Vec::new();
+    let mut estimator = Vec::new();
+    let mut b = [Vec::new(), Vec::new(), Vec::new()];
+    let mut leaves = Vec::new();
+    let mut lateral = Vec::new();
+    let mut to_goal = Vec::new();
+    let mut rms_v = [Vec::new(), Vec::new(), Vec::new()];
+    let mut seeds = Vec::new();
+    let mut efficiency = Vec::new();
+    for r in &study.rows {
+        flow.push(flow_name(r.flow).to_string());
+        sensor.push(r.sensor.to_string());
+        input.push(r.input.clone());
+        horizon.push(r.horizon_s);
+        estimator.push("crlb".to_string());
+        let bound = r.bound();
+        b[0].push(bound.map(|x| x.0));
+        b[1].push(bound.map(|x| x.1));
+        b[2].push(bound.map(|x| x.2));
+        leaves.push(Some(r.evaluation.leaves_river_at_s.is_some()));
+        lateral.push(Some(r.evaluation.max_lateral_m));
+        to_goal.push(r.time_to_goal_s);
+        for v in &mut rms_v {
+            v.push(None);
+        }
+        seeds.push(None);
+        efficiency.push(None);
+    }
+    for m in &study.monte_carlo {
+        flow.push(flow_name(m.flow).to_string());
+        sensor.push(m.sensor.to_string());
+        input.push(m.input.clone());
+        horizon.push(30.0);
+        estimator.push(m.estimator.clone());
+        b[0].push(m.bound);
+        b[1].push(None);
+        b[2].push(None);
+        leaves.push(None);
+        lateral.push(None);
+        to_goal.push(None);
+        rms_v[0].push(m.rms.as_ref().map(|r| r.rms));
+        rms_v[1].push(m.rms.as_ref().map(|r| r.interval.0));
+        rms_v[2].push(m.rms.as_ref().map(|r| r.interval.1));
+        seeds.push(m.rms.as_ref().map(|r| r.seeds as u32));
+        efficiency.push(match (&m.rms, m.bound) {
+            (Some(r), Some(b)) if b > 0.0 => Some(r.rms / b),
+            _ => None,
+        });
+    }
+    let [b0, b1, b2] = b;
+    let [r0, r1, r2] = rms_v;
+    Ok(DataFrame::new_infer_height(vec![
+        Column::new("flow".into(), flow),
+        Column::new("sensor".into(), sensor),
+        Column::new("input".into(), input),
+        Column::new("horizon_s".into(), horizon),
+        Column::new("estimator".into(), estimator),
+        Column::new("sqrt_trace_crlb".into(), b0),
+        Column::new("crlb_beta1".into(), b1),
+        Column::new("crlb_beta2".into(), b2),
+        Column::new("leaves_river".into(), leaves),
+        Column::new("max_lateral_m".into(), lateral),
+        Column::new("time_to_goal_s".into(), to_goal),
+        Column::new("seeds".into(), seeds),
+        Column::new("rms_error".into(), r0),
+        Column::new("rms_error_lo".into(), r1),
+        Column::new("rms_error_hi".into(), r2),
+        Column::new("efficiency".into(), efficiency),
+    ])?)
+}
+
+/// The schedules drawn in the figures: per flow, the paper's eq (28) and the best design (full
+/// sensor, 30 s), sampled at 10 Hz over 30 s with the drifter's path.
+pub fn schedules_frame(study: &DesignStudy) -> Result<polars::prelude::DataFrame> {
+    use drifter::input::RudderInput;
+    use polars::prelude::{Column, DataFrame};
+    let full = sensors()[0].name;
+    let (mut flow, mut input, mut t, mut p1, mut p2, mut x, mut y) =
+        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    for f in FLOWS {
+        let picks = [
+            study.rows.iter().find(|r| {
+                r.flow == f && r.sensor == full && r.horizon_s == 30.0 && r.input == "eq28"
+            }),
+            best_design(&study.rows, f, full, 30.0),
+        ];
+        for r in picks.into_iter().flatten() {
+            for (k, pos) in r.evaluation.path.iter().enumerate() {
+                let tk = k as f64 / sensors()[0].noise.rate_hz;
+                flow.push(flow_name(f).to_string());
+                input.push(r.input.clone());
+                t.push(tk);
+                p1.push(r.schedule.angle(0, tk));
+                p2.push(r.schedule.angle(1, tk));
+                x.push(pos[0]);
+                y.push(pos[1]);
+            }
+        }
+    }
+    Ok(DataFrame::new_infer_height(vec![
+        Column::new("flow".into(), flow),
+        Column::new("input".into(), input),
+        Column::new("t_s".into(), t),
+        Column::new("phi1_rad".into(), p1),
+        Column::new("phi2_rad".into(), p2),
+        Column::new("x_m".into(), x),
+        Column::new("y_m".into(), y),
+    ])?)
+}

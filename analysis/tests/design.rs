@@ -1,0 +1,143 @@
+//! `drifter design` and schedules read from CSV, through the CLI: a design repeats bit for bit
+//! with the same seed, its schedule reads back as a scenario input, and bad settings or
+//! schedule files are refused with the field, row or column named and nothing written.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn drifter(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_drifter")).args(args).output().expect("drifter runs")
+}
+
+fn design(out: &Path, csv: &Path, seed: &str) -> Output {
+    drifter(&[
+        "--quiet",
+        "design",
+        "--case",
+        "parabolic-constant",
+        "--family",
+        "piecewise",
+        "--segments",
+        "2",
+        "--criterion",
+        "d",
+        "--horizon",
+        "5",
+        "--limits",
+        "0.7853981633974483,2.356194490192345",
+        "--starts",
+        "2",
+        "--iterations",
+        "40",
+        "--seed",
+        seed,
+        "--out",
+        out.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ])
+}
+
+#[test]
+fn a_design_repeats_bit_for_bit_and_its_schedule_reads_back_as_an_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.toml"), dir.path().join("b.toml"));
+    let (ca, cb) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
+    for (o, c) in [(&a, &ca), (&b, &cb)] {
+        let run = design(o, c, "3");
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    }
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert_eq!(std::fs::read(&ca).unwrap(), std::fs::read(&cb).unwrap());
+    let text = std::fs::read_to_string(&a).unwrap();
+    assert!(text.contains("kind = \"piecewise\""), "{text}");
+    assert!(text.contains("[design.paper_input.eq26]"), "{text}");
+    // D-optimal: the designed ln det F beats the paper's constant input's with the same sensor.
+    let value = |section: &str| -> f64 {
+        let at = text.find(section).unwrap_or(0);
+        let line = text[at..].lines().find(|l| l.starts_with("log_det_information")).unwrap();
+        line.split('=').nth(1).unwrap().trim().parse().unwrap()
+    };
+    assert!(value("[design]\n") > value("[design.paper_input.eq26]"));
+    let read = drifter(&[
+        "scenario",
+        "--case",
+        "parabolic-constant",
+        "--name",
+        "my-test",
+        "--input-csv",
+        ca.to_str().unwrap(),
+    ]);
+    assert!(read.status.success(), "{}", String::from_utf8_lossy(&read.stderr));
+    assert!(String::from_utf8_lossy(&read.stdout).contains("kind = \"table\""));
+}
+
+fn refused(args: &[&str], expect: &[&str], out: &Path) {
+    let run = drifter(args);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "accepted: {args:?}");
+    for e in expect {
+        assert!(err.contains(e), "`{e}` not in: {err}");
+    }
+    assert!(!out.exists(), "wrote {} for a refused run", out.display());
+}
+
+#[test]
+fn bad_design_settings_are_refused_naming_the_flag_or_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.toml");
+    let o = out.to_str().unwrap();
+    let base =
+        ["design", "--case", "uniform-constant", "--family", "piecewise", "--criterion", "a"];
+    let with = |extra: &[&str]| -> Vec<String> {
+        base.iter().chain(extra).map(|s| s.to_string()).collect()
+    };
+    let run = |extra: &[&str], expect: &[&str]| {
+        let args = with(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        refused(&args, expect, &out);
+    };
+    run(&["--horizon", "0", "--out", o], &["--horizon"]);
+    run(
+        &["--horizon", "30", "--limits", "2.0,1.0", "--out", o],
+        &["--limits", "rudder_limits_rad"],
+    );
+    run(&["--horizon", "30", "--limits", "1.0", "--out", o], &["--limits", "two numbers"]);
+    run(&["--horizon", "30", "--segments", "0", "--out", o], &["--segments"]);
+    run(&["--horizon", "30", "--starts", "0", "--out", o], &["--starts"]);
+    run(&["--horizon", "30", "--measured", "sonar", "--out", o], &["--measured", "sonar"]);
+}
+
+#[test]
+fn bad_schedule_files_are_refused_with_row_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let never = dir.path().join("never-written");
+    for (csv, expect) in [
+        ("t_s,phi1_rad,phi2_rad\n0,1.5,1.6\n1,1.5,1.6\n1,1.5,1.6\n", vec!["row 3", "`t_s`"]),
+        ("t_s,phi1_rad,phi2_rad\n0,1.5,1.6\n1,NaN,1.6\n", vec!["row 2", "`phi1_rad`"]),
+        (
+            "t_s,phi1_rad,phi2_rad\n0,1.5,1.6\n1,1.5,3.5\n",
+            vec!["row 2", "`phi2_rad`", "rudder_limits_rad"],
+        ),
+        ("t_s,phi1_rad\n0,1.5\n", vec!["phi2_rad"]),
+    ] {
+        let path = dir.path().join("s.csv");
+        std::fs::write(&path, csv).unwrap();
+        let run = drifter(&[
+            "scenario",
+            "--case",
+            "parabolic-constant",
+            "--name",
+            "mine",
+            "--input-csv",
+            path.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success(), "accepted: {csv}");
+        assert!(run.stdout.is_empty(), "printed a scenario for a bad schedule");
+        for e in expect {
+            assert!(err.contains(e), "`{e}` not in: {err}");
+        }
+    }
+    assert!(!never.exists());
+}
