@@ -323,7 +323,8 @@ type Ellipse = (Vec<(f64, f64)>, bool, String);
 
 /// The Cramér–Rao 95 % ellipses of one case at [`ELLIPSE_TIMES_S`] drawn over its convergence
 /// map (Figs 3–6): solid for every quantity measured, dashed for position and velocity only.
-/// Ellipses that would leave the map are left out (the map's title says which were drawn).
+/// Ellipses that would leave the map are left out; each is labelled with its record length and
+/// sensor (`all`, `p+v`).
 ///
 /// [`ELLIPSE_TIMES_S`]: crate::studies::identifiability::bound::ELLIPSE_TIMES_S
 pub fn draw_ellipses(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
@@ -354,7 +355,10 @@ pub fn draw_ellipses(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
                 (p.x, p.y)
             })
             .collect();
-        ellipses.push((points, measured[k] == all, format!("{} s", times[k])));
+        let solid = measured[k] == all;
+        let label =
+            if solid { format!("{} s, all", times[k]) } else { format!("{} s, p+v", times[k]) };
+        ellipses.push((points, solid, label));
     }
     let b1 = map.f64s_dense("beta1_0")?;
     let b2 = map.f64s_dense("beta2_0")?;
@@ -399,9 +403,8 @@ pub fn draw_ellipses(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         }
         Ok(())
     };
-    let heading = format!(
-        "{} · Cramér–Rao 95 % ellipses (— all quantities, - - position and velocity; 10 Hz, default noise)",
-        case_title(case)
-    );
+    // The header's right half holds the map's legend, so the heading stays short; the labels
+    // say which sensor each ellipse is for.
+    let heading = format!("Fig {} + Cramér–Rao 95 % ellipses (10 Hz)", case.paper_figure());
     draw_table_with(&map, &heading, out, false, &overlay)
 }
