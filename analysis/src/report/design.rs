@@ -8,7 +8,7 @@ use crate::error::Result;
 use crate::io::markdown::table;
 use crate::studies::design::study::{
     best_design, families, flow_name, sensors, DesignStudy, Row, DESIGN_LIMITS, FLOWS, GOAL,
-    HORIZONS_S, ITERATIONS, LONGEST_S, MC_SEEDS, SEED, STARTS,
+    HORIZONS_S, ITERATIONS, LONGEST_S, MC_SEEDS, ORACLE, SEED, STARTS,
 };
 
 const TEMPLATE: &str = include_str!("templates/design.md");
@@ -167,7 +167,7 @@ fn mc_section(s: &DesignStudy) -> (String, String) {
             }),
             eff.map_or("–".into(), |e| format!("{e:.2}")),
         ]);
-        if m.input.starts_with("designed") {
+        if m.input.starts_with("designed") && m.estimator != ORACLE {
             if let Some(e) = eff {
                 best_eff.push((m.flow, m.sensor, e, m.estimator.clone()));
             }
@@ -185,9 +185,26 @@ fn mc_section(s: &DesignStudy) -> (String, String) {
             }
         }
     }
+    let oracle: Vec<String> = s
+        .monte_carlo
+        .iter()
+        .filter(|m| m.estimator == ORACLE)
+        .filter_map(|m| {
+            let e = m.rms.as_ref().zip(m.bound).map(|(r, b)| r.rms / b)?;
+            let est = s.monte_carlo.iter().find(|x| {
+                x.flow == m.flow
+                    && x.sensor == m.sensor
+                    && x.input == m.input
+                    && x.estimator == "mle"
+            })?;
+            let e_mle = est.rms.as_ref().zip(est.bound).map(|(r, b)| r.rms / b)?;
+            Some(format!("{} with {}: {e_mle:.2} → {e:.2}", flow_name(m.flow), m.sensor))
+        })
+        .collect();
     let finding = format!(
-        "**Finding.** On the designed schedule the best estimator's efficiency at 30 s is, per flow and sensor: {}.",
-        notes.join("; ")
+        "**Finding.** On the designed schedule the best estimator's efficiency at 30 s is, per flow and sensor: {}. The diagnostic row fits each record from Θ* itself, which no estimator can do; the MLE's efficiency against it (MLE → from Θ*): {}. Where the fit from Θ* is near 1 and the MLE is not, the record's likelihood has a second minimum, away from Θ* and with a residual as small, into which the MLE's starts fall: the Cramér–Rao bound is local, and a design that maximises it can leave such an ambiguity.",
+        notes.join("; "),
+        oracle.join("; ")
     );
     (
         table(
@@ -261,7 +278,7 @@ fn goal_section(s: &DesignStudy) -> (String, String) {
         let e = s
             .monte_carlo
             .iter()
-            .filter(|m| m.flow == flow && m.input.starts_with("designed"))
+            .filter(|m| m.flow == flow && m.input.starts_with("designed") && m.estimator != ORACLE)
             .filter_map(|m| match (&m.rms, m.bound) {
                 (Some(r), Some(b)) if b > 0.0 => Some((r.rms / b, m)),
                 _ => None,

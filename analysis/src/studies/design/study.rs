@@ -347,6 +347,11 @@ fn mle_multistart(
     fits.into_iter().min_by(|a, b| a.residual_rms.total_cmp(&b.residual_rms)).map(|f| f.theta)
 }
 
+/// The diagnostic row of the Monte Carlo: the MLE started at `Θ*` itself (not an estimator:
+/// it knows the answer). Where it reaches the bound and the MLE of [`mle_multistart`] does
+/// not, the likelihood has a second minimum that the starts fall into.
+pub const ORACLE: &str = "mle-from-truth (diagnostic)";
+
 /// The law of the Monte Carlo: the one with the lowest efficiency at 30 s in the
 /// identifiability study (Kreisselmeier's, in every case there).
 pub fn mc_law() -> EstimatorConfig {
@@ -373,7 +378,7 @@ fn monte_carlo(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>>
         (0..inputs.len()).flat_map(|i| (0..MC_SEEDS).map(move |k| (i, k))).collect();
     let law = mc_law();
     // Per job: errors of mle, ekf, law (law only with the full sensor).
-    let results: Vec<[Option<f64>; 3]> = jobs
+    let results: Vec<[Option<f64>; 4]> = jobs
         .par_iter()
         .map(|&(i, k)| {
             let (flow, sensor, _, input) = &inputs[i];
@@ -382,7 +387,7 @@ fn monte_carlo(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>>
             let mut noise = Sampled::gnss_imu(k);
             noise.rate_hz = sensor.noise.rate_hz;
             let (start, star) = (s.initial_estimate(), s.theta_star());
-            let mut out = [None; 3];
+            let mut out = [None; 4];
             if let Ok(record) = mle::simulate_record(&s, &noise, sensor.measured, 30.0) {
                 let ekf_end = ekf::run(&s, &record, &start, EkfTuning::rule(&s))
                     .ok()
@@ -390,6 +395,14 @@ fn monte_carlo(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>>
                     .filter(|th| th.iter().all(|v| v.is_finite()));
                 out[1] = ekf_end.map(|th| (th - star).norm());
                 out[0] = mle_multistart(&s, &record, &start, ekf_end).map(|th| (th - star).norm());
+                if inputs[i].2.starts_with("designed") {
+                    // Diagnostic, not an estimator: the fit started at the truth tells a
+                    // likelihood with a second minimum apart from a bound that cannot be met.
+                    out[3] = mle::fit(&s, &record, &star)
+                        .ok()
+                        .filter(|f| f.converged)
+                        .map(|f| (f.theta - star).norm());
+                }
             }
             if sensor.measured == Measured::ALL {
                 let mut ls = s.clone();
@@ -418,8 +431,11 @@ fn monte_carlo(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>>
                             == Some(r.input.as_str()))
             })
             .and_then(|r| r.evaluation.sqrt_trace_crlb);
-        for (j, est) in ["mle", "ekf", law.name()].iter().enumerate() {
+        for (j, est) in ["mle", "ekf", law.name(), ORACLE].iter().enumerate() {
             if j == 2 && sensor.measured != Measured::ALL {
+                continue;
+            }
+            if j == 3 && !name.starts_with("designed") {
                 continue;
             }
             let errors: Vec<Option<f64>> = jobs
