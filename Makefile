@@ -129,7 +129,7 @@ $(ESTIMATOR_DATA) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) &: $(CORE_SRC) 
 # leave-one-out, and the Monte Carlo of the MLE, the EKF and every law (924 records).
 identifiability: $(IDENTIFIABILITY_REPORT) $(IDENTIFIABILITY_FIGURES)
 
-$(DATA)/identifiability.csv $(DATA)/identifiability-ellipses.csv $(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/identifiability/*.rs) analysis/src/report/identifiability.rs analysis/src/report/templates/identifiability.md | build
+$(DATA)/identifiability.csv $(DATA)/identifiability-ellipses.csv $(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/identifiability/*.rs) $(wildcard analysis/src/report/identifiability/*.rs) analysis/src/report/templates/identifiability.md | build
 	$(DRIFTER) identifiability --data $(DATA) --csv $(IDENTIFIABILITY_CSV) --report $(IDENTIFIABILITY_REPORT)
 
 # The experiment design (about 5 min on 2 cores): A-optimal schedules of two families against

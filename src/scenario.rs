@@ -21,7 +21,7 @@ use crate::model::{Convention, Drifter, Physical, Rudder};
 use crate::plane::V2;
 use crate::regression::{Outputs, Regression};
 use crate::validate::{
-    all_finite, finite, invalid, multiple_of, non_negative, positive, same_len, FieldError,
+    all_finite, finite, invalid, multiple_of, non_negative, positive, FieldError,
 };
 
 /// What went wrong with a scenario.
@@ -363,53 +363,6 @@ impl Scenario {
         Ok(self.check_fields()?)
     }
 
-    /// Every rudder angle of the input within [`Scenario::rudder_limits_rad`], at all times.
-    fn check_rudder_limits(&self) -> Result<(), FieldError> {
-        let [lo, hi] = self.rudder_limits_rad;
-        finite("rudder_limits_rad[0]", lo)?;
-        finite("rudder_limits_rad[1]", hi)?;
-        if lo >= hi {
-            return invalid(
-                "rudder_limits_rad",
-                format!("the lower limit {lo} rad must lie below the upper limit {hi} rad"),
-            );
-        }
-        let inside = |x: f64| (lo - 1e-12..=hi + 1e-12).contains(&x);
-        let outside = |field: String, what: String| {
-            invalid(&field, format!("{what} lies outside rudder_limits_rad = [{lo}, {hi}] rad"))
-        };
-        for i in 0..crate::input::RudderInput::len(&self.input) {
-            let (a, b) = self.input.angle_range(i);
-            if inside(a) && inside(b) {
-                continue;
-            }
-            return match &self.input {
-                InputConfig::Constant(_) => {
-                    outside(format!("input.angles_rad[{i}]"), format!("φ = {a} rad"))
-                }
-                InputConfig::Table(t) => {
-                    let k = t.angles_rad[i].iter().position(|&x| !inside(x)).unwrap_or(0);
-                    outside(
-                        format!("input.angles_rad[{i}][{k}]"),
-                        format!("φ = {} rad at t = {} s", t.angles_rad[i][k], t.t_s[k]),
-                    )
-                }
-                InputConfig::Piecewise(p) => {
-                    let k = p.angles_rad[i].iter().position(|&x| !inside(x)).unwrap_or(0);
-                    outside(
-                        format!("input.angles_rad[{i}][{k}]"),
-                        format!("φ = {} rad on segment {k}", p.angles_rad[i][k]),
-                    )
-                }
-                InputConfig::Sinusoidal(_) | InputConfig::SumOfSinusoids(_) => outside(
-                    format!("input.amplitude_rad[{i}]"),
-                    format!("the swing of rudder {i}, [{a:.6}, {b:.6}] rad,"),
-                ),
-            };
-        }
-        Ok(())
-    }
-
     fn check_fields(&self) -> Result<(), FieldError> {
         let p = &self.physical;
         positive("physical.drag_coefficient", p.drag_coefficient)?;
@@ -439,96 +392,7 @@ impl Scenario {
             }
             FlowConfig::Uniform(f) => finite("flow.speed_m_s", f.speed_m_s)?,
         }
-        let n = self.rudders.len();
-        match &self.input {
-            InputConfig::Constant(c) => {
-                same_len("input.angles_rad", c.angles_rad.len(), n)?;
-                all_finite("input.angles_rad", &c.angles_rad)?;
-            }
-            InputConfig::Sinusoidal(s) => {
-                same_len("input.mean_rad", s.mean_rad.len(), n)?;
-                same_len("input.amplitude_rad", s.amplitude_rad.len(), n)?;
-                same_len("input.angular_frequency_rad_s", s.angular_frequency_rad_s.len(), n)?;
-                all_finite("input.mean_rad", &s.mean_rad)?;
-                all_finite("input.amplitude_rad", &s.amplitude_rad)?;
-                all_finite("input.angular_frequency_rad_s", &s.angular_frequency_rad_s)?;
-            }
-            InputConfig::Table(tab) => {
-                same_len("input.angles_rad", tab.angles_rad.len(), n)?;
-                if tab.t_s.is_empty() {
-                    return invalid("input.t_s", "the table has no rows".into());
-                }
-                all_finite("input.t_s", &tab.t_s)?;
-                if let Some(k) = tab.t_s.windows(2).position(|w| w[1] <= w[0]) {
-                    return invalid(
-                        &format!("input.t_s[{}]", k + 1),
-                        format!(
-                            "times must increase strictly; {} s follows {} s",
-                            tab.t_s[k + 1],
-                            tab.t_s[k]
-                        ),
-                    );
-                }
-                for (i, a) in tab.angles_rad.iter().enumerate() {
-                    same_len(&format!("input.angles_rad[{i}]"), a.len(), tab.t_s.len())?;
-                    all_finite(&format!("input.angles_rad[{i}]"), a)?;
-                }
-            }
-            InputConfig::Piecewise(p) => {
-                positive("input.segment_s", p.segment_s)?;
-                non_negative("input.slew_s", p.slew_s)?;
-                if p.slew_s > p.segment_s {
-                    return invalid(
-                        "input.slew_s",
-                        format!(
-                            "the slew ({} s) must not exceed a segment ({} s)",
-                            p.slew_s, p.segment_s
-                        ),
-                    );
-                }
-                same_len("input.angles_rad", p.angles_rad.len(), n)?;
-                let k = p.segments();
-                if k == 0 {
-                    return invalid("input.angles_rad", "the schedule has no segments".into());
-                }
-                for (i, a) in p.angles_rad.iter().enumerate() {
-                    if a.len() != k {
-                        return invalid(
-                            &format!("input.angles_rad[{i}]"),
-                            format!(
-                                "every rudder needs one angle per segment ({k}), got {}",
-                                a.len()
-                            ),
-                        );
-                    }
-                    all_finite(&format!("input.angles_rad[{i}]"), a)?;
-                }
-            }
-            InputConfig::SumOfSinusoids(q) => {
-                same_len("input.mean_rad", q.mean_rad.len(), n)?;
-                same_len("input.amplitude_rad", q.amplitude_rad.len(), n)?;
-                same_len("input.angular_frequency_rad_s", q.angular_frequency_rad_s.len(), n)?;
-                same_len("input.phase_rad", q.phase_rad.len(), n)?;
-                all_finite("input.mean_rad", &q.mean_rad)?;
-                for i in 0..n {
-                    let terms = q.amplitude_rad[i].len();
-                    for (name, v) in [
-                        ("angular_frequency_rad_s", &q.angular_frequency_rad_s[i]),
-                        ("phase_rad", &q.phase_rad[i]),
-                    ] {
-                        if v.len() != terms {
-                            return invalid(
-                                &format!("input.{name}[{i}]"),
-                                format!("needs one entry per term of input.amplitude_rad[{i}] ({terms}), got {}", v.len()),
-                            );
-                        }
-                        all_finite(&format!("input.{name}[{i}]"), v)?;
-                    }
-                    all_finite(&format!("input.amplitude_rad[{i}]"), &q.amplitude_rad[i])?;
-                }
-            }
-        }
-        self.check_rudder_limits()?;
+        self.input.validate(self.rudders.len(), self.rudder_limits_rad)?;
         let i = &self.initial;
         all_finite("initial.position_m", &i.position_m)?;
         all_finite("initial.velocity_m_s", &i.velocity_m_s)?;

@@ -7,7 +7,7 @@ use drifter::identifiability::{crlb, fisher, sqrt_trace_crlb};
 use drifter_analysis::{Error, Result};
 use polars::prelude::{Column, DataFrame};
 
-use super::output::{emit_table, one_line, refuse_overwriting_inputs, sensor, ScenarioArgs};
+use super::output::{emit_table, one_line, refuse_overwriting_inputs, ScenarioArgs, SensorArgs};
 
 /// The Cramér–Rao bound on Θ against record length: Fisher information of the sampled, noisy
 /// measurement from the forward sensitivities of the plant (src/identifiability/).
@@ -15,16 +15,8 @@ use super::output::{emit_table, one_line, refuse_overwriting_inputs, sensor, Sce
 pub struct Cmd {
     #[command(flatten)]
     scenario: ScenarioArgs,
-    /// Multiply the noise standard deviations by this (the scenario's sampled measurement, or
-    /// the GNSS/IMU defaults of src/measurement.rs if it has none).
-    #[arg(long, default_value_t = 1.0)]
-    noise_factor: f64,
-    /// Samples per second (default: the measurement's rate).
-    #[arg(long)]
-    rate_hz: Option<f64>,
-    /// Measured quantities, comma-separated: position, velocity, heading, turn-rate.
-    #[arg(long, value_delimiter = ',', default_value = "position,velocity,heading,turn-rate")]
-    measured: Vec<String>,
+    #[command(flatten)]
+    sensor: SensorArgs,
     /// Record length, s (default: the scenario's horizon).
     #[arg(long)]
     horizon: Option<f64>,
@@ -37,7 +29,7 @@ pub struct Cmd {
 pub fn exec(cmd: Cmd) -> Result<()> {
     let s = cmd.scenario.load()?;
     refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
-    let (noise, which) = sensor(&s, cmd.noise_factor, cmd.rate_hz, &cmd.measured)?;
+    let (noise, which) = cmd.sensor.sensor(&s)?;
     let horizon = cmd.horizon.unwrap_or(s.convergence.horizon_s);
     if !(horizon.is_finite() && horizon > 0.0 && horizon * noise.rate_hz <= 1e7) {
         return Err(Error::invalid(format!(
@@ -73,7 +65,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         "{} at {} Hz, noise × {} (σ {} m, {} m/s, {} rad, {} rad/s)",
         which.name(),
         noise.rate_hz,
-        cmd.noise_factor,
+        cmd.sensor.noise_factor,
         noise.position_sigma_m,
         noise.velocity_sigma_m_s,
         noise.heading_sigma_rad,

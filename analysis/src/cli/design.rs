@@ -12,7 +12,7 @@ use drifter_analysis::studies::design::{design, Settings};
 use drifter_analysis::{Error, Result};
 use polars::prelude::{Column, DataFrame};
 
-use super::output::{one_line, refuse_overwriting_inputs, sensor, Progress, ScenarioArgs};
+use super::output::{one_line, refuse_overwriting_inputs, Progress, ScenarioArgs, SensorArgs};
 
 /// A schedule family on the command line.
 #[derive(Clone, Copy, ValueEnum)]
@@ -60,16 +60,8 @@ pub struct Cmd {
     /// Rudder limits LO,HI in rad (default: the scenario's `rudder_limits_rad`).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     limits: Option<Vec<f64>>,
-    /// Multiply the noise standard deviations by this (the scenario's sampled measurement, or
-    /// the GNSS/IMU defaults if it has none).
-    #[arg(long, default_value_t = 1.0)]
-    noise_factor: f64,
-    /// Samples per second (default: the measurement's rate).
-    #[arg(long)]
-    rate_hz: Option<f64>,
-    /// Measured quantities, comma-separated: position, velocity, heading, turn-rate.
-    #[arg(long, value_delimiter = ',', default_value = "position,velocity,heading,turn-rate")]
-    measured: Vec<String>,
+    #[command(flatten)]
+    sensor: SensorArgs,
     /// Optimiser starts.
     #[arg(long, default_value_t = 8)]
     starts: usize,
@@ -152,7 +144,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     if cmd.starts == 0 {
         return Err(Error::invalid("--starts must be at least 1"));
     }
-    let (noise, measured) = sensor(&s, cmd.noise_factor, cmd.rate_hz, &cmd.measured)?;
+    let (noise, measured) = cmd.sensor.sensor(&s)?;
     if cmd.horizon * noise.rate_hz > 1e6 {
         return Err(Error::invalid(format!(
             "--horizon: {} s at {} Hz is more than 10⁶ samples",

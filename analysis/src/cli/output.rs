@@ -286,8 +286,33 @@ pub fn check_memory(estimate: &(f64, String), limit_gb: f64) -> Result<()> {
     Ok(())
 }
 
+/// The sensor flags of the commands that score a record (`crlb`, `design`).
+#[derive(Args)]
+pub struct SensorArgs {
+    /// Multiply the noise standard deviations by this (the scenario's sampled measurement, or
+    /// the GNSS/IMU defaults of src/measurement.rs if it has none).
+    #[arg(long, default_value_t = 1.0)]
+    pub noise_factor: f64,
+    /// Samples per second (default: the measurement's rate).
+    #[arg(long)]
+    pub rate_hz: Option<f64>,
+    /// Measured quantities, comma-separated: position, velocity, heading, turn-rate.
+    #[arg(long, value_delimiter = ',', default_value = "position,velocity,heading,turn-rate")]
+    pub measured: Vec<String>,
+}
+
+impl SensorArgs {
+    /// The scenario's sensor with these changes.
+    pub fn sensor(
+        &self,
+        s: &Scenario,
+    ) -> Result<(drifter::measurement::Sampled, drifter::identifiability::Measured)> {
+        sensor(s, self.noise_factor, self.rate_hz, &self.measured)
+    }
+}
+
 /// The scenario's sensor with the command line's changes.
-pub fn sensor(
+fn sensor(
     s: &Scenario,
     noise_factor: f64,
     rate_hz: Option<f64>,

@@ -309,9 +309,7 @@ fn mle_by_prefixes(
     let mut from = *start;
     let mut last = None;
     for t_end in crate::studies::identifiability::monte_carlo::REPORT_TIMES_S {
-        let k = record.t.partition_point(|&t| t <= t_end + 1e-9);
-        let prefix =
-            mle::Record { t: record.t[..k].to_vec(), z: record.z[..k].to_vec(), ..record.clone() };
+        let prefix = crate::studies::identifiability::monte_carlo::prefix(record, t_end);
         let fit = mle::fit(s, &prefix, &from).ok().filter(|f| f.converged)?;
         from = fit.theta;
         last = Some(fit);

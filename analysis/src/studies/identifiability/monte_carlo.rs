@@ -72,7 +72,8 @@ pub fn noise(factor: f64, seed: u64) -> Sampled {
     Sampled::gnss_imu(seed).scaled(factor)
 }
 
-fn prefix(record: &Record, t_end: f64) -> Record {
+/// The samples of `record` up to `t_end` (s).
+pub fn prefix(record: &Record, t_end: f64) -> Record {
     let k = record.t.partition_point(|&t| t <= t_end + 1e-9);
     Record { t: record.t[..k].to_vec(), z: record.z[..k].to_vec(), ..record.clone() }
 }
