@@ -25,7 +25,7 @@ use crate::identifiability::{
     integrate_sensitivities_from, DrifterPlant, IdentifiabilityError, ParametricSystem,
     ESTIMATION_TOLERANCES,
 };
-use crate::mle::{with_theta, Record};
+use crate::mle::Record;
 use crate::plane::V2;
 use crate::scenario::Scenario;
 
@@ -103,14 +103,14 @@ pub fn run(
     for (t1, z) in record.t.iter().zip(&record.z) {
         // Prediction: the plant from a_k with Θ̂_k, and its transition matrix.
         let theta = V2::new(a[6], a[7]);
-        let s = with_theta(scenario, &theta).ok_or(IdentifiabilityError::Integration {
-            time_s: t0,
-            reason: format!(
-                "Θ̂ = ({:.3}, {:.3}) gives a non-positive rudder area",
-                theta.x, theta.y
-            ),
-        })?;
-        let sys = StateAndTheta(DrifterPlant::new(&s)?);
+        let sys =
+            StateAndTheta(plant0.with_theta(&theta).ok_or(IdentifiabilityError::Integration {
+                time_s: t0,
+                reason: format!(
+                    "Θ̂ = ({:.3}, {:.3}) gives a non-positive rudder area",
+                    theta.x, theta.y
+                ),
+            })?);
         let mut s0 = DMatrix::zeros(6, 8);
         s0.view_mut((0, 0), (6, 6)).fill_with_identity();
         let dt = t1 - t0;

@@ -142,13 +142,8 @@ pub struct Fit {
 /// be positive.
 pub fn with_theta(scenario: &Scenario, theta: &V2) -> Option<Scenario> {
     let mut s = scenario.clone();
-    let p = s.physical;
     for (i, beta) in [theta.x, theta.y].into_iter().enumerate() {
-        let area = -2.0 * p.added_mass_kg * beta / (p.drag_coefficient * p.water_density_kg_m3);
-        if !(area.is_finite() && area > 0.0) {
-            return None;
-        }
-        s.rudders[i].area_m2 = area;
+        s.rudders[i].area_m2 = crate::model::Drifter::area_for_beta(&s.physical, beta)?;
     }
     Some(s)
 }
@@ -260,6 +255,31 @@ pub fn fit_with_nuisance(
     theta0: &V2,
     nuisance: Nuisance,
 ) -> Result<Fit, IdentifiabilityError> {
+    fit_with_solver(scenario, record, theta0, nuisance, LevenbergMarquardt::new())
+}
+
+/// [`fit_with_nuisance`] stopped at the relative tolerance `tol` on the step and on the
+/// decrease of the sum of squares, instead of the crate's default of 30 ε. On a long record a
+/// step of 10⁻¹⁰ relative is millions of times smaller than the estimate's standard deviation,
+/// and the default's last iterations cost a whole integration each.
+pub fn fit_with_tolerance(
+    scenario: &Scenario,
+    record: &Record,
+    theta0: &V2,
+    nuisance: Nuisance,
+    tol: f64,
+) -> Result<Fit, IdentifiabilityError> {
+    let lm = LevenbergMarquardt::new().with_ftol(tol).with_xtol(tol);
+    fit_with_solver(scenario, record, theta0, nuisance, lm)
+}
+
+fn fit_with_solver(
+    scenario: &Scenario,
+    record: &Record,
+    theta0: &V2,
+    nuisance: Nuisance,
+    lm: LevenbergMarquardt<f64>,
+) -> Result<Fit, IdentifiabilityError> {
     let rows = record.measured.checked_rows(&record.noise)?;
     if record.t.is_empty() {
         return Err(IdentifiabilityError::Integration {
@@ -290,7 +310,7 @@ pub fn fit_with_nuisance(
         evaluations: 0,
     };
     problem.evaluate();
-    let (problem, report) = LevenbergMarquardt::new().minimize(problem);
+    let (problem, report) = lm.minimize(problem);
     let (r, j) = problem.at.clone().unzip();
     let covariance = j.as_ref().and_then(|j| {
         crate::identifiability::crlb(&crate::identifiability::schur_complement(

@@ -171,6 +171,14 @@ pub struct Drifter {
 }
 
 impl Drifter {
+    /// The rudder area that gives `β` by eq (7), `A = −2 m β / (c_d ρ)`, in m², or `None` if it
+    /// would not be positive.
+    pub fn area_for_beta(physical: &Physical, beta: f64) -> Option<f64> {
+        let p = physical;
+        let area = -2.0 * p.added_mass_kg * beta / (p.drag_coefficient * p.water_density_kg_m3);
+        (area.is_finite() && area > 0.0).then_some(area)
+    }
+
     /// `β_i = −c_d ρ A_i / (2m)` of eq (7), in 1/m.
     pub fn beta(&self, i: usize) -> f64 {
         let p = &self.physical;

@@ -152,8 +152,36 @@ fn bad_tracks_are_refused_with_row_and_column_and_nothing_written() {
     refused("", &["bad.csv"]);
     refused(&rows(&[ok[0], ok[1], "5.0,0,0.02,1.47,1.67"]), &["gap", "--max-gap-s"]);
     refused(&rows(&[ok[0], ok[1]]), &["2 rows", "at least 3"]);
+    refused(&rows(&ok), &["row 3", "`t_s`", "settling time", "lambda1"]);
     refused(
         &rows(&[ok[0], "0.1,0,0.01,1.47,3.5", ok[2]]),
         &["row 2", "`phi2_rad`", "rudder_limits_rad"],
     );
+}
+
+/// A law replayed on a simulated track with a thousandth of the default noise ends near `Θ*`
+/// (the paper's law converges in about 6 s on exact data), and a track without the velocity,
+/// heading or turn rate that its regressor needs is refused with the column named.
+#[test]
+fn a_law_replayed_on_a_quiet_track_ends_near_the_truth() {
+    let s = Scenario::paper(Case::ParabolicSinusoidal);
+    let noise = Sampled::gnss_imu(3).scaled(1e-3);
+    let track = simulate_track(&s, &noise, sampling()).unwrap();
+    let (m, record) = record_of(&s, &track, &noise, [0.0, 0.0]).unwrap();
+    let est =
+        estimate(&m, &record, &s.initial_estimate(), Method::Law(s.estimator), Nuisance::NONE)
+            .unwrap();
+    let miss = (est.theta - s.theta_star()).norm();
+    eprintln!("paper's law replayed at 1e-3 × noise: |Θ̂ − Θ*| = {miss:.2e}");
+    assert!(miss < 0.05, "{miss}");
+    assert_eq!(est.theta_track.len(), record.t.len());
+    assert!(est.covariance.is_none());
+
+    let bare = drifter_analysis::io::track::Track { velocity: None, ..track };
+    let (m, record) = record_of(&s, &bare, &noise, [0.0, 0.0]).unwrap();
+    let err =
+        estimate(&m, &record, &s.initial_estimate(), Method::Law(s.estimator), Nuisance::NONE)
+            .unwrap_err()
+            .to_string();
+    assert!(err.contains("vx_m_s") && err.contains("normalized-gradient"), "{err}");
 }

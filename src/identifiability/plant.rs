@@ -13,13 +13,49 @@ use crate::scenario::{Scenario, ScenarioError};
 pub struct DrifterPlant<'a> {
     scenario: &'a Scenario,
     drifter: crate::model::Drifter,
+    /// The rudder angles at the last time asked for: a sensitivity step evaluates the
+    /// right-hand side several times at one instant, and a long logged schedule's table
+    /// lookup is the costliest part of it.
+    angles: std::cell::Cell<(f64, [f64; 2])>,
 }
 
 impl<'a> DrifterPlant<'a> {
     /// The plant of `scenario` at its own `Θ*`.
     pub fn new(scenario: &'a Scenario) -> Result<Self, ScenarioError> {
         scenario.validate()?;
-        Ok(DrifterPlant { scenario, drifter: scenario.drifter() })
+        Ok(DrifterPlant {
+            scenario,
+            drifter: scenario.drifter(),
+            angles: std::cell::Cell::new((f64::NAN, [0.0; 2])),
+        })
+    }
+
+    /// The same plant with `Θ` set through the rudder areas (eq (7)), without copying or
+    /// checking the scenario again; `None` if an area would not be positive.
+    pub fn with_theta(&self, theta: &V2) -> Option<DrifterPlant<'a>> {
+        let mut drifter = self.drifter.clone();
+        for (i, beta) in [theta.x, theta.y].into_iter().enumerate() {
+            drifter.rudders[i].area_m2 =
+                crate::model::Drifter::area_for_beta(&drifter.physical, beta)?;
+        }
+        Some(DrifterPlant {
+            scenario: self.scenario,
+            drifter,
+            angles: std::cell::Cell::new((f64::NAN, [0.0; 2])),
+        })
+    }
+
+    /// `φ(t)` of the scenario's input.
+    #[inline]
+    fn rudder_angles(&self, t: f64) -> [f64; 2] {
+        let (at, phi) = self.angles.get();
+        if at == t {
+            return phi;
+        }
+        let input = &self.scenario.input;
+        let phi = [input.angle(0, t), input.angle(1, t)];
+        self.angles.set((t, phi));
+        phi
     }
 
     /// The plant state stored as `(p, ṗ, θ, ω)` in `x`.
@@ -35,8 +71,7 @@ impl<'a> DrifterPlant<'a> {
     /// `f(t, x)` with `flow` in place of the scenario's.
     pub fn rhs_with_flow(&self, t: f64, x: &[f64], dx: &mut [f64], flow: &crate::flow::FlowConfig) {
         let s = Self::state(x);
-        let input = &self.scenario.input;
-        let phi = [input.angle(0, t), input.angle(1, t)];
+        let phi = self.rudder_angles(t);
         let (p_ddot, theta_ddot, _) = self.drifter.two_rudder_dynamics(&s, flow, &phi);
         dx.copy_from_slice(&[
             s.velocity.x,
@@ -78,12 +113,12 @@ impl ParametricSystem for DrifterPlant<'_> {
     /// Columns `(0, g_i, 0, (m/I) g_iᵀ K ρ_i)`.
     fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64> {
         let s = Self::state(x);
-        let input = &self.scenario.input;
+        let phi = self.rudder_angles(t);
         let k = self.drifter.convention.matrix();
         let p = &self.drifter.physical;
         let mut out = DMatrix::zeros(6, 2);
         for i in 0..2 {
-            let kin = self.drifter.rudder_kinematics(&s, &self.scenario.flow, i, input.angle(i, t));
+            let kin = self.drifter.rudder_kinematics(&s, &self.scenario.flow, i, phi[i]);
             let g = kin.regressor_column();
             out[(2, i)] = g.x;
             out[(3, i)] = g.y;

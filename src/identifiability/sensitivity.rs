@@ -37,12 +37,22 @@ impl<P: ParametricSystem> System<f64, DVector<f64>> for Augmented<'_, P> {
         let (n, p) = (self.0.states(), self.0.parameters());
         let tau = z[n + n * p];
         let x = &z.as_slice()[..n];
-        let mut fx = vec![0.0; n];
-        self.0.rhs(tau, x, &mut fx);
-        dz.as_mut_slice()[..n].copy_from_slice(&fx);
+        // Work space on the stack for small systems (the drifter has 6 states).
+        let mut stack = [0.0; 5 * 16];
+        let mut heap = Vec::new();
+        let work: &mut [f64] = if 5 * n <= stack.len() {
+            &mut stack[..5 * n]
+        } else {
+            heap.resize(5 * n, 0.0);
+            &mut heap
+        };
+        let (fx, work) = work.split_at_mut(n);
+        let (plus, work) = work.split_at_mut(n);
+        let (minus, work) = work.split_at_mut(n);
+        let (fp, fm) = work.split_at_mut(n);
+        self.0.rhs(tau, x, fx);
+        dz.as_mut_slice()[..n].copy_from_slice(fx);
         let d_theta = self.0.d_theta(tau, x);
-        let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
-        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
         for j in 0..p {
             let col = &z.as_slice()[n + j * n..n + (j + 1) * n];
             let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -60,8 +70,8 @@ impl<P: ParametricSystem> System<f64, DVector<f64>> for Augmented<'_, P> {
                 plus[i] = x[i] + h * col[i];
                 minus[i] = x[i] - h * col[i];
             }
-            self.0.rhs(tau, &plus, &mut fp);
-            self.0.rhs(tau, &minus, &mut fm);
+            self.0.rhs(tau, plus, fp);
+            self.0.rhs(tau, minus, fm);
             for i in 0..n {
                 out[i] = (fp[i] - fm[i]) / (2.0 * h) + d_theta[(i, j)];
             }

@@ -8,7 +8,7 @@ use crate::estimator::Estimator;
 use crate::filter::{FilterState, Lambda};
 use crate::flow::Flow;
 use crate::input::RudderInput;
-use crate::measurement::{Measurement, Noise};
+use crate::measurement::Measurement;
 use crate::model::{Drifter, PlantState};
 use crate::plane::V2;
 use crate::regression::Regression;
@@ -330,53 +330,45 @@ impl<F: Flow, U: RudderInput, E: Estimator> ClosedLoop<'_, F, U, E> {
         self.estimator.estimate(sig, aff)
     }
 
-    /// Applies the jumps due at `t` to state `x` (see the module documentation).
-    pub(super) fn jump(
-        &self,
-        t: f64,
-        x: &mut [f64],
-        measure: bool,
-        noise: &mut Option<Noise>,
-        law: bool,
-    ) {
-        if measure {
-            if let (Some(noise), Measurement::Sampled(m)) = (noise.as_mut(), self.measurement) {
-                let mut s = Signals::unpack(x);
-                let seen = noise.measure(&s.plant);
-                let angles = self.rudder_angles(t);
-                let (_, _, g_seen, h_seen) =
-                    self.drifter.two_rudder_dynamics_with_angular(&seen, self.flow, &angles);
-                let now = Held { velocity: seen.velocity, regressor: g_seen };
-                if self.regression.outputs.uses_angular() {
-                    // The same impulses for the angular regression: the turn-rate increment,
-                    // and h integrated over the interval by the trapezoidal rule.
-                    let at = self.angular_at();
-                    let mut a = AngularSignals::unpack(x, at);
-                    if t > 0.0 {
-                        a.heading_filter.z2 += seen.angular_velocity - a.held_turn_rate;
-                        let hh = (h_seen + a.held_regressor) * (0.5 * m.period_s());
-                        a.regressor_filter[0].z2 += hh.x;
-                        a.regressor_filter[1].z2 += hh.y;
-                    }
-                    a.held_turn_rate = seen.angular_velocity;
-                    a.held_regressor = h_seen;
-                    a.pack(x, at);
-                }
+    /// Applies the jumps due at `t` to state `x` (see the module documentation): the
+    /// measurement `seen` taken at `t`, `interval_s` after the previous one, if any, then the
+    /// law's own jump if `law`.
+    pub(super) fn jump(&self, t: f64, x: &mut [f64], seen: Option<(&PlantState, f64)>, law: bool) {
+        if let Some((seen, interval_s)) = seen {
+            let mut s = Signals::unpack(x);
+            let angles = self.rudder_angles(t);
+            let (_, _, g_seen, h_seen) =
+                self.drifter.two_rudder_dynamics_with_angular(seen, self.flow, &angles);
+            let now = Held { velocity: seen.velocity, regressor: g_seen };
+            if self.regression.outputs.uses_angular() {
+                // The same impulses for the angular regression: the turn-rate increment,
+                // and h integrated over the interval by the trapezoidal rule.
+                let at = self.angular_at();
+                let mut a = AngularSignals::unpack(x, at);
                 if t > 0.0 {
-                    // Velocity increment, and the regressor integrated over the interval by the
-                    // trapezoidal rule: Δv ≈ (h Ḡ)ᵀ Θ*, so y ≈ Φᵀ Θ* is kept (eq (15)).
-                    let dv = now.velocity - s.held.velocity;
-                    let hg = (now.regressor + s.held.regressor) * (0.5 * m.period_s());
-                    for j in 0..2 {
-                        s.position_filter[j].z2 += dv[j];
-                        for i in 0..2 {
-                            s.regressor_filter[i][j].z2 += hg[(i, j)];
-                        }
+                    a.heading_filter.z2 += seen.angular_velocity - a.held_turn_rate;
+                    let hh = (h_seen + a.held_regressor) * (0.5 * interval_s);
+                    a.regressor_filter[0].z2 += hh.x;
+                    a.regressor_filter[1].z2 += hh.y;
+                }
+                a.held_turn_rate = seen.angular_velocity;
+                a.held_regressor = h_seen;
+                a.pack(x, at);
+            }
+            if t > 0.0 {
+                // Velocity increment, and the regressor integrated over the interval by the
+                // trapezoidal rule: Δv ≈ (h Ḡ)ᵀ Θ*, so y ≈ Φᵀ Θ* is kept (eq (15)).
+                let dv = now.velocity - s.held.velocity;
+                let hg = (now.regressor + s.held.regressor) * (0.5 * interval_s);
+                for j in 0..2 {
+                    s.position_filter[j].z2 += dv[j];
+                    for i in 0..2 {
+                        s.regressor_filter[i][j].z2 += hg[(i, j)];
                     }
                 }
-                s.held = now;
-                s.pack(x);
             }
+            s.held = now;
+            s.pack(x);
         }
         if law {
             let (phi, y) = self.regression_at(x);

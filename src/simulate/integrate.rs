@@ -41,12 +41,13 @@ use std::cell::Cell;
 use nalgebra::SVector;
 use ode_solvers::{Dop853, Dopri5, OutputType, System};
 
-use super::closed_loop::ClosedLoop;
+use super::closed_loop::{ClosedLoop, Signals};
 use super::layout::{integrated_dim, IntegratorStats, SimError, SIGNALS_DIM};
 use crate::estimator::Estimator;
 use crate::flow::Flow;
 use crate::input::RudderInput;
-use crate::measurement::Measurement;
+use crate::measurement::{Measurement, Noise};
+use crate::model::PlantState;
 use crate::plane::V2;
 use crate::scenario::{IntegratorConfig, Method};
 
@@ -151,7 +152,9 @@ where
     let jumps = jump_instants(measured, cl.estimator.jump_period_s(), horizon_s, dx);
     let has_jumps = measured.is_some() || cl.estimator.jump_period_s().is_some();
     if has_jumps {
-        cl.jump(0.0, &mut x0.as_mut_slice()[..D - 1], measured.is_some(), &mut noise, true);
+        let x = &mut x0.as_mut_slice()[..D - 1];
+        let seen = measure(&mut noise, x);
+        cl.jump(0.0, x, seen.as_ref().zip(measured), true);
     }
     if jumps.is_empty() {
         return segment(cl, x0, config, 0.0, horizon_s, horizon_s, stop, |ts, xs, _| {
@@ -177,15 +180,68 @@ where
         stats.rhs_evaluations += st.rhs_evaluations;
         stats.accepted_steps += st.accepted_steps;
         stats.rejected_steps += st.rejected_steps;
-        let Some((t, measure, law)) = next else { break };
+        let Some((t, measure_here, law)) = next else { break };
         if stopped {
             break;
         }
         x = *states.last().expect("a segment records at least its first sample");
-        cl.jump(t, &mut x.as_mut_slice()[..D - 1], measure, &mut noise, law);
+        let xj = &mut x.as_mut_slice()[..D - 1];
+        let seen = if measure_here { measure(&mut noise, xj) } else { None };
+        cl.jump(t, xj, seen.as_ref().zip(measured), law);
         start = t;
     }
     Ok((consume(&times, &states), stats))
+}
+
+/// Integrates the closed loop through a logged record instead of a simulated measurement: the
+/// measurement at `t[k]` is `seen[k]` (`t[0] = 0`, strictly increasing, any spacing), applied
+/// with the jumps of [`crate::measurement`] over the actual interval `t[k] − t[k−1]`, and the
+/// law's own jumps fall on the first logged instant at or after each multiple of its period.
+/// The plant part of the state still evolves (with the scenario's `Θ*`), but nothing reads it.
+/// Returns the state just after the jumps at every logged instant.
+pub fn integrate_logged<F, U, E, const D: usize>(
+    cl: &ClosedLoop<'_, F, U, E>,
+    mut x0: SVector<f64, D>,
+    config: &IntegratorConfig,
+    t: &[f64],
+    seen: &[PlantState],
+) -> Result<(Vec<SVector<f64, D>>, IntegratorStats), SimError>
+where
+    F: Flow,
+    U: RudderInput,
+    E: Estimator,
+{
+    const { assert!(D > SIGNALS_DIM) };
+    assert_eq!(D, integrated_dim(cl.dim()), "state dimension must match the estimator");
+    assert!(t.len() == seen.len() && t.first() == Some(&0.0), "a log starts at t = 0");
+    let horizon_s = *t.last().expect("non-empty");
+    let slot = |t: f64| cl.estimator.jump_period_s().map(|p| (t / p + 1e-9).floor() as i64);
+    cl.jump(0.0, &mut x0.as_mut_slice()[..D - 1], Some((&seen[0], 0.0)), true);
+    let mut out = Vec::with_capacity(t.len());
+    out.push(x0);
+    let mut stats = IntegratorStats::default();
+    for k in 1..t.len() {
+        // Four dense samples per interval, the last at t[k]; the half-sample overshoot of
+        // `segment` is then an eighth of the interval.
+        let cfg = IntegratorConfig { output_interval_s: 0.25 * (t[k] - t[k - 1]), ..*config };
+        let x = *out.last().expect("pushed");
+        let (mut x, st, _) =
+            segment(cl, x, &cfg, t[k - 1], t[k], horizon_s, StopRule::AtHorizon, |_, xs, _| {
+                *xs.last().expect("a segment records its first sample")
+            })?;
+        stats.rhs_evaluations += st.rhs_evaluations;
+        stats.accepted_steps += st.accepted_steps;
+        stats.rejected_steps += st.rejected_steps;
+        let law = slot(t[k]) != slot(t[k - 1]);
+        cl.jump(t[k], &mut x.as_mut_slice()[..D - 1], Some((&seen[k], t[k] - t[k - 1])), law);
+        out.push(x);
+    }
+    Ok((out, stats))
+}
+
+/// The noisy measurement of the plant in closed-loop state `x`, if there is a noise source.
+fn measure(noise: &mut Option<Noise>, x: &[f64]) -> Option<PlantState> {
+    noise.as_mut().map(|n| n.measure(&Signals::unpack(x).plant))
 }
 
 /// One stretch of [`integrate`] from `x_start` (state `x0`) to `x_stop`, without jumps.

@@ -26,6 +26,7 @@
 //! | [`integrate`] | the adapter around `ode_solvers`, with its workarounds, and the jumps |
 //! | [`record`] | dense recording of a run ([`Trajectory`]) |
 //! | [`convergence`] | eq (27): entry time into the ball, and the stop-early run |
+//! | [`replay`] | a law driven by a logged record instead of the simulated measurement |
 //!
 //! Each module imports only the ones above it in this table.
 
@@ -34,13 +35,15 @@ mod convergence;
 mod integrate;
 mod layout;
 mod record;
+mod replay;
 
 pub use closed_loop::{
     closed_loop, estimator_parts, initial_state, AngularSignals, ClosedLoop, Held, Signals,
 };
 pub use convergence::{convergence_time, crossing_in_interval, first_entry_time, Outcome};
-pub use integrate::{integrate, StopRule};
+pub use integrate::{integrate, integrate_logged, StopRule};
 pub use layout::{
     integrated_dim, state_dim, IntegratorStats, SimError, ANGULAR_DIM, PAPER_STATE_DIM, SIGNALS_DIM,
 };
 pub use record::{simulate, simulate_from, Sample, Trajectory};
+pub use replay::replay;

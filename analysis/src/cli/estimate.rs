@@ -24,9 +24,10 @@ pub struct Cmd {
     track: PathBuf,
     #[command(flatten)]
     scenario: ScenarioArgs,
-    /// Estimator.
-    #[arg(long, value_enum, default_value = "mle")]
-    method: Method,
+    /// Estimator: mle, ekf, law (the scenario's own adaptation law) or a law's name (see
+    /// `drifter laws`; the scenario's gains if it names the same law, else the law's defaults).
+    #[arg(long, default_value = "mle")]
+    method: String,
     /// Nuisance parameters estimated with Θ (MLE only), comma-separated: initial-velocity,
     /// initial-heading, flow-speed (the parabolic peak speed or the uniform speed).
     #[arg(long, value_delimiter = ',')]
@@ -82,6 +83,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     }
     tables::check_writable(&cmd.out)?;
     let free = nuisance(&cmd.estimate)?;
+    let method = Method::parse(&cmd.method, &s)?;
     if !(cmd.max_gap_s.is_finite() && cmd.max_gap_s > 0.0) {
         return Err(Error::invalid(format!("--max-gap-s must be positive, got {}", cmd.max_gap_s)));
     }
@@ -120,8 +122,8 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     };
     let noise = sensor_of(&s);
     let (model_scenario, record) = record_of(&s, &track, &noise, offset)?;
-    let est = estimate(&model_scenario, &record, &theta0, cmd.method, free)?;
-    let (model, rms) = residuals(&model_scenario, &record, &est, free)?;
+    let est = estimate(&model_scenario, &record, &theta0, method, free)?;
+    let (model, rms) = residuals(&model_scenario, &record, &est, free)?.unwrap_or_default();
     let text = result_toml(&cmd, &est, &rms, &record, &s, free);
     tables::write(&cmd.out, text.as_bytes())?;
     if let Some(path) = &cmd.figure {
@@ -129,8 +131,8 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         drifter_analysis::figures::estimate_fig::draw(
             &drifter_analysis::figures::estimate_fig::EstimateFigure {
                 title: format!(
-                    "{:?} estimate from {} · {}",
-                    est.method,
+                    "{} estimate from {} · {}",
+                    est.method.name(),
                     cmd.track.display(),
                     s.name
                 ),
@@ -146,12 +148,17 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             path,
         )?;
     }
-    let interval = est.half_width_95().map_or("no interval (singular information)".into(), |h| {
-        format!("± ({:.2e}, {:.2e}) (95 %)", h[0], h[1])
-    });
+    let none = if matches!(est.method, Method::Law(_)) {
+        "no interval (a law gives no covariance)"
+    } else {
+        "no interval (singular information)"
+    };
+    let interval = est
+        .half_width_95()
+        .map_or(none.into(), |h| format!("± ({:.2e}, {:.2e}) (95 %)", h[0], h[1]));
     one_line(&format!(
-        "{:?} from {} rows ({:.1} s): Θ̂ = ({:.5}, {:.5}) {interval}; {}; {} ({:.2} s)",
-        est.method,
+        "{} from {} rows ({:.1} s): Θ̂ = ({:.5}, {:.5}) {interval}; {}; {} ({:.2} s)",
+        est.method.name(),
         track.t.len(),
         track.t.last().copied().unwrap_or(0.0),
         est.theta.x,
@@ -178,7 +185,7 @@ fn result_toml(
     let _ = writeln!(t, "# drifter estimate: Θ = (β1, β2) of eq (7), 1/m");
     let _ = writeln!(t, "track = {:?}", cmd.track.display().to_string());
     let _ = writeln!(t, "scenario = {:?}", s.name);
-    let _ = writeln!(t, "method = {:?}", format!("{:?}", est.method).to_lowercase());
+    let _ = writeln!(t, "method = {:?}", est.method.name());
     let _ = writeln!(t, "converged = {}", est.converged);
     let _ = writeln!(t, "termination = {:?}", est.termination);
     let _ = writeln!(t, "samples = {}", record.t.len());
@@ -230,9 +237,13 @@ fn result_toml(
             let _ = writeln!(t, "flow_speed_m_s = {:e}", est.nuisance[k]);
         }
     }
-    let _ = writeln!(t, "\n[residual_rms]");
-    for (name, v) in rms {
-        let _ = writeln!(t, "{name} = {v:e}");
+    if rms.is_empty() {
+        let _ = writeln!(t, "\n# no residuals: Θ̂ is no physical drag (a non-positive rudder area)");
+    } else {
+        let _ = writeln!(t, "\n[residual_rms]");
+        for (name, v) in rms {
+            let _ = writeln!(t, "{name} = {v:e}");
+        }
     }
     t
 }

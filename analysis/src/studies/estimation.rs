@@ -10,6 +10,7 @@
 //! noisy), only its position places the track when the fixes are lat/lon without an origin.
 
 use drifter::ekf::{self, EkfTuning};
+use drifter::estimator::EstimatorConfig;
 use drifter::identifiability::{Measured, Nuisance};
 use drifter::input::{InputConfig, RudderInput, Table};
 use drifter::measurement::{Measurement, Sampled};
@@ -22,16 +23,66 @@ use rand_core::{Rng, SeedableRng};
 use crate::error::{Error, Result};
 use crate::io::track::Track;
 
-/// Length of the first stage of a long record's MLE fit, s (see [`estimate`]).
+/// Length of the first stage of a long record's MLE fit, s; each later stage is ten times longer
+/// (see [`estimate`]).
 pub const PREFIX_S: f64 = 60.0;
 
+/// Relative tolerance of a long record's MLE stages (`drifter::mle::fit_with_tolerance`): on a
+/// one-hour, 10-Hz record Θ̂'s standard deviation is about 4e-5 of |Θ|, so a step of 1e-10 of
+/// it is 4e-6 σ. Records up to 2 PREFIX_S keep the crate's default.
+pub const LONG_TOL: f64 = 1e-10;
+
 /// The estimators `drifter estimate` offers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
     /// Output-error maximum likelihood (Levenberg–Marquardt on the forward sensitivities).
     Mle,
     /// The extended Kalman filter on `(p, ṗ, θ, ω, Θ)`.
     Ekf,
+    /// An adaptation law of `drifter::estimator`, replayed on the logged samples
+    /// (`drifter::simulate::replay`).
+    Law(EstimatorConfig),
+}
+
+impl Method {
+    /// `mle`, `ekf`, `law` (the scenario's own `[estimator]`), or a law's kebab-case name (the
+    /// scenario's gains if it names the same law, else the law's documented defaults).
+    pub fn parse(name: &str, scenario: &Scenario) -> Result<Method> {
+        match name {
+            "mle" => Ok(Method::Mle),
+            "ekf" => Ok(Method::Ekf),
+            "law" => Ok(Method::Law(scenario.estimator)),
+            n if n == scenario.estimator.name() => Ok(Method::Law(scenario.estimator)),
+            n => EstimatorConfig::by_name(n).map(Method::Law).ok_or_else(|| {
+                let laws: Vec<_> =
+                    EstimatorConfig::all_defaults().iter().map(|e| e.name()).collect();
+                Error::invalid(format!(
+                    "--method: unknown estimator `{n}`; choose mle, ekf, law (the scenario's own) or one of {}",
+                    laws.join(", ")
+                ))
+            }),
+        }
+    }
+
+    /// The name, as `--method` takes it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Mle => "mle",
+            Method::Ekf => "ekf",
+            Method::Law(e) => e.name(),
+        }
+    }
+}
+
+/// The 2 % settling time of `Λ(s)` of eq (11), s: the time its slowest mode takes to fall to
+/// 2 % (`ln 50 / |Re p|` for the pole `p` nearest the imaginary axis); 7.8 s for eq (25). A law
+/// replayed on a shorter track still carries its filters' start-up transient.
+pub fn settling_time_s(lambda: &drifter::filter::Lambda) -> f64 {
+    let (a, b) = (lambda.lambda1, lambda.lambda2);
+    let disc = a * a - 4.0 * b;
+    // Real part of the slower root of s² + a s + b.
+    let slow = if disc >= 0.0 { 0.5 * (a - disc.sqrt()) } else { 0.5 * a };
+    50f64.ln() / slow
 }
 
 /// The sensor model of a scenario: its sampled measurement, or the GNSS/IMU defaults.
@@ -161,6 +212,14 @@ pub fn record_of(
         InputConfig::Table(Table { t_s: track.t.clone(), angles_rad: track.rudders.to_vec() });
     s.measurement = Measurement::Sampled(*noise);
     s.validate().map_err(|e| Error::invalid(format!("the track's rudder angles: {e}")))?;
+    let settle = settling_time_s(&s.filter);
+    let length = track.t.last().copied().unwrap_or(0.0);
+    if length < settle {
+        return Err(Error::invalid(format!(
+            "row {}, column `t_s`: the track lasts {length} s, shorter than the {settle:.2} s settling time of the scenario's filter Λ(s) (eq (11); [filter] lambda1, lambda2)",
+            track.t.len()
+        )));
+    }
     let measured = Measured {
         position: true,
         velocity: track.velocity.is_some(),
@@ -199,7 +258,7 @@ pub struct Estimate {
     pub converged: bool,
     /// Why it stopped.
     pub termination: String,
-    /// `Θ̂(t_k)` for the EKF (empty for the MLE).
+    /// `Θ̂(t_k)` for the EKF and the laws (empty for the MLE).
     pub theta_track: Vec<(f64, V2)>,
 }
 
@@ -223,23 +282,33 @@ pub fn estimate(
     };
     match method {
         Method::Mle => {
-            // A long record is fitted in two stages: its first PREFIX_S from `theta0`, then the
-            // whole record from that estimate, which takes a few iterations instead of about
-            // ten over the whole record.
+            // A long record is fitted in stages: its first PREFIX_S from `theta0`, then prefixes
+            // ten times longer, each from the last estimate, then the whole record. Each stage
+            // starts within a few standard deviations of its optimum and takes a few
+            // iterations, instead of about ten over the whole record.
             let mut start = *theta0;
-            if record.t.last().is_some_and(|&t| t > 2.0 * PREFIX_S) {
-                let k = record.t.partition_point(|&t| t <= PREFIX_S);
+            let end = record.t.last().copied().unwrap_or(0.0);
+            let mut prefix = PREFIX_S;
+            while end > 2.0 * prefix {
+                let k = record.t.partition_point(|&t| t <= prefix);
                 let head = Record {
                     t: record.t[..k].to_vec(),
                     z: record.z[..k].to_vec(),
                     ..record.clone()
                 };
-                let f = mle::fit_with_nuisance(scenario, &head, theta0, nuisance).map_err(fail)?;
+                let f = mle::fit_with_tolerance(scenario, &head, &start, nuisance, LONG_TOL)
+                    .map_err(fail)?;
                 if f.converged {
                     start = f.theta;
                 }
+                prefix *= 10.0;
             }
-            let f = mle::fit_with_nuisance(scenario, record, &start, nuisance).map_err(fail)?;
+            let f = if end > 2.0 * PREFIX_S {
+                mle::fit_with_tolerance(scenario, record, &start, nuisance, LONG_TOL)
+            } else {
+                mle::fit_with_nuisance(scenario, record, &start, nuisance)
+            }
+            .map_err(fail)?;
             Ok(Estimate {
                 method,
                 theta: f.theta,
@@ -266,23 +335,76 @@ pub fn estimate(
                 theta_track: tr.t.iter().copied().zip(tr.theta.iter().copied()).collect(),
             })
         }
+        Method::Law(law) => {
+            if nuisance != Nuisance::NONE {
+                return Err(Error::invalid("--estimate: a law takes the initial state as known; nuisance parameters are an option of --method mle"));
+            }
+            let m = record.measured;
+            for (have, column) in [
+                (m.velocity, "vx_m_s/vy_m_s (or v_east_m_s/v_north_m_s)"),
+                (m.heading, "heading_rad (or heading_deg)"),
+                (m.turn_rate, "turn_rate_rad_s"),
+            ] {
+                if !have {
+                    return Err(Error::invalid(format!(
+                        "--method {}: the track has no column {column}; a law's regressor (eq (10)) needs velocity, heading and turn rate at every sample",
+                        law.name()
+                    )));
+                }
+            }
+            let mut s = scenario.clone();
+            s.estimator = law;
+            // The t = 0 sample is the scenario's initial state, known as for the MLE and EKF.
+            let i = &s.initial;
+            let mut t = vec![0.0];
+            let mut seen = vec![drifter::model::PlantState {
+                position: V2::new(i.position_m[0], i.position_m[1]),
+                velocity: V2::new(i.velocity_m_s[0], i.velocity_m_s[1]),
+                heading: i.heading_rad,
+                angular_velocity: i.angular_velocity_rad_s,
+            }];
+            for (tk, z) in record.t.iter().zip(&record.z) {
+                t.push(*tk);
+                seen.push(drifter::model::PlantState {
+                    position: V2::new(z[0], z[1]),
+                    velocity: V2::new(z[2], z[3]),
+                    heading: z[4],
+                    angular_velocity: z[5],
+                });
+            }
+            let (theta, _) = drifter::simulate::replay(&s, theta0, &t, &seen)
+                .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+            let last = *theta.last().expect("at least the t = 0 sample");
+            Ok(Estimate {
+                method,
+                theta: last,
+                covariance: None,
+                nuisance: vec![],
+                converged: last.iter().all(|v| v.is_finite()),
+                termination: "replayed every sample (a law gives no covariance)".into(),
+                theta_track: t.into_iter().zip(theta).skip(1).collect(),
+            })
+        }
     }
 }
 
 /// The RMS of one measured quantity's residuals, with its name and unit (e.g. `position_m`).
 pub type ResidualRms = (&'static str, f64);
 
+/// The fitted model's output per sample, and the residual RMS per measured quantity.
+pub type Fitted = (Vec<[f64; 6]>, Vec<ResidualRms>);
+
 /// The model's output at the record's times for `Θ̂` (and its nuisance values), and the RMS of
 /// the raw residuals per measured quantity: position (m), velocity (m/s), heading (rad), turn
-/// rate (rad/s).
+/// rate (rad/s). `None` if `Θ̂` is no physical drag (a non-positive rudder area), as a law's
+/// estimate under noise can be: there is then no model to compare with.
 pub fn residuals(
     scenario: &Scenario,
     record: &Record,
     est: &Estimate,
     nuisance: Nuisance,
-) -> Result<(Vec<[f64; 6]>, Vec<ResidualRms>)> {
-    let mut s = mle::with_theta(scenario, &est.theta)
-        .ok_or_else(|| Error::invalid("Θ̂ gives a non-positive rudder area"))?;
+) -> Result<Option<Fitted>> {
+    let Some(mut s) = mle::with_theta(scenario, &est.theta) else { return Ok(None) };
     let free = nuisance.states();
     for (j, &r) in free.iter().enumerate() {
         match r {
@@ -319,5 +441,5 @@ pub fn residuals(
     if m.turn_rate {
         out.push(("turn_rate_rad_s", rms(&[5])));
     }
-    Ok((model, out))
+    Ok(Some((model, out)))
 }
