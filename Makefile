@@ -125,14 +125,14 @@ estimators: $(ESTIMATORS_REPORT) $(ESTIMATOR_FIGURES)
 $(ESTIMATOR_DATA) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/estimators/*.rs) analysis/src/report/estimators.rs | build
 	$(DRIFTER) estimators --grid $(GRID) --noise-grid $(NOISE_GRID) --data $(DATA) --csv $(SUMMARY)/estimators.csv --report $(ESTIMATORS_REPORT)
 
-# The identifiability study (about 5 min on 2 cores): Cramér–Rao bound, record lengths,
+# The identifiability study (about 3.3 min on 2 cores): Cramér–Rao bound, record lengths,
 # leave-one-out, and the Monte Carlo of the MLE, the EKF and every law (924 records).
 identifiability: $(IDENTIFIABILITY_REPORT) $(IDENTIFIABILITY_FIGURES)
 
 $(DATA)/identifiability.csv $(DATA)/identifiability-ellipses.csv $(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/identifiability/*.rs) $(wildcard analysis/src/report/identifiability/*.rs) analysis/src/report/templates/identifiability.md | build
 	$(DRIFTER) identifiability --data $(DATA) --csv $(IDENTIFIABILITY_CSV) --report $(IDENTIFIABILITY_REPORT)
 
-# The experiment design (about 5 min on 2 cores): A-optimal schedules of two families against
+# The experiment design (about 3 min on 2 cores): A-optimal schedules of two families against
 # the paper's inputs, both flows, two sensors, 10/30/60 s; Monte Carlo on the best design.
 design: $(DESIGN_REPORT) $(DESIGN_FIGURES)
 

@@ -72,6 +72,9 @@ impl ParametricSystem for StateAndTheta<'_> {
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         self.0.rhs(t, x, dx);
     }
+    fn d_state(&self, t: f64, x: &[f64], out: &mut [f64]) -> bool {
+        self.0.d_state(t, x, out)
+    }
     fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64> {
         let mut out = DMatrix::zeros(6, 8);
         out.view_mut((0, 6), (6, 2)).copy_from(&self.0.d_theta(t, x));

@@ -13,12 +13,29 @@
 
 use serde::{Deserialize, Serialize};
 
+use nalgebra::Matrix2;
+
 use crate::plane::V2;
 
 /// A steady planar flow field.
 pub trait Flow {
     /// Water velocity at `position` (m, Σ0), in m/s.
     fn velocity(&self, position: &V2) -> V2;
+
+    /// `∂u/∂p` at `position` (row = velocity component, column = coordinate), in 1/s. The
+    /// default is a central difference of [`Flow::velocity`]; the flows of the paper override
+    /// it with the closed form.
+    fn velocity_gradient(&self, position: &V2) -> Matrix2<f64> {
+        let h = 1e-6 * position.norm().max(1.0);
+        let mut g = Matrix2::zeros();
+        for c in 0..2 {
+            let mut e = V2::zeros();
+            e[c] = h;
+            let d = (self.velocity(&(position + e)) - self.velocity(&(position - e))) / (2.0 * h);
+            g.set_column(c, &d);
+        }
+        g
+    }
 }
 
 /// What the parabolic profile does beyond its banks.
@@ -61,6 +78,16 @@ impl Flow for Parabolic {
         }
         V2::new(0.0, self.peak_speed_m_s * (1.0 - xi * xi))
     }
+
+    /// `∂u_y/∂x = −2 U ξ / (W/2)` inside the banks; zero beyond them with still water.
+    fn velocity_gradient(&self, position: &V2) -> Matrix2<f64> {
+        let half = 0.5 * self.width_m;
+        let xi = (position.x - self.centreline_x_m) / half;
+        if xi.abs() > 1.0 && self.outside_banks == OutsideBanks::Still {
+            return Matrix2::zeros();
+        }
+        Matrix2::new(0.0, 0.0, -2.0 * self.peak_speed_m_s * xi / half, 0.0)
+    }
 }
 
 /// The same velocity everywhere, along the river.
@@ -74,6 +101,10 @@ pub struct Uniform {
 impl Flow for Uniform {
     fn velocity(&self, _position: &V2) -> V2 {
         V2::new(0.0, self.speed_m_s)
+    }
+
+    fn velocity_gradient(&self, _position: &V2) -> Matrix2<f64> {
+        Matrix2::zeros()
     }
 }
 
@@ -93,6 +124,13 @@ impl Flow for FlowConfig {
         match self {
             FlowConfig::Parabolic(f) => f.velocity(position),
             FlowConfig::Uniform(f) => f.velocity(position),
+        }
+    }
+
+    fn velocity_gradient(&self, position: &V2) -> Matrix2<f64> {
+        match self {
+            FlowConfig::Parabolic(f) => f.velocity_gradient(position),
+            FlowConfig::Uniform(f) => f.velocity_gradient(position),
         }
     }
 }

@@ -31,7 +31,7 @@
 //!
 //! Reference: eqs (1)–(10) and Table 1 of *Adaptive Parameter Estimation of a Steerable Drifter*.
 
-use nalgebra::Matrix2;
+use nalgebra::{Matrix2, SMatrix};
 use serde::{Deserialize, Serialize};
 
 use crate::flow::Flow;
@@ -303,6 +303,69 @@ impl Drifter {
         let scale = self.physical.added_mass_kg / self.physical.added_inertia_kg_m2;
         let h = V2::new(g0.dot(&(k * k0.offset)), g1.dot(&(k * k1.offset))) * scale;
         (p_ddot, theta_ddot, Matrix2::new(g0.x, g0.y, g1.x, g1.y), h)
+    }
+
+    /// `∂f/∂x` of the two-rudder plant's right-hand side `f = (ṗ, p̈, ω, θ̈)` (eqs (2), (6),
+    /// (8), (9)) for the state `x = (p, ṗ, θ, ω)`, in closed form. With `ρ_i = R(θ) r_i`,
+    /// `∂ρ_i/∂θ = S ρ_i` and `∂d_i/∂θ = S d_i` (`S` the quarter turn, `d_i` the rudder's
+    /// direction), the relative velocity `v_{i,r} = ṗ + ω K ρ_i − u(p + ρ_i)` has
+    ///
+    /// ```text
+    /// ∂v_r/∂p = −∇u,   ∂v_r/∂ṗ = I,   ∂v_r/∂θ = ω K S ρ − ∇u S ρ,   ∂v_r/∂ω = K ρ,
+    /// ```
+    ///
+    /// and the regressor column `g_i = |q_i| v_{i,r}` with `q_i = d_i × v_{i,r}` (eq (10)) has
+    /// `∂g = sign(q) v_r ∂q + |q| ∂v_r`. Where `q_i = 0` (a rudder edge-on to its water) `|q|`
+    /// has a corner and `sign(0) = 0` is taken, the mean of the two one-sided derivatives.
+    pub fn two_rudder_state_jacobian<F: Flow + ?Sized>(
+        &self,
+        state: &PlantState,
+        flow: &F,
+        phi: &[f64; 2],
+    ) -> SMatrix<f64, 6, 6> {
+        let mut j = SMatrix::<f64, 6, 6>::zeros();
+        j[(0, 2)] = 1.0;
+        j[(1, 3)] = 1.0;
+        j[(4, 5)] = 1.0;
+        let k = self.convention.matrix();
+        let quarter = S_RIGID_BODY;
+        let p = &self.physical;
+        let torque_scale =
+            -p.drag_coefficient * p.water_density_kg_m3 / (2.0 * p.added_inertia_kg_m2);
+        for (i, &angle) in phi.iter().enumerate() {
+            let kin = self.rudder_kinematics(state, flow, i, angle);
+            let (rho, d, vr) = (kin.offset, kin.direction, kin.relative_velocity);
+            let grad = flow.velocity_gradient(&kin.centre);
+            let s_rho = quarter * rho;
+            let mut dv = SMatrix::<f64, 2, 6>::zeros();
+            dv.fixed_view_mut::<2, 2>(0, 0).copy_from(&(-grad));
+            dv.fixed_view_mut::<2, 2>(0, 2).copy_from(&Matrix2::identity());
+            dv.set_column(4, &(state.angular_velocity * (k * s_rho) - grad * s_rho));
+            dv.set_column(5, &(k * rho));
+            let q = cross(&d, &vr);
+            let mut dq = SMatrix::<f64, 1, 6>::zeros();
+            for c in 0..6 {
+                dq[c] = d.x * dv[(1, c)] - d.y * dv[(0, c)];
+            }
+            dq[4] += cross(&(quarter * d), &vr);
+            let sign = if q > 0.0 {
+                1.0
+            } else if q < 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+            let dg = vr * (dq * sign) + dv * q.abs();
+            let mut rows = j.fixed_view_mut::<2, 6>(2, 0);
+            rows += dg * self.beta(i);
+            let g = kin.regressor_column();
+            let k_rho = k * rho;
+            let mut torque = k_rho.transpose() * dg;
+            torque[4] += g.dot(&(k * s_rho));
+            let mut row = j.fixed_view_mut::<1, 6>(5, 0);
+            row += torque * (torque_scale * self.rudders[i].area_m2);
+        }
+        j
     }
 
     /// The unfiltered regressor `G` of eq (10) for two rudders; see [`Self::two_rudder_dynamics`].

@@ -102,3 +102,56 @@ proptest! {
         assert_relative_eq!(alphar, alpha, epsilon = 1e-12, max_relative = 1e-9);
     }
 }
+
+/// The two-rudder plant's right-hand side `f = (ṗ, p̈, ω, θ̈)` at `x = (p, ṗ, θ, ω)`.
+fn plant_rhs(
+    d: &drifter::model::Drifter,
+    flow: &drifter::flow::FlowConfig,
+    phi: &[f64; 2],
+    x: &[f64; 6],
+) -> [f64; 6] {
+    let s = PlantState {
+        position: drifter::model::V2::new(x[0], x[1]),
+        velocity: drifter::model::V2::new(x[2], x[3]),
+        heading: x[4],
+        angular_velocity: x[5],
+    };
+    let (a, th, _) = d.two_rudder_dynamics(&s, flow, phi);
+    [x[2], x[3], a.x, a.y, x[5], th]
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    /// The closed-form `∂f/∂x` of eqs (2), (6), (8), (9) equals central differences of the
+    /// right-hand side, in both conventions and both of the paper's flows: the sensitivity
+    /// equations (and so the Cramér–Rao bound, the MLE and the EKF) rest on it. States where a
+    /// rudder is nearly edge-on to its water (the corner of `|sin α|`) or near a bank (the
+    /// corner of the still-water profile) are left out; there the two differ by design.
+    #[test]
+    fn state_jacobian_matches_central_differences_of_the_right_hand_side(
+        d in arb_drifter(), s in arb_plant_state(), phi1 in 0.0..PI, phi2 in 0.0..PI, parabolic in any::<bool>(),
+    ) {
+        let case = if parabolic { drifter::scenario::Case::ParabolicConstant } else { drifter::scenario::Case::UniformConstant };
+        let flow = drifter::scenario::Scenario::paper(case).flow;
+        let phi = [phi1, phi2];
+        for (i, &angle) in phi.iter().enumerate() {
+            let kin = d.rudder_kinematics(&s, &flow, i, angle);
+            prop_assume!(cross(&kin.direction, &kin.relative_velocity).abs() > 1e-3);
+            prop_assume!((kin.centre.x.abs() - 2.0).abs() > 1e-3);
+        }
+        let x = [s.position.x, s.position.y, s.velocity.x, s.velocity.y, s.heading, s.angular_velocity];
+        let j = d.two_rudder_state_jacobian(&s, &flow, &phi);
+        let h = 1e-6;
+        for c in 0..6 {
+            let (mut up, mut down) = (x, x);
+            up[c] += h;
+            down[c] -= h;
+            let (fu, fd) = (plant_rhs(&d, &flow, &phi, &up), plant_rhs(&d, &flow, &phi, &down));
+            for r in 0..6 {
+                let fdiff = (fu[r] - fd[r]) / (2.0 * h);
+                prop_assert!((j[(r, c)] - fdiff).abs() <= 1e-6 * (1.0 + fdiff.abs()), "∂f{r}/∂x{c}: {} vs {fdiff}", j[(r, c)]);
+            }
+        }
+    }
+}

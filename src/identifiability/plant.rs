@@ -110,6 +110,15 @@ impl ParametricSystem for DrifterPlant<'_> {
         self.rhs_with_flow(t, x, dx, &self.scenario.flow);
     }
 
+    /// [`crate::model::Drifter::two_rudder_state_jacobian`].
+    fn d_state(&self, t: f64, x: &[f64], out: &mut [f64]) -> bool {
+        let s = Self::state(x);
+        let j =
+            self.drifter.two_rudder_state_jacobian(&s, &self.scenario.flow, &self.rudder_angles(t));
+        out.copy_from_slice(j.as_slice());
+        true
+    }
+
     /// Columns `(0, g_i, 0, (m/I) g_iᵀ K ρ_i)`.
     fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64> {
         let s = Self::state(x);
@@ -247,6 +256,9 @@ impl ParametricSystem for WithInitialState<'_> {
     }
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         self.plant.rhs(t, x, dx);
+    }
+    fn d_state(&self, t: f64, x: &[f64], out: &mut [f64]) -> bool {
+        self.plant.d_state(t, x, out)
     }
     fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64> {
         let p = self.parameters();

@@ -16,6 +16,12 @@ pub trait ParametricSystem {
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]);
     /// `∂f/∂Θ` (states × parameters) at `(t, x)`.
     fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64>;
+    /// `∂f/∂x` (states × states, column-major) at `(t, x)` into `out`, if the system has it in
+    /// closed form; `false` (the default) makes the sensitivity equations take directional
+    /// central differences of [`ParametricSystem::rhs`] along each column of `S` instead.
+    fn d_state(&self, _t: f64, _x: &[f64], _out: &mut [f64]) -> bool {
+        false
+    }
 }
 
 /// The state and its sensitivity at one instant.
@@ -53,6 +59,26 @@ impl<P: ParametricSystem> System<f64, DVector<f64>> for Augmented<'_, P> {
         self.0.rhs(tau, x, fx);
         dz.as_mut_slice()[..n].copy_from_slice(fx);
         let d_theta = self.0.d_theta(tau, x);
+        let mut jac_stack = [0.0; 16 * 16];
+        let mut jac_heap = Vec::new();
+        let jac: &mut [f64] = if n * n <= jac_stack.len() {
+            &mut jac_stack[..n * n]
+        } else {
+            jac_heap.resize(n * n, 0.0);
+            &mut jac_heap
+        };
+        if self.0.d_state(tau, x, jac) {
+            // Ṡ = (∂f/∂x) S + ∂f/∂Θ, column by column.
+            for j in 0..p {
+                let col = &z.as_slice()[n + j * n..n + (j + 1) * n];
+                let out = &mut dz.as_mut_slice()[n + j * n..n + (j + 1) * n];
+                for (r, o) in out.iter_mut().enumerate() {
+                    *o = d_theta[(r, j)] + (0..n).map(|c| jac[r + c * n] * col[c]).sum::<f64>();
+                }
+            }
+            dz[n + n * p] = 1.0;
+            return;
+        }
         for j in 0..p {
             let col = &z.as_slice()[n + j * n..n + (j + 1) * n];
             let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();

@@ -299,11 +299,83 @@ fn goal_section(s: &DesignStudy) -> (String, String) {
         "**Finding.** Every goal is met in both flows.".to_string()
     } else {
         format!(
-            "**Finding.** Not met: {}. These are the best schedules the seeded search found within the families and limits above; no bound says that no schedule could do better (section 7).",
+            "**Finding.** Not met: {}. These are the best schedules the seeded search found within the families and limits above; no bound says that no schedule could do better (section 8).",
             unmet.join("; ")
         )
     };
     (table(&["flow", "goal", "measured", "outcome"], &rows), finding)
+}
+
+fn criteria_section(s: &DesignStudy) -> (String, String) {
+    let mut rows = Vec::new();
+    for r in &s.criteria {
+        let f = &r.evaluation.information;
+        let sym = (f + f.transpose()) * 0.5;
+        let (lo, hi) = drifter::estimator::symmetric_eigenvalues(&sym);
+        rows.push(vec![
+            flow_name(r.flow).to_string(),
+            r.sensor.to_string(),
+            r.family.clone(),
+            r.criterion.name().to_uppercase(),
+            format!("{:.3}", lo.ln() + hi.ln()),
+            format!("{:.3e}", 1.0 / lo + 1.0 / hi),
+            format!("{:.3e}", lo),
+            r.evaluation.sqrt_trace_crlb.map_or("–".into(), |b| format!("{b:.2e}")),
+            format!("{:.2e}", (1.0 / lo).sqrt()),
+        ]);
+    }
+    let table = table(
+        &[
+            "flow",
+            "sensor",
+            "family",
+            "optimised for",
+            "ln det F (F in m²)",
+            "tr F⁻¹ (1/m²)",
+            "λ_min F (m²)",
+            "√tr CRLB (1/m)",
+            "1/√λ_min F (1/m)",
+        ],
+        &rows,
+    );
+    // Per (flow, sensor): how much D and E raise √tr CRLB against A, and whether each
+    // criterion's design is the best of the three on its own cost.
+    use drifter::design::Criterion;
+    let (mut worst, mut pairs, mut own_best) = (1.0f64, 0, 0);
+    // Pairs where another criterion's design has the lower √tr CRLB, and the lowest ratio.
+    let (mut a_beaten, mut best_ratio) = (0, 1.0f64);
+    for flow in FLOWS {
+        for sensor in sensors() {
+            let of = |c: Criterion| {
+                s.criteria
+                    .iter()
+                    .find(|r| r.flow == flow && r.sensor == sensor.name && r.criterion == c)
+            };
+            let Some(a) = of(Criterion::A) else { continue };
+            pairs += 1;
+            let mut beaten = false;
+            for c in [Criterion::D, Criterion::E] {
+                if let (Some(x), Some(y)) =
+                    (of(c).and_then(|r| r.evaluation.sqrt_trace_crlb), a.evaluation.sqrt_trace_crlb)
+                {
+                    worst = worst.max(x / y);
+                    best_ratio = best_ratio.min(x / y);
+                    beaten |= x < y;
+                }
+            }
+            a_beaten += usize::from(beaten);
+            let wins = Criterion::ALL.iter().all(|&c| {
+                let Some(me) = of(c) else { return false };
+                let mine = me.evaluation.cost(c);
+                Criterion::ALL.iter().filter_map(|&o| of(o)).all(|o| mine <= o.evaluation.cost(c))
+            });
+            own_best += usize::from(wins);
+        }
+    }
+    let finding = format!(
+        "**Finding.** Over the {pairs} flow and sensor pairs, a D or E design has {best_ratio:.2}× to {worst:.2}× the A design's `√tr CRLB(30 s)`. In {own_best} of {pairs} pairs each of the three designs is the best of the three on its own criterion; where one is not, the seeded local search stopped short of that criterion's optimum. In {a_beaten} of {pairs} pairs the D or E design, started from the A design among others, ends with a lower `√tr CRLB` than the A design itself: the A designs of sections 1–4 are the best of their seeded starts, not the family's optimum, and every bound there is an upper bound on what the family can reach.\n"
+    );
+    (table, finding)
 }
 
 fn map_table(s: &DesignStudy) -> String {
@@ -367,6 +439,7 @@ pub fn report(s: &DesignStudy) -> Result<String> {
     let (length_table, length_finding) = length_section(s);
     let (mc_table, mc_finding) = mc_section(s);
     let (goal_table, goal_finding) = goal_section(s);
+    let (criteria_table, criteria_finding) = criteria_section(s);
     let (segments, terms, max_frequency) = match families() {
         [drifter::design::Family::Piecewise { segments }, drifter::design::Family::SumOfSinusoids { terms, max_frequency_rad_s }] => {
             (segments, terms, max_frequency_rad_s)
@@ -382,6 +455,7 @@ pub fn report(s: &DesignStudy) -> Result<String> {
             ("terms", terms.to_string()),
             ("max_frequency", format!("{max_frequency}")),
             ("starts", STARTS.to_string()),
+            ("criteria_starts", crate::studies::design::study::CRITERIA_STARTS.to_string()),
             ("iterations", ITERATIONS.to_string()),
             ("seed", SEED.to_string()),
             ("goal", format!("{GOAL}")),
@@ -396,6 +470,8 @@ pub fn report(s: &DesignStudy) -> Result<String> {
             ("mc_finding", mc_finding),
             ("goal_table", goal_table),
             ("goal_finding", goal_finding),
+            ("criteria_table", criteria_table),
+            ("criteria_finding", criteria_finding),
             ("map_table", map_table(s)),
             ("limits_finding", limits_finding(s)),
         ],

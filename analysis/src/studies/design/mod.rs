@@ -74,17 +74,27 @@ fn to_box(z: &[f64]) -> Vec<f64> {
 }
 
 /// The minimum of `cost` over the unit box of dimension `dim` by multistart Nelder–Mead:
-/// `(p, cost, per-start best costs, evaluations)`. `done()` is called as each start finishes.
+/// `(p, cost, per-start best costs, evaluations)`. The starts are `starts` seeded points, then
+/// the box points of `warm` (e.g. another criterion's design). `done()` is called as each start
+/// finishes.
 pub fn minimise(
     dim: usize,
     starts: usize,
     seed: u64,
     iterations: u64,
+    warm: &[Vec<f64>],
     cost: &(dyn Fn(&[f64]) -> f64 + Sync),
     done: &(dyn Fn() + Sync),
 ) -> Result<(Vec<f64>, f64, Vec<f64>, u64)> {
-    if dim == 0 || starts == 0 {
+    if dim == 0 || starts + warm.len() == 0 {
         return Err(Error::invalid("a design needs at least one parameter and one start"));
+    }
+    if let Some(w) =
+        warm.iter().find(|w| w.len() != dim || !w.iter().all(|p| (0.0..=1.0).contains(p)))
+    {
+        return Err(Error::invalid(format!(
+            "a warm start must be a point of the {dim}-dimensional unit box, got {w:?}"
+        )));
     }
     struct Problem<'c>(&'c (dyn Fn(&[f64]) -> f64 + Sync));
     impl CostFunction for Problem<'_> {
@@ -95,16 +105,20 @@ pub fn minimise(
             Ok(if c.is_finite() { c.min(REFUSED_COST) } else { REFUSED_COST })
         }
     }
-    let runs: Vec<(Vec<f64>, f64, u64)> = (0..starts)
+    let runs: Vec<(Vec<f64>, f64, u64)> = (0..starts + warm.len())
         .into_par_iter()
         .map(|k| {
-            let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed.wrapping_add(k as u64));
-            let z0: Vec<f64> = (0..dim)
-                .map(|_| {
-                    let u = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-                    (2.0 * u - 1.0).asin()
-                })
-                .collect();
+            let z0: Vec<f64> = if k < starts {
+                let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed.wrapping_add(k as u64));
+                (0..dim)
+                    .map(|_| {
+                        let u = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+                        (2.0 * u - 1.0).asin()
+                    })
+                    .collect()
+            } else {
+                warm[k - starts].iter().map(|p| (2.0 * p - 1.0).asin()).collect()
+            };
             let mut simplex = vec![z0.clone()];
             for j in 0..dim {
                 let mut v = z0.clone();
@@ -143,6 +157,16 @@ pub fn design(
     settings: &Settings,
     done: &(dyn Fn() + Sync),
 ) -> Result<Design> {
+    design_from(scenario, settings, &[], done)
+}
+
+/// [`design`] with the box points `warm` as further starts after the seeded ones.
+pub fn design_from(
+    scenario: &Scenario,
+    settings: &Settings,
+    warm: &[Vec<f64>],
+    done: &(dyn Fn() + Sync),
+) -> Result<Design> {
     scenario.validate().map_err(|e| Error::invalid(e.to_string()))?;
     if !(settings.horizon_s > 0.0 && settings.horizon_s.is_finite()) {
         return Err(Error::invalid(format!(
@@ -158,8 +182,15 @@ pub fn design(
     // refused cost at every point.
     eval(&vec![0.5; f.dimension()]).map_err(|e| Error::invalid(e.to_string()))?;
     let cost = |p: &[f64]| eval(p).map_or(f64::INFINITY, |e| e.cost(settings.criterion));
-    let (p, cost, start_costs, evaluations) =
-        minimise(f.dimension(), settings.starts, settings.seed, settings.iterations, &cost, done)?;
+    let (p, cost, start_costs, evaluations) = minimise(
+        f.dimension(),
+        settings.starts,
+        settings.seed,
+        settings.iterations,
+        warm,
+        &cost,
+        done,
+    )?;
     let evaluation = eval(&p).map_err(|e| Error::invalid(e.to_string()))?;
     let input = f.schedule(&p, scenario.rudder_limits_rad, settings.horizon_s);
     Ok(Design { p, input, evaluation, cost, start_costs, evaluations })
@@ -182,12 +213,12 @@ mod tests {
                 .sum()
         };
         for seed in [1, 7] {
-            let (p, c, _, _) = minimise(4, 3, seed, 2000, &bowl, &|| ()).unwrap();
+            let (p, c, _, _) = minimise(4, 3, seed, 2000, &[], &bowl, &|| ()).unwrap();
             for (x, t) in p.iter().zip(&target) {
                 assert!((x - t).abs() < 1e-3, "seed {seed}: {p:?}");
             }
             assert!(c < 1e-6, "{c}");
-            let again = minimise(4, 3, seed, 2000, &bowl, &|| ()).unwrap();
+            let again = minimise(4, 3, seed, 2000, &[], &bowl, &|| ()).unwrap();
             assert_eq!(again.0, p);
             assert_eq!(again.1.to_bits(), c.to_bits());
         }
@@ -195,7 +226,24 @@ mod tests {
 
     #[test]
     fn a_zero_dimensional_or_startless_design_is_refused() {
-        assert!(minimise(0, 3, 1, 10, &|_| 0.0, &|| ()).is_err());
-        assert!(minimise(2, 0, 1, 10, &|_| 0.0, &|| ()).is_err());
+        assert!(minimise(0, 3, 1, 10, &[], &|_| 0.0, &|| ()).is_err());
+        assert!(minimise(2, 0, 1, 10, &[], &|_| 0.0, &|| ()).is_err());
+        assert!(minimise(2, 1, 1, 10, &[vec![0.5]], &|_| 0.0, &|| ()).is_err());
+        assert!(minimise(2, 1, 1, 10, &[vec![0.5, 1.5]], &|_| 0.0, &|| ()).is_err());
+    }
+
+    /// A warm start is a start: the result is never worse than the cost at the warm point, and
+    /// one placed at the optimum needs no seeded start at all.
+    #[test]
+    fn a_warm_start_is_never_lost() {
+        let ridge = |p: &[f64]| -> f64 { -(p[0].min(1.0 - p[1])) };
+        let warm = vec![0.5, 0.5];
+        let (_, c, per_start, _) =
+            minimise(2, 2, 3, 5, std::slice::from_ref(&warm), &ridge, &|| ()).unwrap();
+        assert_eq!(per_start.len(), 3);
+        assert!(c <= ridge(&warm) && per_start[2] <= ridge(&warm), "{c} {per_start:?}");
+        let bowl = |p: &[f64]| (p[0] - 0.3).powi(2) + (p[1] - 0.6).powi(2);
+        let (p, c, _, _) = minimise(2, 0, 1, 100, &[vec![0.3, 0.6]], &bowl, &|| ()).unwrap();
+        assert!(c < 1e-20 && (p[0] - 0.3).abs() < 1e-9, "{p:?} {c}");
     }
 }

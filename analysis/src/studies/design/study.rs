@@ -14,7 +14,7 @@ use drifter::scenario::{Case, EstimatorConfig, Scenario};
 use drifter::sweep::{sweep, Engine, Grid, Sweep};
 use rayon::prelude::*;
 
-use super::{design, Settings};
+use super::{design, design_from, Settings};
 use crate::error::{Error, Result};
 use crate::studies::identifiability::monte_carlo::{errors_at, rms, Rms};
 
@@ -110,6 +110,8 @@ pub struct Row {
     pub horizon_s: f64,
     /// The schedule.
     pub schedule: InputConfig,
+    /// Its parameters in the family's unit box (empty for the paper's inputs).
+    pub p: Vec<f64>,
     /// Its information at the horizon and river check.
     pub evaluation: Evaluation,
     /// First record length at which `√tr CRLB ≤ GOAL` with this schedule (held beyond its
@@ -142,6 +144,22 @@ pub struct McRow {
     pub bound: Option<f64>,
 }
 
+/// The 30-s design of one flow and sensor under one criterion, with the family that won under
+/// the A criterion there.
+#[derive(Debug, Clone)]
+pub struct CriterionRow {
+    /// Flow.
+    pub flow: Case,
+    /// Sensor name.
+    pub sensor: &'static str,
+    /// The family's name.
+    pub family: String,
+    /// The criterion optimised.
+    pub criterion: Criterion,
+    /// The design's information at 30 s and river check.
+    pub evaluation: Evaluation,
+}
+
 /// Everything the report and the figures need.
 #[derive(Debug, Clone)]
 pub struct DesignStudy {
@@ -149,6 +167,8 @@ pub struct DesignStudy {
     pub rows: Vec<Row>,
     /// The Monte Carlo at 30 s.
     pub monte_carlo: Vec<McRow>,
+    /// Per (flow, sensor): the 30-s designs under D, A and E.
+    pub criteria: Vec<CriterionRow>,
     /// Per flow: the paper's law's noise-free map under the best designed schedule (full
     /// sensor, 30 s), with its scenario.
     pub maps: Vec<(Case, Scenario, Sweep)>,
@@ -193,9 +213,10 @@ pub fn best_design<'a>(
         })
 }
 
-/// Number of jobs [`run`] reports on: designs, then Monte Carlo seeds.
+/// Number of jobs [`run`] reports on: designs (the A designs, then the D and E ones at 30 s),
+/// then Monte Carlo seeds.
 pub fn job_count() -> usize {
-    let designs = FLOWS.len() * sensors().len() * families().len() * HORIZONS_S.len();
+    let designs = FLOWS.len() * sensors().len() * (families().len() * HORIZONS_S.len() + 2);
     designs + FLOWS.len() * sensors().len() * 3 * MC_SEEDS as usize
 }
 
@@ -235,6 +256,7 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
                 input: family.name().to_string(),
                 horizon_s: h,
                 schedule: d.input,
+                p: d.p,
                 evaluation: d.evaluation,
                 time_to_goal_s: time_to_goal(&ds, &sensor)?,
             };
@@ -258,6 +280,7 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
                         input: name.to_string(),
                         horizon_s: h,
                         schedule: input.clone(),
+                        p: vec![],
                         evaluation,
                         time_to_goal_s,
                     });
@@ -266,6 +289,7 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
         }
     }
     rows.extend(designed);
+    let criteria = criteria(&rows, progress)?;
     let t_designs = clock.elapsed().as_secs_f64();
     let monte_carlo = monte_carlo(&rows, progress)?;
     let t_mc = clock.elapsed().as_secs_f64() - t_designs;
@@ -295,7 +319,67 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
         })
         .collect::<Result<_>>()?;
     let t_maps = clock.elapsed().as_secs_f64() - t_designs - t_mc;
-    Ok(DesignStudy { rows, monte_carlo, maps, paper_maps, wall_s: [t_designs, t_mc, t_maps] })
+    Ok(DesignStudy {
+        rows,
+        monte_carlo,
+        criteria,
+        maps,
+        paper_maps,
+        wall_s: [t_designs, t_mc, t_maps],
+    })
+}
+
+/// Seeded starts of each D and E design; the A design is one more start (see [`criteria`]).
+pub const CRITERIA_STARTS: usize = 2;
+
+/// The D and E designs at 30 s beside the A design, per (flow, sensor), each in the family that
+/// won under A there, with [`CRITERIA_STARTS`] seeded starts (seed [`SEED`], [`ITERATIONS`]
+/// iterations) and the A design itself as a further start, so that neither can end worse than
+/// the A design on its own criterion. Without that start, the E criterion (a minimum of two
+/// eigenvalues, with a ridge where they cross) stalled at a fifth of the A design's `λ_min` in
+/// every flow and sensor.
+fn criteria(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<CriterionRow>> {
+    let mut jobs = Vec::new();
+    for flow in FLOWS {
+        for sensor in sensors() {
+            let Some(best) = best_design(rows, flow, sensor.name, 30.0) else { continue };
+            let family = families()
+                .into_iter()
+                .find(|f| f.name() == best.input)
+                .expect("a designed row names its family");
+            for criterion in Criterion::ALL {
+                jobs.push((flow, sensor, family, criterion, best));
+            }
+        }
+    }
+    jobs.par_iter()
+        .map(|&(flow, sensor, family, criterion, best)| {
+            let evaluation = if criterion == Criterion::A {
+                best.evaluation.clone()
+            } else {
+                let settings = Settings {
+                    family,
+                    criterion,
+                    horizon_s: 30.0,
+                    noise: sensor.noise,
+                    measured: sensor.measured,
+                    starts: CRITERIA_STARTS,
+                    seed: SEED,
+                    iterations: ITERATIONS,
+                };
+                let d = design_from(&base(flow), &settings, std::slice::from_ref(&best.p), &|| ())?;
+                progress();
+                d.evaluation
+            };
+            Ok(CriterionRow {
+                flow,
+                sensor: sensor.name,
+                family: family.name().to_string(),
+                criterion,
+                evaluation,
+            })
+        })
+        .collect()
 }
 
 /// The MLE as the identifiability study runs it: fits of the first 5, 10, 20 and 30 s, each
