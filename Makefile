@@ -66,7 +66,7 @@ DESIGN_FIGURES := $(FIG)/design-bound.svg $(FLOWS:%=$(FIG)/design-schedule-%.svg
 FIGURES := $(FIG)/fig2-flow-profile.svg \
 	$(FIG)/fig3-parabolic-constant.svg $(FIG)/fig4-parabolic-sinusoidal.svg \
 	$(FIG)/fig5-uniform-constant.svg $(FIG)/fig6-uniform-sinusoidal.svg \
-	$(FIG)/fig7-spectra-phi22.svg $(FIG)/fig7-spectra-all.svg \
+	$(FIG)/fig7-spectra-phi22.svg $(FIG)/fig7-spectra-phi22-db.svg $(FIG)/fig7-spectra-all.svg \
 	$(CASES:%=$(FIG)/extra-trajectory-%.svg) \
 	$(FIG)/repro-sensitivity.svg $(CASES:%=$(FIG)/repro-trench-%.svg) \
 	$(IDENTIFIABILITY_FIGURES) \
@@ -157,6 +157,9 @@ $(FIG)/fig6-uniform-sinusoidal.svg: $(DATA)/sweep-uniform-sinusoidal.csv analysi
 
 $(FIG)/fig7-spectra-phi22.svg: $(TRAJECTORIES) analysis/src/figures/spectra_fig.rs analysis/src/spectra.rs $(DRAW_COMMON) | build
 	$(DRIFTER) figure fig7 --data $(DATA) --out $@
+
+$(FIG)/fig7-spectra-phi22-db.svg: $(TRAJECTORIES) analysis/src/figures/spectra_fig.rs analysis/src/spectra.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure fig7-db --data $(DATA) --out $@
 
 $(FIG)/fig7-spectra-all.svg: $(TRAJECTORIES) analysis/src/figures/spectra_fig.rs analysis/src/spectra.rs $(DRAW_COMMON) | build
 	$(DRIFTER) figure fig7-all --data $(DATA) --out $@

@@ -51,12 +51,21 @@ pub fn colour_bar<DB: DrawingBackend>(
     vmax: f64,
     label: &str,
 ) -> Result<()> {
+    colour_bar_range(area, (0.0, vmax), label)
+}
+
+/// [`colour_bar`] from `lo` to `hi` (e.g. −60 to 0 dB).
+pub fn colour_bar_range<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (lo, hi): (f64, f64),
+    label: &str,
+) -> Result<()> {
     let mut chart = ChartBuilder::on(area)
         .margin_top(40)
         .margin_bottom(60)
         .margin_right(10)
         .y_label_area_size(60)
-        .build_cartesian_2d(0.0..1.0, 0.0..vmax)
+        .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(plot_err)?;
     chart
         .configure_mesh()
@@ -69,7 +78,7 @@ pub fn colour_bar<DB: DrawingBackend>(
         .draw()
         .map_err(plot_err)?;
     let steps = 256;
-    draw_cells(&mut chart, (0.0, 1.0), (0.0, vmax), (1, steps), |_, iy, _, _| {
+    draw_cells(&mut chart, (0.0, 1.0), (lo, hi), (1, steps), |_, iy, _, _| {
         viridis((iy as f64 + 0.5) / steps as f64)
     })
 }

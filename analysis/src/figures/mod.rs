@@ -82,6 +82,15 @@ pub fn registry() -> Vec<FigureSpec> {
         draw: spectra_fig::draw_phi22,
     });
     figs.push(FigureSpec {
+        id: "fig7-db".into(),
+        paper_figure: Some("7 (dB)"),
+        inputs: trajectories.clone(),
+        output: "fig7-spectra-phi22-db.svg".into(),
+        module: "analysis/src/figures/spectra_fig.rs",
+        case: None,
+        draw: spectra_fig::draw_phi22_db,
+    });
+    figs.push(FigureSpec {
         id: "fig7-all".into(),
         paper_figure: Some("7 (all elements)"),
         inputs: trajectories,

@@ -5,7 +5,9 @@ use std::path::Path;
 use drifter::scenario::Case;
 use plotters::prelude::*;
 
-use super::common::{case_title, colour_bar, draw_cells, nice_ceiling, plot_err, viridis, FONT};
+use super::common::{
+    case_title, colour_bar, colour_bar_range, draw_cells, nice_ceiling, plot_err, viridis, FONT,
+};
 use super::FigureSpec;
 use crate::error::Result;
 use crate::io::data::read_table;
@@ -31,7 +33,7 @@ fn spectra_of(data: &Path, spec: &FigureSpec, column: &str) -> Result<Vec<(Case,
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     s: &Spectrogram,
-    vmax: f64,
+    colour: &dyn Fn(f64) -> RGBColor,
     title: &str,
     font: u32,
 ) -> Result<()> {
@@ -60,9 +62,12 @@ fn panel<DB: DrawingBackend>(
         (t0 - dt / 2.0, t1 + dt / 2.0),
         (-df / 2.0, f1 + df / 2.0),
         (s.times_s.len(), s.frequencies_hz.len()),
-        |w, k, _, _| viridis(s.amplitude[w][k] / vmax),
+        |w, k, _, _| colour(s.amplitude[w][k]),
     )
 }
+
+/// Lower end of the decibel scale of `fig7-spectra-phi22-db`, dB below each panel's peak.
+pub const DB_FLOOR: f64 = -60.0;
 
 /// `Φ₂₂` for the four cases, 2 × 2, each panel on its own colour scale (the peaks differ by a
 /// factor of five between cases, so a shared scale leaves three panels nearly uniform);
@@ -82,8 +87,36 @@ pub fn draw_phi22(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     for ((case, s), area) in spectra.iter().zip(body.split_evenly((2, 2))) {
         let vmax = nice_ceiling(s.max());
         let (plot, bar) = area.split_horizontally(500);
-        panel(&plot, s, vmax, case_title(*case), 14)?;
+        panel(&plot, s, &|a| viridis(a / vmax), case_title(*case), 14)?;
         colour_bar(&bar, vmax, "amplitude of Φ₂₂ (m²/s²)")?;
+    }
+    root.present().map_err(plot_err)
+}
+
+/// [`draw_phi22`] in decibels, `20 log₁₀(a / a_max)` of each panel's own peak, from
+/// [`DB_FLOOR`] to 0 dB: weak bands that the linear scale leaves dark become visible, so the
+/// "banded structure" and the "sharper peaks" the paper reads off its Fig 7 can be judged.
+pub fn draw_phi22_db(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
+    let spectra = spectra_of(data, spec, "Phi22")?;
+    let root = SVGBackend::new(out, (1200, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let (title, body) = root.split_vertically(50);
+    title
+        .draw(&Text::new(
+            "Fig 7 in dB · amplitude spectrum of Φ₂₂ in sliding 10-s windows, dB below each panel's peak",
+            (20, 12),
+            (FONT, 20).into_font().style(FontStyle::Bold),
+        ))
+        .map_err(plot_err)?;
+    for ((case, s), area) in spectra.iter().zip(body.split_evenly((2, 2))) {
+        let peak = s.max();
+        let colour = |a: f64| {
+            let db = if a > 0.0 && peak > 0.0 { 20.0 * (a / peak).log10() } else { DB_FLOOR };
+            viridis((db.max(DB_FLOOR) - DB_FLOOR) / -DB_FLOOR)
+        };
+        let (plot, bar) = area.split_horizontally(500);
+        panel(&plot, s, &colour, case_title(*case), 14)?;
+        colour_bar_range(&bar, (DB_FLOOR, 0.0), "amplitude of Φ₂₂ (dB re panel peak)")?;
     }
     root.present().map_err(plot_err)
 }
@@ -111,7 +144,8 @@ pub fn draw_all(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     for (c, case) in Case::ALL.iter().enumerate() {
         for (e, (_, label)) in ELEMENTS.iter().enumerate() {
             let s = &rows[e][c].1;
-            panel(&areas[c * 4 + e], s, vmax, &format!("{label} · {}", case.name()), 12)?;
+            let colour = |a: f64| viridis(a / vmax);
+            panel(&areas[c * 4 + e], s, &colour, &format!("{label} · {}", case.name()), 12)?;
         }
     }
     colour_bar(&bar, vmax, "amplitude (m²/s²)")?;
