@@ -4,6 +4,8 @@
 #   make figures        regenerate every figure and table of the paper (101 x 101 grids)
 #   make figures-quick  the same at 21 x 21 into results/quick/ (for review; not committed)
 #   make bench          criterion benchmarks
+#   make bench-check    instruction counts (valgrind) against benches/history.csv; fails on a rise > 3 %
+#   make bench-record   append instruction counts and criterion medians to benches/history.csv
 #   make reproduction   the reproduction study (analysis/REPRODUCTION.md; part of make figures)
 #   make estimators     the estimator comparison (analysis/ESTIMATORS.md; part of make figures)
 #   make identifiability the limit under noise (analysis/IDENTIFIABILITY.md; part of make figures)
@@ -48,7 +50,7 @@ TRAJECTORIES := $(CASES:%=$(DATA)/trajectory-%.csv)
 # core's one list of laws) through a generated fragment; make builds it first and restarts.
 # Goals that draw nothing (test, lint, bench) do not need it.
 LAWS_MK ?= target/laws.mk
-ifneq ($(filter-out test lint bench ci all build,$(or $(MAKECMDGOALS),all)),)
+ifneq ($(filter-out test lint bench bench-instructions bench-check bench-record ci all build,$(or $(MAKECMDGOALS),all)),)
 -include $(LAWS_MK)
 endif
 ESTIMATOR_MAPS := $(foreach l,$(LAWS),$(foreach c,$(CASES),estimators-$(l)-$(c)))
@@ -71,10 +73,11 @@ FIGURES := $(FIG)/fig2-flow-profile.svg \
 	$(FIG)/repro-sensitivity.svg $(CASES:%=$(FIG)/repro-trench-%.svg) \
 	$(IDENTIFIABILITY_FIGURES) \
 	$(DESIGN_FIGURES) \
-	$(ESTIMATOR_FIGURES)
+	$(ESTIMATOR_FIGURES) \
+	$(FIG)/bench-history.svg
 
-.PHONY: all test figures figures-quick bench lint ci check-engines build reproduction estimators identifiability design \
-	slurm-check studies study-files
+.PHONY: all test figures figures-quick bench bench-instructions bench-check bench-record lint ci check-engines build reproduction \
+	estimators identifiability design slurm-check studies study-files
 
 all: test
 
@@ -87,6 +90,30 @@ lint:
 
 bench:
 	$(CARGO) bench --workspace
+
+# Instruction counts of benches/instructions.rs under valgrind (gungraun), as JSON lines. The
+# runner binary must match the gungraun dev-dependency: GUNGRAUN_RUNNER points to it when it is
+# not on PATH (.ci/run installs it into target/gungraun-runner).
+GUNGRAUN_VERSION := 0.18.2
+GUNGRAUN_RUNNER ?= $(firstword $(abspath $(wildcard target/gungraun-runner/bin/gungraun-runner)) gungraun-runner)
+BENCH_JSON := target/bench-instructions.jsonl
+BENCH_THRESHOLD ?= 0.03
+# The criterion benchmarks timed beside the counts (their ids are mapped in cli/bench.rs).
+CRITERION_FILTER := ^(rhs/|simulate/|convergence_time/|fisher/|superposition/basis)
+
+bench-instructions: | build
+	@mkdir -p target
+	GUNGRAUN_RUNNER=$(GUNGRAUN_RUNNER) $(CARGO) bench --bench instructions -- --output-format=json > $(BENCH_JSON).tmp
+	mv $(BENCH_JSON).tmp $(BENCH_JSON)
+
+bench-check: bench-instructions | build
+	$(DRIFTER) bench check --instructions $(BENCH_JSON) --history benches/history.csv --threshold $(BENCH_THRESHOLD)
+
+bench-record: bench-instructions | build
+	$(CARGO) bench --bench simulation -- '$(CRITERION_FILTER)'
+	$(CARGO) bench --bench sweep -- '$(CRITERION_FILTER)'
+	$(DRIFTER) bench record --instructions $(BENCH_JSON) --criterion target/criterion --history benches/history.csv \
+		--commit "$$(git rev-parse --short HEAD)$$(git diff --quiet HEAD -- src benches/*.rs Cargo.toml Cargo.lock || echo +dirty)" --date "$$(date -u +%F)"
 
 # The binary is built by the same command as the tests (`cargo test --workspace --no-run`):
 # one feature set, one profile, so `make figures` then `make test` compiles every crate once.
@@ -184,6 +211,12 @@ $(FIG)/estimators-%.svg: $(DATA)/estimators-%.csv analysis/src/figures/convergen
 
 $(FIG)/identifiability-%.svg: $(DATA)/identifiability.csv analysis/src/figures/identifiability_fig.rs $(DRAW_COMMON) | build
 	$(DRIFTER) figure identifiability-$* --data $(DATA) --out $@
+
+$(DATA)/bench-history.csv: benches/history.csv $(COMPUTE_SRC) | build
+	$(DRIFTER) bench export --history benches/history.csv --out $@
+
+$(FIG)/bench-history.svg: $(DATA)/bench-history.csv analysis/src/figures/bench_fig.rs analysis/src/io/bench_history.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure bench-history --data $(DATA) --out $@
 
 $(FIG)/design-bound.svg: $(DATA)/design.csv analysis/src/figures/design_fig.rs $(DRAW_COMMON) | build
 	$(DRIFTER) figure design-bound --data $(DATA) --out $@

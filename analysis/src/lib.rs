@@ -15,9 +15,10 @@
 //! | reports and figures | [`report`], [`figures`] |
 //! | particular studies | [`studies`] |
 //! | the study engine | [`study`] |
-//! | files, names and computations on data | [`io`], [`paths`], [`spectra`], [`error`] |
+//! | files, names and computations on data | [`io`], [`paths`], [`spectra`], [`bench_check`], [`error`] |
 //! | the core | the `drifter` crate |
 
+pub mod bench_check;
 pub mod error;
 pub mod figures;
 pub mod io;

@@ -55,3 +55,6 @@ pub const IDENTIFIABILITY_ELLIPSES_FILE: &str = "identifiability-ellipses.csv";
 pub fn figure_file(prefix: &str, stem: &str) -> String {
     format!("{prefix}{stem}.svg")
 }
+
+/// The benchmark history as the draw stage reads it (a copy of `benches/history.csv`).
+pub const BENCH_HISTORY_FILE: &str = "bench-history.csv";

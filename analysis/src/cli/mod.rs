@@ -1,6 +1,7 @@
 //! The command line: one module per command (or small family of commands), each declaring its
 //! flags and running them; [`output`] holds what they share.
 
+mod bench;
 mod crlb;
 mod data;
 mod design;
@@ -81,6 +82,12 @@ enum Command {
         #[command(subcommand)]
         action: study::Action,
     },
+    /// The benchmark history (`benches/history.csv`): record a row per benchmark, or check
+    /// today's instruction counts against the latest rows.
+    Bench {
+        #[command(subcommand)]
+        action: bench::Action,
+    },
     /// Run both engines on every grid point of the four paper cases and report agreement.
     CheckEngines(engines::CheckEngines),
     /// Mean convergence time of the four paper cases with rtol, atol and sampling refined.
@@ -113,6 +120,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Identifiability(c) => studies::identifiability(c),
         Command::DesignStudy(c) => studies::design_study(c),
         Command::Study { action } => study::exec(action),
+        Command::Bench { action } => bench::exec(action),
         Command::CheckEngines(c) => engines::check_engines(c),
         Command::Refine(c) => engines::refine(c),
     }

@@ -5,6 +5,7 @@
 //! module that draws it. The Makefile's figure rules follow this list; a test checks that they
 //! agree. Drawing code reads data only: it never integrates anything.
 
+mod bench_fig;
 mod common;
 mod convergence_map;
 mod design_fig;
@@ -218,6 +219,15 @@ pub fn registry() -> Vec<FigureSpec> {
             draw: design_fig::draw_map,
         });
     }
+    figs.push(FigureSpec {
+        id: "bench-history".into(),
+        paper_figure: None,
+        inputs: vec![paths::BENCH_HISTORY_FILE.into()],
+        output: "bench-history.svg".into(),
+        module: "analysis/src/figures/bench_fig.rs",
+        case: None,
+        draw: bench_fig::draw,
+    });
     figs
 }
 

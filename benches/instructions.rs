@@ -1,0 +1,124 @@
+//! Instruction counts of the core's hot paths, under valgrind's callgrind (gungraun). Unlike the
+//! criterion wall-clock medians of `simulation.rs` and `sweep.rs`, a count does not move with the
+//! load of a shared machine, so `make bench-check` can compare it with the last row of
+//! `benches/history.csv` and fail on a regression.
+//!
+//! Everything runs on one thread: the grid evaluation loops over the points itself instead of
+//! going through rayon, whose worker start-up would add a count that varies from run to run.
+//! What each benchmark's setup builds (scenario, basis, record) is not counted.
+//!
+//! Run with `make bench-check` (or `cargo bench --bench instructions`), which needs valgrind and
+//! the `gungraun-runner` binary of the same version as the `gungraun` dev-dependency.
+
+use std::hint::black_box;
+
+use drifter::identifiability::{fisher, Measured};
+use drifter::measurement::Sampled;
+use drifter::scenario::{Case, EstimatorConfig, Scenario};
+use drifter::simulate::{
+    convergence_time, initial_state, integrated_dim, simulate, ClosedLoop, Outcome, PAPER_STATE_DIM,
+};
+use drifter::sweep::{superposition_basis, Basis, Grid};
+use gungraun::{library_benchmark, library_benchmark_group, main};
+
+/// The paper's grid: 101 points per axis.
+const PAPER_GRID: usize = 101;
+
+fn paper(case: Case) -> Scenario {
+    Scenario::paper(case)
+}
+
+// 1 000 evaluations of the closed loop's right-hand side (the paper's law, case 4, at
+// `t = 0.3 s`, the initial state); the loop keeps the count well above the harness's own.
+#[library_benchmark]
+fn rhs_closed_loop_x1000() -> f64 {
+    let s = Scenario::paper(Case::ParabolicSinusoidal);
+    let d = s.drifter();
+    let EstimatorConfig::NormalizedGradient(est) = s.estimator else { unreachable!() };
+    let cl = ClosedLoop {
+        drifter: &d,
+        flow: &s.flow,
+        input: &s.input,
+        filter: s.filter,
+        estimator: &est,
+        origin: Default::default(),
+        measurement: Default::default(),
+        regression: Default::default(),
+        heading0: 0.0,
+    };
+    let x =
+        initial_state::<_, { integrated_dim(PAPER_STATE_DIM) }>(&s, &est, &s.initial_estimate());
+    let mut dx = [0.0; PAPER_STATE_DIM];
+    let mut acc = 0.0;
+    for k in 0..1000 {
+        cl.derivative(black_box(0.3 + 1e-6 * k as f64), &x.as_slice()[..PAPER_STATE_DIM], &mut dx);
+        acc += dx[0];
+    }
+    acc
+}
+
+// One recorded 30-s simulation of the paper's law (`simulate`, dense samples at 1 kHz).
+#[library_benchmark]
+#[bench::parabolic_constant(args = (Case::ParabolicConstant), setup = paper)]
+#[bench::parabolic_sinusoidal(args = (Case::ParabolicSinusoidal), setup = paper)]
+#[bench::uniform_constant(args = (Case::UniformConstant), setup = paper)]
+#[bench::uniform_sinusoidal(args = (Case::UniformSinusoidal), setup = paper)]
+fn simulate_30s(s: Scenario) -> usize {
+    black_box(simulate(black_box(&s)).unwrap().samples.len())
+}
+
+// The superposition engine's one integration per case: `M(t)`, `c(t)` over 30 s.
+#[library_benchmark]
+#[bench::parabolic_constant(args = (Case::ParabolicConstant), setup = paper)]
+#[bench::parabolic_sinusoidal(args = (Case::ParabolicSinusoidal), setup = paper)]
+#[bench::uniform_constant(args = (Case::UniformConstant), setup = paper)]
+#[bench::uniform_sinusoidal(args = (Case::UniformSinusoidal), setup = paper)]
+fn superposition_basis_30s(s: Scenario) -> usize {
+    black_box(superposition_basis(black_box(&s)).unwrap().samples.len())
+}
+
+fn basis_of(case: Case) -> (Scenario, Basis) {
+    let s = Scenario::paper(case);
+    let basis = superposition_basis(&s).unwrap();
+    (s, basis)
+}
+
+// Eq (27) on the whole 101² grid from an integrated basis (the map without its integration).
+#[library_benchmark]
+#[bench::parabolic_constant(args = (Case::ParabolicConstant), setup = basis_of)]
+#[bench::uniform_constant(args = (Case::UniformConstant), setup = basis_of)]
+fn grid_evaluation_101x101((s, basis): (Scenario, Basis)) -> usize {
+    let grid = Grid::paper(PAPER_GRID);
+    let (target, c) = (s.theta_star(), s.convergence);
+    (0..grid.len())
+        .filter(|&k| {
+            matches!(basis.outcome(&grid.point(k).2, &target, &c), Outcome::Converged { .. })
+        })
+        .count()
+}
+
+// The literal engine at one grid point (the grid corner), stopping once eq (27) is decided.
+#[library_benchmark]
+#[bench::parabolic_constant(args = (Case::ParabolicConstant), setup = paper)]
+#[bench::uniform_constant(args = (Case::UniformConstant), setup = paper)]
+fn literal_point(s: Scenario) -> Outcome {
+    let theta0 = s.initial_estimate();
+    black_box(convergence_time(black_box(&s), &theta0).unwrap().0)
+}
+
+// `F(30 s)` along one trajectory: 10 Hz, every measured quantity, the default noise.
+#[library_benchmark]
+#[bench::parabolic_constant(args = (Case::ParabolicConstant), setup = paper)]
+#[bench::uniform_sinusoidal(args = (Case::UniformSinusoidal), setup = paper)]
+fn fisher_30s(s: Scenario) -> f64 {
+    let f = fisher(black_box(&s), &Sampled::gnss_imu(0), Measured::ALL, 30.0).unwrap();
+    black_box(f.information.last().map_or(0.0, |m| m[(0, 0)]))
+}
+
+library_benchmark_group!(
+    name = core;
+    benchmarks = rhs_closed_loop_x1000, simulate_30s, superposition_basis_30s,
+        grid_evaluation_101x101, literal_point, fisher_30s
+);
+
+main!(library_benchmark_groups = core);
