@@ -297,11 +297,20 @@ proptest! {
     }
 }
 
+/// Both searches of `settling_time` (blocks skipped on a noisy, non-monotone basis; bisection
+/// on the exact measurement's monotone one) must find the sample-by-sample answer.
 #[test]
-fn settling_time_with_block_skipping_equals_the_sample_by_sample_answer() {
-    let mut s = Scenario::paper(Case::ParabolicConstant);
-    s.measurement = Measurement::Sampled(Sampled::gnss_imu(5).scaled(0.01));
-    let basis = superposition_basis(&s).unwrap();
+fn settling_time_with_block_skipping_or_bisection_equals_the_sample_by_sample_answer() {
+    let mut noisy = Scenario::paper(Case::ParabolicConstant);
+    noisy.measurement = Measurement::Sampled(Sampled::gnss_imu(5).scaled(0.01));
+    for (s, monotone) in [(noisy, false), (Scenario::paper(Case::ParabolicConstant), true)] {
+        settling_time_matches_samples(&s, monotone);
+    }
+}
+
+fn settling_time_matches_samples(s: &Scenario, monotone: bool) {
+    let basis = superposition_basis(s).unwrap();
+    assert_eq!(basis.monotone, monotone);
     let target = s.theta_star();
     let band = 0.1;
     let grid = Grid::paper(21);

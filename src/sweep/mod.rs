@@ -151,17 +151,29 @@ pub fn sweep(
         Engine::Literal => literal::literal(scenario, grid, progress),
         Engine::Superposition => {
             let basis = superposition_basis(scenario)?;
-            let target = scenario.theta_star();
-            let c = scenario.convergence;
-            let outcomes: Vec<Outcome> = (0..grid.len())
-                .into_par_iter()
-                .map(|k| basis.outcome(&grid.point(k).2, &target, &c))
-                .collect();
-            progress(grid.len());
-            (outcomes, basis.stats)
+            return Ok(sweep_on_basis(scenario, grid, &basis, progress));
         }
     };
     Ok(Sweep::from_outcomes(*grid, engine, outcomes, stats))
+}
+
+/// The superposition engine's map from a basis already integrated (for example to read the
+/// trench from the same basis, [`Basis::trench`], without integrating twice). `basis` must be
+/// [`superposition_basis`] of `scenario`, and the scenario and grid already validated.
+pub fn sweep_on_basis(
+    scenario: &Scenario,
+    grid: &Grid,
+    basis: &Basis,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Sweep {
+    let target = scenario.theta_star();
+    let c = scenario.convergence;
+    let outcomes: Vec<Outcome> = (0..grid.len())
+        .into_par_iter()
+        .map(|k| basis.outcome(&grid.point(k).2, &target, &c))
+        .collect();
+    progress(grid.len());
+    Sweep::from_outcomes(*grid, Engine::Superposition, outcomes, basis.stats)
 }
 
 /// [`sweep`] for several scenarios at once (e.g. the paper's four cases), in parallel; results

@@ -238,14 +238,47 @@ impl Basis {
 
     /// Time from which `‖Θ − target‖ < band` holds at every later sample up to the horizon
     /// ("enter and stay"), located between samples like eq (27)'s entry; `None` if the estimate
-    /// is outside the band at the horizon. Samples are scanned backwards in blocks, skipping a
-    /// block when the estimate provably stays inside it (the bound of [`Basis::outcome`]).
+    /// is outside the band at the horizon. If the basis is [`Basis::monotone`] and `target` is
+    /// `Θ*`, the last sample outside is found by bisection; otherwise samples are scanned
+    /// backwards in blocks, skipping a block when the estimate provably stays inside it (the
+    /// bound of [`Basis::outcome`]).
     pub fn settling_time(&self, theta0: &V2, target: &V2, band: f64) -> Option<f64> {
         let s = &self.samples;
         let n = s.len();
         let err = |k: usize| (s[k].at(theta0).0 - target).norm();
         let d0 = (theta0 - self.theta_star).norm();
         let mut last_outside = None;
+        if self.monotone && *target == self.theta_star {
+            // The error cannot increase, so the samples outside the band are a prefix: the last
+            // one is found by bisection, as the entry of `outcome` is.
+            let k = first_inside(n, |k| err(k) >= band);
+            last_outside = k.checked_sub(1);
+        } else {
+            self.last_outside(theta0, target, band, d0, &mut last_outside);
+        }
+        match last_outside {
+            None => Some(s[0].t),
+            Some(k) if k + 1 == n => None,
+            Some(k) => {
+                let ((y0, m0), (y1, m1)) = (s[k].at(theta0), s[k + 1].at(theta0));
+                Some(crossing_in_interval(s[k].t, s[k + 1].t, &y0, &m0, &y1, &m1, target, band))
+            }
+        }
+    }
+
+    /// The last sample outside `‖Θ − target‖ < band`, scanning blocks backwards and skipping a
+    /// block when the estimate provably stays inside it (the bound of [`Basis::outcome`]).
+    fn last_outside(
+        &self,
+        theta0: &V2,
+        target: &V2,
+        band: f64,
+        d0: f64,
+        last_outside: &mut Option<usize>,
+    ) {
+        let s = &self.samples;
+        let n = s.len();
+        let err = |k: usize| (s[k].at(theta0).0 - target).norm();
         'blocks: for (b, &(m_rate, w_rate)) in self.block_rates.iter().enumerate().rev() {
             let a = b * BLOCK;
             let end = ((b + 1) * BLOCK).min(n - 1);
@@ -255,17 +288,9 @@ impl Basis {
             }
             for k in (a..=end).rev() {
                 if err(k) >= band {
-                    last_outside = Some(k);
+                    *last_outside = Some(k);
                     break 'blocks;
                 }
-            }
-        }
-        match last_outside {
-            None => Some(s[0].t),
-            Some(k) if k + 1 == n => None,
-            Some(k) => {
-                let ((y0, m0), (y1, m1)) = (s[k].at(theta0), s[k + 1].at(theta0));
-                Some(crossing_in_interval(s[k].t, s[k + 1].t, &y0, &m0, &y1, &m1, target, band))
             }
         }
     }
@@ -360,13 +385,14 @@ pub fn basis_for<E: Estimator + Copy, const D: usize>(
         scenario.convergence.horizon_s,
         StopRule::AtHorizon,
         |ts, xs| {
+            // One buffer for every sample's rates: the law writes all of them each time.
+            let mut rate = [0.0; 128];
             ts.iter()
                 .zip(xs)
                 .map(|(&t, x)| {
                     let x = x.as_slice();
                     let (phi, y) = cl.regression_at(x);
                     let (sig, z) = estimator_parts::<Superposed<E>>(x);
-                    let mut rate = [0.0; 128];
                     let (ds, dz) = rate[..E::SIGNAL_DIM + 3 * n].split_at_mut(E::SIGNAL_DIM);
                     sup.derivative(&phi, &y, sig, z, ds, dz);
                     let est = |j: usize| estimator.estimate(sig, &z[j * n..(j + 1) * n]);

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
-use drifter::sweep::{superposition_basis, sweep, Engine, Grid};
+use drifter::sweep::{superposition_basis, sweep, sweep_on_basis, Engine, Grid};
 use drifter_analysis::io::tables;
 use drifter_analysis::Result;
 
@@ -63,19 +63,27 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         Engine::Superposition => Progress::none(),
     };
     let start = Instant::now();
-    let result = sweep(&s, &g, engine, &|n| bar.set(n))?;
+    // The superposition engine's map and the trench (predicted from M at the horizon, for
+    // overlays) come from one basis; a literal map integrates the basis only for the trench,
+    // and is kept even if that fails (the file then says why it has no trench).
+    let (result, basis) = match engine {
+        Engine::Superposition => {
+            s.validate()?;
+            g.validate()?;
+            let basis = superposition_basis(&s)?;
+            (sweep_on_basis(&s, &g, &basis, &|n| bar.set(n)), Ok(basis))
+        }
+        Engine::Literal => (sweep(&s, &g, engine, &|n| bar.set(n))?, superposition_basis(&s)),
+    };
     bar.finish();
     let elapsed = start.elapsed();
     let mut frame = tables::sweep_frame(&result)?;
-    // The trench predicted from M at the horizon, for overlays. A literal map is kept even if
-    // the superposition basis fails; the file then says why it has no trench.
-    let trench = match superposition_basis(&s) {
+    let trench = match basis {
         Ok(b) => {
             let t = b.trench(s.convergence.horizon_s);
             ("trench direction", format!("{}, {}", t.fast.x, t.fast.y))
         }
-        Err(e) if engine == Engine::Literal => ("trench", format!("not available: {e}")),
-        Err(e) => return Err(e.into()),
+        Err(e) => ("trench", format!("not available: {e}")),
     };
     emit_table(
         &cmd.out,
