@@ -14,12 +14,13 @@ use std::hint::black_box;
 
 use drifter::identifiability::{fisher, Measured};
 use drifter::measurement::Sampled;
-use drifter::scenario::{Case, EstimatorConfig, Scenario};
-use drifter::simulate::{
-    convergence_time, initial_state, integrated_dim, simulate, ClosedLoop, Outcome, PAPER_STATE_DIM,
-};
+use drifter::scenario::{Case, Scenario};
+use drifter::simulate::{convergence_time, simulate, Outcome, PAPER_STATE_DIM};
 use drifter::sweep::{superposition_basis, Basis, Grid};
 use gungraun::{library_benchmark, library_benchmark_group, main};
+
+mod common;
+use common::PaperLoop;
 
 /// The paper's grid: 101 points per axis.
 const PAPER_GRID: usize = 101;
@@ -32,22 +33,9 @@ fn paper(case: Case) -> Scenario {
 // `t = 0.3 s`, the initial state); the loop keeps the count well above the harness's own.
 #[library_benchmark]
 fn rhs_closed_loop_x1000() -> f64 {
-    let s = Scenario::paper(Case::ParabolicSinusoidal);
-    let d = s.drifter();
-    let EstimatorConfig::NormalizedGradient(est) = s.estimator else { unreachable!() };
-    let cl = ClosedLoop {
-        drifter: &d,
-        flow: &s.flow,
-        input: &s.input,
-        filter: s.filter,
-        estimator: &est,
-        origin: Default::default(),
-        measurement: Default::default(),
-        regression: Default::default(),
-        heading0: 0.0,
-    };
-    let x =
-        initial_state::<_, { integrated_dim(PAPER_STATE_DIM) }>(&s, &est, &s.initial_estimate());
+    let paper = PaperLoop::new();
+    let cl = paper.closed_loop();
+    let x = paper.initial_state();
     let mut dx = [0.0; PAPER_STATE_DIM];
     let mut acc = 0.0;
     for k in 0..1000 {

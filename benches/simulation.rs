@@ -7,28 +7,16 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
-use drifter::scenario::{Case, EstimatorConfig, Scenario};
-use drifter::simulate::{
-    convergence_time, initial_state, integrated_dim, simulate, ClosedLoop, PAPER_STATE_DIM,
-};
+use drifter::scenario::{Case, Scenario};
+use drifter::simulate::{convergence_time, simulate, PAPER_STATE_DIM};
+
+mod common;
+use common::PaperLoop;
 
 fn rhs(c: &mut Criterion) {
-    let s = Scenario::paper(Case::ParabolicSinusoidal);
-    let d = s.drifter();
-    let EstimatorConfig::NormalizedGradient(est) = s.estimator else { unreachable!() };
-    let cl = ClosedLoop {
-        drifter: &d,
-        flow: &s.flow,
-        input: &s.input,
-        filter: s.filter,
-        estimator: &est,
-        origin: Default::default(),
-        measurement: Default::default(),
-        regression: Default::default(),
-        heading0: 0.0,
-    };
-    let x =
-        initial_state::<_, { integrated_dim(PAPER_STATE_DIM) }>(&s, &est, &s.initial_estimate());
+    let paper = PaperLoop::new();
+    let cl = paper.closed_loop();
+    let x = paper.initial_state();
     let mut dx = [0.0; PAPER_STATE_DIM];
     c.bench_function("rhs/closed-loop (paper law)", |b| {
         b.iter(|| {

@@ -69,56 +69,94 @@ fn panel<DB: DrawingBackend>(
 /// Lower end of the decibel scale of `fig7-spectra-phi22-db`, dB below each panel's peak.
 pub const DB_FLOOR: f64 = -60.0;
 
-/// `Φ₂₂` for the four cases, 2 × 2, each panel on its own colour scale (the peaks differ by a
-/// factor of five between cases, so a shared scale leaves three panels nearly uniform);
-/// `fig7-spectra-all` compares sizes on one scale.
-pub fn draw_phi22(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
+/// How one panel of a `Φ₂₂` figure is coloured: the panel's colour of an amplitude, and its
+/// colour bar.
+trait PanelScale {
+    fn colour(&self, amplitude: f64) -> RGBColor;
+    fn bar<DB: DrawingBackend>(&self, area: &DrawingArea<DB, plotters::coord::Shift>)
+        -> Result<()>;
+}
+
+/// Linear from 0 to a rounded-up peak, in m²/s².
+struct Linear(f64);
+
+impl PanelScale for Linear {
+    fn colour(&self, a: f64) -> RGBColor {
+        viridis(a / self.0)
+    }
+    fn bar<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<()> {
+        colour_bar(area, self.0, "amplitude of Φ₂₂ (m²/s²)")
+    }
+}
+
+/// Decibels below the panel's peak, from [`DB_FLOOR`] to 0 dB.
+struct Decibels(f64);
+
+impl PanelScale for Decibels {
+    fn colour(&self, a: f64) -> RGBColor {
+        let peak = self.0;
+        let db = if a > 0.0 && peak > 0.0 { 20.0 * (a / peak).log10() } else { DB_FLOOR };
+        viridis((db.max(DB_FLOOR) - DB_FLOOR) / -DB_FLOOR)
+    }
+    fn bar<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<()> {
+        colour_bar_range(area, (DB_FLOOR, 0.0), "amplitude of Φ₂₂ (dB re panel peak)")
+    }
+}
+
+/// The four cases' `Φ₂₂` spectra, 2 × 2 under `heading`, each panel on its own scale.
+fn draw_phi22_panels<S: PanelScale>(
+    spec: &FigureSpec,
+    data: &Path,
+    out: &Path,
+    heading: &str,
+    scale: impl Fn(&Spectrogram) -> S,
+) -> Result<()> {
     let spectra = spectra_of(data, spec, "Phi22")?;
     let root = SVGBackend::new(out, (1200, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let (title, body) = root.split_vertically(50);
     title
-        .draw(&Text::new(
-            "Fig 7 · amplitude spectrum of Φ₂₂ in sliding 10-s windows (each panel on its own scale)",
-            (20, 12),
-            (FONT, 20).into_font().style(FontStyle::Bold),
-        ))
+        .draw(&Text::new(heading, (20, 12), (FONT, 20).into_font().style(FontStyle::Bold)))
         .map_err(plot_err)?;
     for ((case, s), area) in spectra.iter().zip(body.split_evenly((2, 2))) {
-        let vmax = nice_ceiling(s.max());
+        let sc = scale(s);
         let (plot, bar) = area.split_horizontally(500);
-        panel(&plot, s, &|a| viridis(a / vmax), case_title(*case), 14)?;
-        colour_bar(&bar, vmax, "amplitude of Φ₂₂ (m²/s²)")?;
+        panel(&plot, s, &|a| sc.colour(a), case_title(*case), 14)?;
+        sc.bar(&bar)?;
     }
     root.present().map_err(plot_err)
+}
+
+/// `Φ₂₂` for the four cases, 2 × 2, each panel on its own colour scale (the peaks differ by a
+/// factor of five between cases, so a shared scale leaves three panels nearly uniform);
+/// `fig7-spectra-all` compares sizes on one scale.
+pub fn draw_phi22(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
+    draw_phi22_panels(
+        spec,
+        data,
+        out,
+        "Fig 7 · amplitude spectrum of Φ₂₂ in sliding 10-s windows (each panel on its own scale)",
+        |s| Linear(nice_ceiling(s.max())),
+    )
 }
 
 /// [`draw_phi22`] in decibels, `20 log₁₀(a / a_max)` of each panel's own peak, from
 /// [`DB_FLOOR`] to 0 dB: weak bands that the linear scale leaves dark become visible, so the
 /// "banded structure" and the "sharper peaks" the paper reads off its Fig 7 can be judged.
 pub fn draw_phi22_db(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
-    let spectra = spectra_of(data, spec, "Phi22")?;
-    let root = SVGBackend::new(out, (1200, 900)).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_err)?;
-    let (title, body) = root.split_vertically(50);
-    title
-        .draw(&Text::new(
-            "Fig 7 in dB · amplitude spectrum of Φ₂₂ in sliding 10-s windows, dB below each panel's peak",
-            (20, 12),
-            (FONT, 20).into_font().style(FontStyle::Bold),
-        ))
-        .map_err(plot_err)?;
-    for ((case, s), area) in spectra.iter().zip(body.split_evenly((2, 2))) {
-        let peak = s.max();
-        let colour = |a: f64| {
-            let db = if a > 0.0 && peak > 0.0 { 20.0 * (a / peak).log10() } else { DB_FLOOR };
-            viridis((db.max(DB_FLOOR) - DB_FLOOR) / -DB_FLOOR)
-        };
-        let (plot, bar) = area.split_horizontally(500);
-        panel(&plot, s, &colour, case_title(*case), 14)?;
-        colour_bar_range(&bar, (DB_FLOOR, 0.0), "amplitude of Φ₂₂ (dB re panel peak)")?;
-    }
-    root.present().map_err(plot_err)
+    draw_phi22_panels(
+        spec,
+        data,
+        out,
+        "Fig 7 in dB · amplitude spectrum of Φ₂₂ in sliding 10-s windows, dB below each panel's peak",
+        |s| Decibels(s.max()),
+    )
 }
 
 /// All four entries of `Φ` for the four cases (rows: cases, columns: entries), one colour

@@ -1,0 +1,50 @@
+//! What the benchmark files share: the closed loop of the paper's law in case 4, at its initial
+//! state, for the right-hand-side benchmarks.
+
+use drifter::estimator::NormalizedGradient;
+use drifter::flow::FlowConfig;
+use drifter::input::InputConfig;
+use drifter::model::Drifter;
+use drifter::scenario::{Case, EstimatorConfig, Scenario};
+use drifter::simulate::{initial_state, integrated_dim, ClosedLoop, PAPER_STATE_DIM};
+use nalgebra::SVector;
+
+/// The paper's closed loop of case 4 (parabolic flow, eq (28)) and its initial state.
+pub struct PaperLoop {
+    scenario: Scenario,
+    drifter: Drifter,
+    law: NormalizedGradient,
+}
+
+impl PaperLoop {
+    pub fn new() -> PaperLoop {
+        let scenario = Scenario::paper(Case::ParabolicSinusoidal);
+        let drifter = scenario.drifter();
+        let EstimatorConfig::NormalizedGradient(law) = scenario.estimator else {
+            unreachable!("the paper preset uses the paper's law")
+        };
+        PaperLoop { scenario, drifter, law }
+    }
+
+    /// The closed loop of eqs (1)–(18) with the exact measurement.
+    pub fn closed_loop(&self) -> ClosedLoop<'_, FlowConfig, InputConfig, NormalizedGradient> {
+        let s = &self.scenario;
+        ClosedLoop {
+            drifter: &self.drifter,
+            flow: &s.flow,
+            input: &s.input,
+            filter: s.filter,
+            estimator: &self.law,
+            origin: Default::default(),
+            measurement: Default::default(),
+            regression: Default::default(),
+            heading0: 0.0,
+        }
+    }
+
+    /// The initial state from the scenario's own initial estimate (with the clock state).
+    pub fn initial_state(&self) -> SVector<f64, { integrated_dim(PAPER_STATE_DIM) }> {
+        let s = &self.scenario;
+        initial_state(s, &self.law, &s.initial_estimate())
+    }
+}
