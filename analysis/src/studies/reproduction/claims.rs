@@ -1,4 +1,4 @@
-//! The paper's ten checked claims as data: each a sentence in our words, what the paper
+//! The paper's twelve checked claims as data: each a sentence in our words, what the paper
 //! reports, the evidence it cites, and a fixed rule over the measured [`Evidence`].
 
 use drifter::scenario::Case::{
@@ -95,8 +95,8 @@ fn all(ev: &Evidence, f: impl Fn(&CaseEvidence) -> bool) -> bool {
     ev.values().all(f)
 }
 
-/// The ten claims, in the report's order.
-pub static CLAIMS: [Claim; 10] = [
+/// The twelve claims, in the report's order.
+pub static CLAIMS: [Claim; 12] = [
     Claim {
         number: 1,
         claim: "under uniform flow many initial estimates do not converge within 30 s",
@@ -254,6 +254,41 @@ pub static CLAIMS: [Claim; 10] = [
                 all(ev, |e| e.longitudinal_to_lateral >= 3.0),
                 all(ev, |e| e.longitudinal_to_lateral > 1.0),
             ),
+        },
+    },
+    Claim {
+        number: 11,
+        claim: "every case's regressor spectrum has a similar banded structure",
+        paper: || "similarly banded (Fig 7)".into(),
+        evidence: "figures/fig7-spectra-phi22-db.svg; rule: ≥ 2 bands within 20 dB of the early spectrum's peak in every case, partly in some",
+        rule: |ev| Finding {
+            ours: format!(
+                "bands of the early Φ22 spectrum (local maxima within 20 dB of its peak): {}",
+                list(ev, 0, |e| e.bands_phi22 as f64)
+            ),
+            status: Status::of(
+                all(ev, |e| e.bands_phi22 >= 2),
+                ev.values().any(|e| e.bands_phi22 >= 2),
+            ),
+        },
+    },
+    Claim {
+        number: 12,
+        claim: "under parabolic flow the sinusoid sharpens the spectral peaks",
+        paper: || "sharper peaks (Fig 7)".into(),
+        evidence: "figures/fig7-spectra-phi22-db.svg; rule: main peak of the early spectrum narrower (−3 dB width) under eq (28) than eq (26), partly if as wide but higher over the median",
+        rule: |ev| {
+            let (pc, ps) = (&ev[&PC], &ev[&PS]);
+            let narrower = ps.peak_width_hz < pc.peak_width_hz;
+            let same = ps.peak_width_hz == pc.peak_width_hz;
+            let prominent = ps.peak_to_median > pc.peak_to_median;
+            Finding {
+                ours: format!(
+                    "−3 dB width of the early Φ22 peak: PC {:.2} Hz, PS {:.2} Hz; peak over median: PC {:.1}, PS {:.1}",
+                    pc.peak_width_hz, ps.peak_width_hz, pc.peak_to_median, ps.peak_to_median
+                ),
+                status: Status::of(narrower, same && prominent),
+            }
         },
     },
 ];

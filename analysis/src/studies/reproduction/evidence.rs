@@ -37,12 +37,25 @@ pub struct CaseEvidence {
     pub decay_time_s: Option<f64>,
     /// Smallest ratio of a longitudinal entry's RMS (Φ12, Φ22) to a lateral one's (Φ11, Φ21).
     pub longitudinal_to_lateral: f64,
+    /// Bands of the early spectrum of `Φ22` (the windows centred at or before 10 s, amplitudes
+    /// averaged over them): local maxima within [`BAND_FLOOR_DB`] of its peak.
+    pub bands_phi22: usize,
+    /// Half-power (−3 dB) width of the early spectrum's main peak, Hz: the contiguous bins
+    /// around the peak at or above `peak / √2`, times the bin spacing.
+    pub peak_width_hz: f64,
+    /// The early spectrum's peak over its median amplitude.
+    pub peak_to_median: f64,
     /// Largest lateral distance of the centre of mass from its start over the horizon, m.
     pub max_lateral_m: f64,
 }
 
 /// Evidence of every case.
 pub type Evidence = BTreeMap<Case, CaseEvidence>;
+
+/// A band of the early `Φ22` spectrum is a local maximum at most this far below its peak, dB.
+/// The paper gives no threshold; −20 dB stays above the first sidelobe of a Hann window
+/// (−31.5 dB), so a window's leakage is not counted as a band.
+pub const BAND_FLOOR_DB: f64 = -20.0;
 
 /// Spearman's rank correlation with mid-ranks for ties.
 pub fn spearman(x: &[f64], y: &[f64]) -> f64 {
@@ -124,6 +137,7 @@ fn case_evidence(s: &Scenario, sweep: &Sweep, grid: &Grid) -> Result<CaseEvidenc
     rec.integrator.output_interval_s = 0.01;
     let traj = simulate_from(&rec, &rec.initial_estimate())?;
     let spectral = spectral_evidence(&traj)?;
+    let early = early_spectrum_shape(&traj)?;
     Ok(CaseEvidence {
         summary: sweep.summary(),
         trench_rank_correlation: if d.len() > 2 { spearman(&d, &t) } else { f64::NAN },
@@ -134,8 +148,47 @@ fn case_evidence(s: &Scenario, sweep: &Sweep, grid: &Grid) -> Result<CaseEvidenc
         peak_phi22: spectral.1,
         decay_time_s: spectral.2,
         longitudinal_to_lateral: spectral.3,
+        bands_phi22: early.0,
+        peak_width_hz: early.1,
+        peak_to_median: early.2,
         max_lateral_m: spectral.4,
     })
+}
+
+/// Bands, main-peak width (Hz) and peak-to-median ratio of the early `Φ22` spectrum (windows
+/// centred at or before 10 s, amplitudes averaged over them).
+fn early_spectrum_shape(traj: &Trajectory) -> Result<(usize, f64, f64)> {
+    let cfg = SpectrogramConfig::default();
+    let time: Vec<f64> = traj.samples.iter().map(|x| x.t).collect();
+    let phi22: Vec<f64> = traj.samples.iter().map(|x| x.phi[(1, 1)]).collect();
+    let sp = spectrogram(&time, &phi22, &cfg)?;
+    let early: Vec<&Vec<f64>> =
+        sp.times_s.iter().zip(&sp.amplitude).filter(|(t, _)| **t <= 10.0).map(|(_, a)| a).collect();
+    let nf = sp.frequencies_hz.len();
+    let avg: Vec<f64> = (0..nf)
+        .map(|k| early.iter().map(|w| w[k]).sum::<f64>() / early.len().max(1) as f64)
+        .collect();
+    let (kmax, peak) =
+        avg.iter().enumerate().fold((0, 0.0), |acc, (k, &a)| if a > acc.1 { (k, a) } else { acc });
+    if peak <= 0.0 || nf < 3 {
+        return Ok((0, f64::NAN, f64::NAN));
+    }
+    let floor = peak * 10f64.powf(BAND_FLOOR_DB / 20.0);
+    let bands = (0..nf)
+        .filter(|&k| {
+            let left = k == 0 || avg[k] > avg[k - 1];
+            let right = k + 1 == nf || avg[k] > avg[k + 1];
+            left && right && avg[k] >= floor
+        })
+        .count();
+    let half = peak / std::f64::consts::SQRT_2;
+    let lo = (0..=kmax).rev().take_while(|&k| avg[k] >= half).last().unwrap_or(kmax);
+    let hi = (kmax..nf).take_while(|&k| avg[k] >= half).last().unwrap_or(kmax);
+    let df = sp.frequencies_hz[1] - sp.frequencies_hz[0];
+    let mut sorted = avg.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[nf / 2];
+    Ok((bands, (hi - lo + 1) as f64 * df, peak / median))
 }
 
 /// Late/early energy, peak, decay time, longitudinal/lateral ratio and lateral excursion.
