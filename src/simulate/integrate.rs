@@ -177,9 +177,7 @@ where
                 times.extend_from_slice(&ts[skip.min(ts.len())..]);
                 states.extend_from_slice(&xs[skip.min(xs.len())..]);
             })?;
-        stats.rhs_evaluations += st.rhs_evaluations;
-        stats.accepted_steps += st.accepted_steps;
-        stats.rejected_steps += st.rejected_steps;
+        stats += st;
         let Some((t, measure_here, law)) = next else { break };
         if stopped {
             break;
@@ -229,9 +227,7 @@ where
             segment(cl, x, &cfg, t[k - 1], t[k], horizon_s, StopRule::AtHorizon, |_, xs, _| {
                 *xs.last().expect("a segment records its first sample")
             })?;
-        stats.rhs_evaluations += st.rhs_evaluations;
-        stats.accepted_steps += st.accepted_steps;
-        stats.rejected_steps += st.rejected_steps;
+        stats += st;
         let law = slot(t[k]) != slot(t[k - 1]);
         cl.jump(t[k], &mut x.as_mut_slice()[..D - 1], Some((&seen[k], t[k] - t[k - 1])), law);
         out.push(x);

@@ -116,3 +116,12 @@ pub struct IntegratorStats {
     /// Rejected steps.
     pub rejected_steps: u64,
 }
+
+impl std::ops::AddAssign for IntegratorStats {
+    /// The work of two runs (or segments of one) together.
+    fn add_assign(&mut self, other: IntegratorStats) {
+        self.rhs_evaluations += other.rhs_evaluations;
+        self.accepted_steps += other.accepted_steps;
+        self.rejected_steps += other.rejected_steps;
+    }
+}

@@ -23,9 +23,7 @@ pub(super) fn literal(
         .collect();
     let mut total = IntegratorStats::default();
     for (_, s) in &runs {
-        total.rhs_evaluations += s.rhs_evaluations;
-        total.accepted_steps += s.accepted_steps;
-        total.rejected_steps += s.rejected_steps;
+        total += *s;
     }
     (runs.into_iter().map(|(o, _)| o).collect(), total)
 }

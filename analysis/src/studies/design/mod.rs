@@ -9,6 +9,7 @@
 //! to the lower start index, so a run is reproducible bit for bit whatever the thread count.
 
 pub mod study;
+mod tables;
 
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;

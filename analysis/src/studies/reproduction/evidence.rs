@@ -10,7 +10,7 @@ use drifter::sweep::{superposition_basis, Grid, Summary, Sweep};
 
 use super::scan::sweeps;
 use crate::error::Result;
-use crate::spectra::{spectrogram, SpectrogramConfig};
+use crate::spectra::{spectrogram, Spectrogram, SpectrogramConfig};
 
 /// What the study measures in one case.
 #[derive(Debug, Clone, PartialEq)]
@@ -136,8 +136,7 @@ fn case_evidence(s: &Scenario, sweep: &Sweep, grid: &Grid) -> Result<CaseEvidenc
     let mut rec = s.clone();
     rec.integrator.output_interval_s = 0.01;
     let traj = simulate_from(&rec, &rec.initial_estimate())?;
-    let spectral = spectral_evidence(&traj)?;
-    let early = early_spectrum_shape(&traj)?;
+    let (spectral, early) = spectral_evidence(&traj)?;
     Ok(CaseEvidence {
         summary: sweep.summary(),
         trench_rank_correlation: if d.len() > 2 { spearman(&d, &t) } else { f64::NAN },
@@ -155,13 +154,9 @@ fn case_evidence(s: &Scenario, sweep: &Sweep, grid: &Grid) -> Result<CaseEvidenc
     })
 }
 
-/// Bands, main-peak width (Hz) and peak-to-median ratio of the early `Φ22` spectrum (windows
-/// centred at or before 10 s, amplitudes averaged over them).
-fn early_spectrum_shape(traj: &Trajectory) -> Result<(usize, f64, f64)> {
-    let cfg = SpectrogramConfig::default();
-    let time: Vec<f64> = traj.samples.iter().map(|x| x.t).collect();
-    let phi22: Vec<f64> = traj.samples.iter().map(|x| x.phi[(1, 1)]).collect();
-    let sp = spectrogram(&time, &phi22, &cfg)?;
+/// Bands, main-peak width (Hz) and peak-to-median ratio of the early part of the `Φ22`
+/// spectrogram `sp` (windows centred at or before 10 s, amplitudes averaged over them).
+fn early_spectrum_shape(sp: &Spectrogram) -> (usize, f64, f64) {
     let early: Vec<&Vec<f64>> =
         sp.times_s.iter().zip(&sp.amplitude).filter(|(t, _)| **t <= 10.0).map(|(_, a)| a).collect();
     let nf = sp.frequencies_hz.len();
@@ -171,7 +166,7 @@ fn early_spectrum_shape(traj: &Trajectory) -> Result<(usize, f64, f64)> {
     let (kmax, peak) =
         avg.iter().enumerate().fold((0, 0.0), |acc, (k, &a)| if a > acc.1 { (k, a) } else { acc });
     if peak <= 0.0 || nf < 3 {
-        return Ok((0, f64::NAN, f64::NAN));
+        return (0, f64::NAN, f64::NAN);
     }
     let floor = peak * 10f64.powf(BAND_FLOOR_DB / 20.0);
     let bands = (0..nf)
@@ -188,11 +183,15 @@ fn early_spectrum_shape(traj: &Trajectory) -> Result<(usize, f64, f64)> {
     let mut sorted = avg.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[nf / 2];
-    Ok((bands, (hi - lo + 1) as f64 * df, peak / median))
+    (bands, (hi - lo + 1) as f64 * df, peak / median)
 }
 
-/// Late/early energy, peak, decay time, longitudinal/lateral ratio and lateral excursion.
-fn spectral_evidence(traj: &Trajectory) -> Result<(f64, f64, Option<f64>, f64, f64)> {
+/// Late/early energy, peak, decay time, longitudinal/lateral ratio and lateral excursion; and
+/// the early spectrum's shape ([`early_spectrum_shape`]).
+#[allow(clippy::type_complexity)]
+fn spectral_evidence(
+    traj: &Trajectory,
+) -> Result<((f64, f64, Option<f64>, f64, f64), (usize, f64, f64))> {
     let cfg = SpectrogramConfig::default();
     let time: Vec<f64> = traj.samples.iter().map(|x| x.t).collect();
     let x0 = traj.samples[0].plant.position.x;
@@ -214,5 +213,8 @@ fn spectral_evidence(traj: &Trajectory) -> Result<(f64, f64, Option<f64>, f64, f
     let decay = (kmax..energy.len()).find(|&k| energy[k] < 0.1 * emax).map(|k| sp.times_s[k]);
     let (l11, l21) = (rms(&entry(0, 0)), rms(&entry(1, 0)));
     let (g12, g22) = (rms(&entry(0, 1)), rms(&entry(1, 1)));
-    Ok((late_to_early, sp.max(), decay, g12.min(g22) / l11.max(l21), max_lateral))
+    Ok((
+        (late_to_early, sp.max(), decay, g12.min(g22) / l11.max(l21), max_lateral),
+        early_spectrum_shape(&sp),
+    ))
 }
