@@ -7,6 +7,11 @@
 #   make bench-check    instruction counts (valgrind) against benches/history.csv; fails on a rise > 3 %
 #   make bench-record   append instruction counts and criterion medians to benches/history.csv
 #   make reproduction   the reproduction study (analysis/REPRODUCTION.md; part of make figures)
+#   make repro-search   the joint search over every undisclosed choice (10^5 members, about 40 min
+#                       on 2 cores; not part of make figures, which reads its committed summary)
+#   make repro-search-slurm  the same search's shards on a real single-node Slurm, compared
+#                       byte for byte with the local run of make repro-search
+#   make repro-search-check  re-runs every 500th member of the search against its committed rows
 #   make estimators     the estimator comparison (analysis/ESTIMATORS.md; part of make figures)
 #   make identifiability the limit under noise (analysis/IDENTIFIABILITY.md; part of make figures)
 #   make design         the experiment design (analysis/DESIGN.md; part of make figures)
@@ -35,6 +40,10 @@ IDENTIFIABILITY_REPORT ?= analysis/IDENTIFIABILITY.md
 IDENTIFIABILITY_CSV ?= $(SUMMARY)/identifiability.csv
 DESIGN_REPORT ?= analysis/DESIGN.md
 DESIGN_CSV ?= $(SUMMARY)/design.csv
+# The joint search: its committed summary, and the full table (not committed, about 60 MB).
+SEARCH ?= results/repro-search
+SEARCH_TABLES := $(addprefix $(SEARCH)/,held-out.csv refined.csv sensitivity.csv summary.csv check-rows.csv)
+SEARCH_FULL ?= target/repro-search
 
 # The pipeline binary is the test build's (workspace code optimised), so CI compiles once.
 DRIFTER := target/debug/drifter
@@ -71,12 +80,14 @@ FIGURES := $(FIG)/fig2-flow-profile.svg \
 	$(FIG)/fig7-spectra-phi22.svg $(FIG)/fig7-spectra-phi22-db.svg $(FIG)/fig7-spectra-all.svg \
 	$(CASES:%=$(FIG)/extra-trajectory-%.svg) \
 	$(FIG)/repro-sensitivity.svg $(CASES:%=$(FIG)/repro-trench-%.svg) \
+	$(FIG)/repro-search-pareto.svg $(FIG)/repro-search-sensitivity.svg \
 	$(IDENTIFIABILITY_FIGURES) \
 	$(DESIGN_FIGURES) \
 	$(ESTIMATOR_FIGURES) \
 	$(FIG)/bench-history.svg
 
 .PHONY: all test figures figures-quick bench bench-instructions bench-check bench-record lint ci check-engines build reproduction \
+	repro-search repro-search-slurm repro-search-check \
 	estimators identifiability design slurm-check studies study-files
 
 all: test
@@ -143,8 +154,41 @@ $(DATA)/flow-profile.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
 # The reproduction study (about 35 s at 101 x 101): sensitivity scan, calibration, claims.
 reproduction: $(REPORT) $(FIG)/repro-sensitivity.svg $(CASES:%=$(FIG)/repro-trench-%.svg)
 
-$(DATA)/repro-sensitivity.csv $(REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/reproduction/*.rs) analysis/src/report/reproduction.rs analysis/src/report/templates/reproduction.md analysis/src/spectra.rs | build
-	$(DRIFTER) reproduce --grid $(GRID) --scan-out $(DATA)/repro-sensitivity.csv --report $(REPORT)
+$(DATA)/repro-sensitivity.csv $(REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/reproduction/*.rs) analysis/src/report/reproduction.rs analysis/src/report/templates/reproduction.md analysis/src/spectra.rs $(SEARCH_TABLES) | build
+	$(DRIFTER) reproduce --grid $(GRID) --scan-out $(DATA)/repro-sensitivity.csv --report $(REPORT) --search $(SEARCH)
+
+# The joint search (analysis/studies/repro-search.toml, 10^5 members of a Sobol design on the
+# two parabolic-flow cases, 41 x 41): the full table into $(SEARCH_FULL), then its summary
+# (held-out claims of every member within 0.2 s of both means, Nelder-Mead refinement on
+# 101 x 101, one-at-a-time sensitivity) into the committed $(SEARCH).
+repro-search: build
+	$(DRIFTER) study run analysis/studies/repro-search.toml --out-dir $(SEARCH_FULL)
+	$(DRIFTER) repro-search summarise --table $(SEARCH_FULL)/repro-search.csv --out-dir $(SEARCH)
+
+# The same search on a real single-node Slurm, split into $(SEARCH_SLURM_SHARDS) shards, compared
+# byte for byte with the table of make repro-search; prints the Slurm wall time. By default only
+# array tasks $(SEARCH_SLURM_TASKS) run (a tenth of the search, about 5 min); SEARCH_SLURM_TASKS=
+# (empty) runs every shard and the merge (as long as make repro-search).
+SEARCH_SLURM_SHARDS ?= 20
+SEARCH_SLURM_TASKS ?= 1-2
+repro-search-slurm: build
+	SLURM_CHECK_TIMEOUT_S=10800 SLURM_CHECK_LOCAL=$(SEARCH_FULL) SLURM_CHECK_TASKS=$(SEARCH_SLURM_TASKS) \
+		SLURM_CHECK_KEEP=$(SEARCH_FULL)/slurm \
+		bash analysis/slurm/check.sh analysis/studies/repro-search.toml $(SEARCH_SLURM_SHARDS)
+
+# Every 500th member of the search (200 members, 400 rows), re-run and compared byte for byte
+# with its committed rows (CI).
+repro-search-check: build
+	$(DRIFTER) repro-search check --rows $(SEARCH)/check-rows.csv
+
+$(DATA)/repro-search-held-out.csv $(DATA)/repro-search-sensitivity.csv &: $(SEARCH_TABLES) $(COMPUTE_SRC) | build
+	$(DRIFTER) repro-search export --from $(SEARCH) --data $(DATA)
+
+$(FIG)/repro-search-pareto.svg: $(DATA)/repro-search-held-out.csv analysis/src/figures/search_fig.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure repro-search-pareto --data $(DATA) --out $@
+
+$(FIG)/repro-search-sensitivity.svg: $(DATA)/repro-search-sensitivity.csv analysis/src/figures/search_fig.rs $(DRAW_COMMON) | build
+	$(DRIFTER) figure repro-search-sensitivity --data $(DATA) --out $@
 
 # The estimator comparison (about 20 s): every law on the four cases, gain sensitivity, noise.
 estimators: $(ESTIMATORS_REPORT) $(ESTIMATOR_FIGURES)
@@ -241,7 +285,7 @@ check-engines: build
 
 # ---- the built-in studies written out as study files (for clusters); a test checks they match
 study-files: build
-	@for s in repro-sensitivity repro-calibration estimators-noise; do \
+	@for s in repro-sensitivity repro-calibration estimators-noise repro-search; do \
 		$(DRIFTER) study export $$s --out analysis/studies/$$s.toml || exit 1; done
 
 # ---- studies at scale

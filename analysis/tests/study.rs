@@ -145,4 +145,69 @@ fn committed_study_files_match_the_studies_the_pipeline_builds() {
         scan::coarse_calibration_study(101, Convention::RigidBody).unwrap().fingerprint
     );
     assert_eq!(load("estimators-noise.toml"), estimators::noise_study(21).unwrap().0.fingerprint);
+    use drifter_analysis::studies::reproduction::search;
+    assert_eq!(load("repro-search.toml"), search::search_study().unwrap().fingerprint);
+}
+
+const DESIGN: &str = r#"
+name = "design-study"
+cases = ["parabolic-constant"]
+grid = 5
+
+[[axis]]
+name = "configuration"
+design = "sobol"
+members = 16
+
+[[axis.dimension]]
+field = "geometry.spacing_m"
+range = [0.3, 0.9]
+
+[[axis.dimension]]
+field = "input.angle_reference"
+levels = ["first-axis", "second-axis"]
+"#;
+
+/// A design axis draws its members, any shard split merges to the whole run's bytes, and the
+/// study file written back is the same study.
+#[test]
+fn a_sobol_design_axis_runs_sharded_to_the_same_bytes_and_writes_back_to_the_same_study() {
+    let s = Study::from_toml(DESIGN, Path::new(".")).unwrap();
+    assert_eq!(s.members(), 16);
+    let (whole, _) = merge(&s, &shards(&s, 1)).unwrap();
+    let (three, _) = merge(&s, &shards(&s, 3)).unwrap();
+    assert_eq!(whole, three);
+    let back = Study::from_toml(&s.to_toml().unwrap(), Path::new(".")).unwrap();
+    assert_eq!(back.fingerprint, s.fingerprint);
+    // The second reading turns the rudder angles of eq (26) by π/2.
+    let (a, _) = s.member_scenario(1, "parabolic-constant").unwrap();
+    let read = s.value(1, &drifter_analysis::study::Field::AngleReference).unwrap();
+    let angles = match &a.input {
+        drifter::input::InputConfig::Constant(c) => c.angles_rad.clone(),
+        _ => unreachable!(),
+    };
+    let want = if read.as_str() == Some("second-axis") {
+        std::f64::consts::PI
+    } else {
+        std::f64::consts::FRAC_PI_2
+    };
+    assert!((angles[0] + 0.1 - want).abs() < 1e-12, "{read}: {angles:?}");
+}
+
+#[test]
+fn bad_design_axes_are_rejected_naming_the_axis() {
+    let bad = |from: &str, to: &str| {
+        Study::from_toml(&DESIGN.replace(from, to), Path::new("."))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    let e = bad("design = \"sobol\"", "design = \"halton\"");
+    assert!(e.contains("axis 1") && e.contains("halton"), "{e}");
+    let e = bad("members = 16", "");
+    assert!(e.contains("axis 1") && e.contains("members"), "{e}");
+    let e = bad("range = [0.3, 0.9]", "range = [0.9, 0.3]");
+    assert!(e.contains("geometry.spacing_m") && e.contains("lo < hi"), "{e}");
+    let e = bad("\"second-axis\"]", "\"upside-down\"]");
+    assert!(e.contains("input.angle_reference") && e.contains("upside-down"), "{e}");
 }

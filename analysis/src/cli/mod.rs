@@ -10,6 +10,7 @@ mod estimate;
 mod map;
 mod output;
 mod scenario;
+mod search;
 mod simulate;
 mod studies;
 mod study;
@@ -66,6 +67,12 @@ enum Command {
     /// The reproduction study: sensitivity scan, calibration, claims, trench; writes the report
     /// and the scan table.
     Reproduce(studies::Reproduce),
+    /// The joint search over every undisclosed choice (`make repro-search`): summarise its
+    /// full table, or check a sample of its members against their committed rows.
+    ReproSearch {
+        #[command(subcommand)]
+        action: search::Action,
+    },
     /// The estimator comparison: every law on the four paper cases, noise-free maps, gain
     /// sensitivity and measurement noise; writes the data tables, the results table and the
     /// report.
@@ -116,6 +123,7 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Command::Summary(c) => data::summary(c),
         Command::Reproduce(c) => studies::reproduce(c),
+        Command::ReproSearch { action } => search::run(action),
         Command::Estimators(c) => studies::estimators(c),
         Command::Identifiability(c) => studies::identifiability(c),
         Command::DesignStudy(c) => studies::design_study(c),

@@ -194,6 +194,13 @@ impl Progress {
         }
     }
 
+    /// Counts one more done.
+    pub fn inc(&self) {
+        if let Some(b) = &self.0 {
+            b.inc(1);
+        }
+    }
+
     /// Sets the message.
     pub fn message(&self, message: &str) {
         if let Some(b) = &self.0 {
@@ -254,11 +261,12 @@ pub fn run_memory(s: &Scenario, concurrent: usize) -> (f64, String) {
     )
 }
 
-/// The largest [`run_memory`] over a study's members, with rayon's threads running at once.
+/// The largest [`run_memory`] over a study's members (at most 4 096 of them, spread evenly), with
+/// rayon's threads running at once.
 pub fn study_memory(st: &drifter_analysis::study::Study) -> (f64, String) {
     let threads = rayon::current_num_threads();
     let mut worst = (0.0, String::new());
-    for m in 0..st.members() {
+    for m in st.sample_members(drifter_analysis::study::CHECKED_MEMBERS) {
         for (label, _) in &st.bases {
             if let Ok((s, _)) = st.member_scenario(m, label) {
                 let r = run_memory(&s, threads);

@@ -10,6 +10,7 @@ use drifter_analysis::io::tables;
 use drifter_analysis::report;
 use drifter_analysis::studies::estimators::{self as est, conditioning};
 use drifter_analysis::studies::reproduction;
+use drifter_analysis::studies::reproduction::search_tables::read_search;
 use drifter_analysis::{paths, Result};
 
 use super::output::{check_grid, emit_table, grid_text, one_line, Progress};
@@ -27,11 +28,17 @@ pub struct Reproduce {
     /// Output Markdown report.
     #[arg(long)]
     report: PathBuf,
+    /// The joint search's committed summary (results/repro-search, from `make repro-search`):
+    /// section 7 of the report and the claims' held-out column. Without it both are left out.
+    #[arg(long)]
+    search: Option<PathBuf>,
 }
 
 /// Runs `reproduce`.
 pub fn reproduce(cmd: Reproduce) -> Result<()> {
     check_grid("--grid", cmd.grid, 2)?;
+    // Read first, so that a broken summary fails before the study's minutes are spent.
+    let search = cmd.search.as_deref().map(read_search).transpose()?;
     let start = Instant::now();
     let bar = Progress::new(reproduction::STAGES.len(), "stages", "reproduction study");
     let study = reproduction::run(&Grid::paper(cmd.grid), &|k| {
@@ -47,7 +54,7 @@ pub fn reproduce(cmd: Reproduce) -> Result<()> {
         &Scenario::paper(Case::ParabolicConstant),
         &[("study", format!("sensitivity scan, {grid} x {grid} grid, superposition engine"))],
     )?;
-    tables::write(&cmd.report, report::reproduction::report(&study)?.as_bytes())?;
+    tables::write(&cmd.report, report::reproduction::report(&study, search.as_ref())?.as_bytes())?;
     let claims = reproduction::claims::judge(&study.preset);
     let held = claims
         .iter()

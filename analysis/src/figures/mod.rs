@@ -13,6 +13,7 @@ pub mod estimate_fig;
 mod estimators_fig;
 mod flow_profile;
 mod identifiability_fig;
+mod search_fig;
 mod sensitivity_fig;
 mod spectra_fig;
 pub mod study_plot;
@@ -24,6 +25,7 @@ use drifter::scenario::Case;
 
 use crate::error::{Error, Result};
 use crate::paths::{self, sweep_file, trajectory_file, FLOW_PROFILE_FILE, SENSITIVITY_FILE};
+use crate::studies::reproduction::search_tables;
 
 pub use common::register_fonts;
 pub use convergence_map::{draw_table as draw_map_table, scenario_title};
@@ -219,6 +221,25 @@ pub fn registry() -> Vec<FigureSpec> {
             draw: design_fig::draw_map,
         });
     }
+    // The joint search's figures read its committed summary, copied by `repro-search export`.
+    figs.push(FigureSpec {
+        id: "repro-search-pareto".into(),
+        paper_figure: None,
+        inputs: vec![search_tables::HELD_OUT_DATA_FILE.into()],
+        output: "repro-search-pareto.svg".into(),
+        module: "analysis/src/figures/search_fig.rs",
+        case: None,
+        draw: search_fig::draw_pareto,
+    });
+    figs.push(FigureSpec {
+        id: "repro-search-sensitivity".into(),
+        paper_figure: None,
+        inputs: vec![search_tables::SENSITIVITY_DATA_FILE.into()],
+        output: "repro-search-sensitivity.svg".into(),
+        module: "analysis/src/figures/search_fig.rs",
+        case: None,
+        draw: search_fig::draw_sensitivity,
+    });
     figs.push(FigureSpec {
         id: "bench-history".into(),
         paper_figure: None,

@@ -10,10 +10,13 @@ use super::template::fill;
 use crate::error::Result;
 use crate::io::markdown::table;
 use crate::spectra::SpectrogramConfig;
-use crate::studies::reproduction::claims::judge;
+use crate::studies::reproduction::claims::{judge, CLAIMS};
 use crate::studies::reproduction::scan::{convention_name, ScanPoint};
+use crate::studies::reproduction::search::{self, dimensions, FIT_TOLERANCE_S, SEARCH_GRID};
+use crate::studies::reproduction::search_tables::{pareto_front, SearchRecord, CHECK_STRIDE};
 use crate::studies::reproduction::Reproduction;
 use crate::studies::summary::{PAPER_MEAN_PARABOLIC_CONSTANT_S, PAPER_MEAN_PARABOLIC_SINUSOIDAL_S};
+use crate::study::design::Levels;
 use crate::study::RudderPair;
 
 const TEMPLATE: &str = include_str!("templates/reproduction.md");
@@ -34,8 +37,9 @@ fn centres_text(s: &Scenario) -> String {
     format!("r₁ = ({:.3}, {:.3}) m, r₂ = ({:.3}, {:.3}) m", c(0)[0], c(0)[1], c(1)[0], c(1)[1])
 }
 
-/// The report as Markdown. Every number in it comes from `study`.
-pub fn report(study: &Reproduction) -> Result<String> {
+/// The report as Markdown. Every number in it comes from `study` and, for section 7 and the
+/// held-out column, from the joint search's committed summary `search`.
+pub fn report(study: &Reproduction, search: Option<&SearchRecord>) -> Result<String> {
     let preset = Scenario::paper(Case::ParabolicConstant);
     let i = &preset.integrator;
     let sc = SpectrogramConfig::default();
@@ -92,7 +96,9 @@ pub fn report(study: &Reproduction) -> Result<String> {
             ("paper_pc", PAPER_MEAN_PARABOLIC_CONSTANT_S.to_string()),
             ("paper_ps", PAPER_MEAN_PARABOLIC_SINUSOIDAL_S.to_string()),
             ("calibration_table", calibration_table(study)),
-            ("claims", claims(study, &preset)),
+            ("claims", claims(study, &preset, search)),
+            ("held_out_note", held_out_note(search)),
+            ("search_section", search_section(study, search)),
             ("closest_claim2", closest_claim2(&study.scan)),
             ("trench_table", trench_table(study)),
             ("version", drifter::VERSION.to_string()),
@@ -175,11 +181,37 @@ fn calibration_table(study: &Reproduction) -> String {
     )
 }
 
+/// The held-out column's entry for claim `i` (report order).
+fn held_out_cell(search: &SearchRecord, i: usize) -> String {
+    let w = search.within().count();
+    let n = search.satisfying(i);
+    if CLAIMS[i].number == 4 {
+        format!("{n} of {w} (follows from the fit)")
+    } else {
+        format!("{n} of {w}")
+    }
+}
+
+/// Adds the held-out column to a claims table's header and rows.
+fn with_held_out(
+    header: &mut Vec<&'static str>,
+    rows: &mut [Vec<String>],
+    search: Option<&SearchRecord>,
+) {
+    if let Some(sr) = search {
+        header.insert(header.len() - 1, "held-out configurations satisfying it");
+        for (i, r) in rows.iter_mut().enumerate() {
+            let at = r.len() - 1;
+            r.insert(at, held_out_cell(sr, i));
+        }
+    }
+}
+
 /// The claims table under the preset and, if there is one, the calibration.
-fn claims(study: &Reproduction, preset: &Scenario) -> String {
+fn claims(study: &Reproduction, preset: &Scenario, search: Option<&SearchRecord>) -> String {
     let under_preset = judge(&study.preset);
     let Some((pair, ev)) = &study.calibrated else {
-        let rows: Vec<Vec<String>> = under_preset
+        let mut rows: Vec<Vec<String>> = under_preset
             .iter()
             .map(|v| {
                 vec![
@@ -192,17 +224,16 @@ fn claims(study: &Reproduction, preset: &Scenario) -> String {
                 ]
             })
             .collect();
-        return table(
-            &["#", "claim", "paper", "ours, `paper` preset", "status", "evidence"],
-            &rows,
-        );
+        let mut header = vec!["#", "claim", "paper", "ours, `paper` preset", "status", "evidence"];
+        with_held_out(&mut header, &mut rows, search);
+        return table(&header, &rows);
     };
     let calibrated = judge(ev);
     let pg = RudderPair::of(preset);
     let same = (pg.spacing_m - pair.spacing_m).abs() < 1e-9
         && (pg.angle_deg - pair.angle_deg).abs() < 1e-9
         && pg.centre_body_m == pair.centre_body_m;
-    let rows: Vec<Vec<String>> = under_preset
+    let mut rows: Vec<Vec<String>> = under_preset
         .iter()
         .zip(&calibrated)
         .map(|(a, b)| {
@@ -218,6 +249,17 @@ fn claims(study: &Reproduction, preset: &Scenario) -> String {
             ]
         })
         .collect();
+    let mut header = vec![
+        "#",
+        "claim",
+        "paper",
+        "ours, `paper` preset",
+        "status",
+        "ours, calibrated",
+        "status",
+        "evidence",
+    ];
+    with_held_out(&mut header, &mut rows, search);
     format!(
         "Calibrated geometry: {}.{}\n\n{}",
         pair_text(pair),
@@ -226,20 +268,210 @@ fn claims(study: &Reproduction, preset: &Scenario) -> String {
         } else {
             " The `paper` preset differs from it."
         },
-        table(
-            &[
-                "#",
-                "claim",
-                "paper",
-                "ours, `paper` preset",
-                "status",
-                "ours, calibrated",
-                "status",
-                "evidence"
-            ],
-            &rows
-        )
+        table(&header, &rows)
     )
+}
+
+/// What the held-out column counts.
+fn held_out_note(search: Option<&SearchRecord>) -> String {
+    match search {
+        Some(sr) => format!(
+            "The column \"held-out configurations satisfying it\" counts, among the {} configurations of the joint search (section 7) whose two parabolic-flow means both lie within {FIT_TOLERANCE_S} s of the paper's, those under which the claim is reproduced by its rule, judged on {SEARCH_GRID} × {SEARCH_GRID} maps. Only the two means were fitted; claim 4, their difference, is not independent of the fit.\n\n",
+            sr.within().count()
+        ),
+        None => String::new(),
+    }
+}
+
+fn fmt_s(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.3}")
+    } else {
+        "–".into()
+    }
+}
+
+/// The search space as a table.
+fn space_table() -> String {
+    let rows: Vec<Vec<String>> = dimensions()
+        .iter()
+        .zip(search::preset_values())
+        .map(|(d, p)| {
+            let range = match &d.levels {
+                Levels::Range { lo, hi, .. } => format!("{lo} to {hi}"),
+                Levels::Choice(v) => v
+                    .iter()
+                    .map(|x| x.as_str().unwrap_or_default().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            };
+            let p = match p {
+                toml::Value::String(t) => t,
+                other => other.to_string(),
+            };
+            vec![format!("`{}`", d.field.text()), range, p]
+        })
+        .collect();
+    table(&["field", "range or levels", "`paper` preset"], &rows)
+}
+
+/// Section 7: the joint search's summary.
+fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String {
+    let Some(sr) = search else {
+        return String::new();
+    };
+    let preset_row = sr.held_out.iter().find(|h| h.origin == search::Origin::Preset.label());
+    let within: Vec<_> = sr.within().collect();
+    let w = within.len();
+    let names: Vec<String> = dimensions().iter().map(|d| d.field.text()).collect();
+    let col = |n: &str| names.iter().position(|x| x == n).expect("a dimension");
+    let today = study.calibration[0].1.as_ref().map_or(f64::NAN, |c| c.rms_residual_s);
+    let mut out = String::from("## 7. Joint search over every undisclosed choice\n\n");
+    out.push_str(&format!(
+        "`make repro-search` runs the study file `analysis/studies/repro-search.toml` through the study engine: {} configurations, the points of a Sobol design (Joe–Kuo direction numbers) over every choice of section 1 at once, each on the two parabolic-flow cases on a {SEARCH_GRID} × {SEARCH_GRID} grid (on that grid the preset's two means lie 0.036 s and 0.029 s from their 101-point values). Only the two reported means are fitted. The full table is not committed; the rows of every {CHECK_STRIDE}th configuration are (`results/repro-search/check-rows.csv`), and CI re-runs those configurations and compares their rows byte for byte (`make repro-search-check`).\n\n",
+        sr.members
+    ));
+    out.push_str(&space_table());
+    out.push_str(&format!(
+        "\n{} of the {} configurations keep every parabolic-flow estimate converging (claim 3); {w} have both means within {FIT_TOLERANCE_S} s of the paper's.\n\n",
+        sr.feasible, sr.members
+    ));
+    // Refinement.
+    out.push_str(&format!(
+        "**Refinement.** Nelder–Mead over the six continuous choices, the discrete ones held, from the {} best configurations and from the `paper` preset, minimising the residual on 101 × 101 maps (the report's grid):\n\n",
+        sr.refined.len().saturating_sub(1)
+    ));
+    let rrows: Vec<Vec<String>> = sr
+        .refined
+        .iter()
+        .map(|r| {
+            vec![
+                r.origin.clone(),
+                fmt_s(r.start_residual_s),
+                r.values.join(", "),
+                fmt_s(r.means_s[0]),
+                fmt_s(r.means_s[1]),
+                fmt_s(r.residual_s),
+                r.evaluations.to_string(),
+            ]
+        })
+        .collect();
+    out.push_str(&table(
+        &[
+            "start",
+            "start residual (s)",
+            &format!("best point ({})", names.join(", ")),
+            "PC mean (s)",
+            "PS mean (s)",
+            "residual (s)",
+            "evaluations",
+        ],
+        &rrows,
+    ));
+    let best = sr
+        .refined
+        .iter()
+        .filter(|r| r.residual_s.is_finite())
+        .min_by(|a, b| a.residual_s.total_cmp(&b.residual_s));
+    if let Some(b) = best {
+        out.push_str(&format!(
+            "\nBest fit: residual {} s on 101 × 101 (from {}), against {} s for today's preset in section 3{}.\n\n",
+            fmt_s(b.residual_s),
+            b.origin,
+            fmt_s(today),
+            if b.residual_s <= today { "; the search fits at least as well" } else { "; the search does not fit as well" }
+        ));
+    }
+    // Held-out claims.
+    let nine: Vec<usize> = vec![1, 2, 3, 5, 6, 7, 8, 9, 10];
+    let eleven: Vec<usize> = vec![1, 2, 3, 5, 6, 7, 8, 9, 10, 11, 12];
+    let ratios: Vec<f64> =
+        within.iter().map(|h| h.claim2_ratio).filter(|r| r.is_finite()).collect();
+    let min_ratio = ratios.iter().copied().fold(f64::INFINITY, f64::min);
+    out.push_str(&format!(
+        "**Held-out claims.** Section 4's last column counts each claim among the {w} configurations within {FIT_TOLERANCE_S} s. The nine claims of the first round other than the fitted margin (claims 1–3, 5–10) all hold in {} of them; all eleven held-out claims (1–3, 5–12) in {}. Claim 2's ratio over the {w}: smallest {}, {} of them at or below the rule's 0.7.\n\n",
+        sr.satisfying_all(&nine),
+        sr.satisfying_all(&eleven),
+        if min_ratio.is_finite() { format!("{min_ratio:.2}") } else { "–".into() },
+        ratios.iter().filter(|&&r| r <= 0.7).count()
+    ));
+    // Pareto front.
+    let pts: Vec<(f64, f64)> = within.iter().map(|h| (h.residual_s, h.claim2_ratio)).collect();
+    let front = pareto_front(&pts);
+    let frows: Vec<Vec<String>> = front
+        .iter()
+        .map(|&i| {
+            let h = within[i];
+            vec![
+                h.origin.clone(),
+                fmt_s(h.residual_s),
+                format!("{:.2}", h.claim2_ratio),
+                h.values[col("convention")].clone(),
+                h.values[col("input.angle_reference")].clone(),
+                h.values[col("estimator.norm")].clone(),
+            ]
+        })
+        .collect();
+    out.push_str(&format!(
+        "**Pareto front** of the residual against claim 2's ratio among the {w} (`figures/repro-search-pareto.svg`):\n\n"
+    ));
+    out.push_str(&table(
+        &["configuration", "residual (s)", "claim-2 ratio", "J", "angle reference", "norm"],
+        &frows,
+    ));
+    // Sensitivity.
+    let mut spans: Vec<(String, f64, f64, String, String)> = Vec::new();
+    for n in &names {
+        let rows: Vec<&(String, String, f64, f64, f64)> =
+            sr.sensitivity.iter().filter(|r| &r.0 == n && r.3.is_finite()).collect();
+        if let (Some(lo), Some(hi)) = (
+            rows.iter().min_by(|a, b| a.3.total_cmp(&b.3)),
+            rows.iter().max_by(|a, b| a.3.total_cmp(&b.3)),
+        ) {
+            spans.push((n.clone(), lo.3, hi.3, lo.1.clone(), hi.1.clone()));
+        }
+    }
+    spans.sort_by(|a, b| (b.2 - b.1).total_cmp(&(a.2 - a.1)));
+    let srows: Vec<Vec<String>> = spans
+        .iter()
+        .map(|(n, lo, hi, at_lo, at_hi)| {
+            vec![
+                format!("`{n}`"),
+                format!("{lo:.2} (at {at_lo})"),
+                format!("{hi:.2} (at {at_hi})"),
+                format!("{:.2}", hi - lo),
+            ]
+        })
+        .collect();
+    out.push_str(&format!(
+        "\n**Which single choice moves claim 2 most.** From the best refined configuration, one choice at a time over its range ({} values) or its levels, the others held (`figures/repro-search-sensitivity.svg`; {SEARCH_GRID} × {SEARCH_GRID} maps of the two uniform-flow cases):\n\n",
+        search::SENSITIVITY_STEPS
+    ));
+    out.push_str(&table(&["choice", "smallest ratio", "largest ratio", "span"], &srows));
+    if let Some((n, ..)) = spans.first() {
+        out.push_str(&format!("\nClaim 2 moves most with `{n}`.\n\n"));
+    }
+    // Proposal.
+    let preset_residual = preset_row.map_or(f64::NAN, |p| p.residual_s);
+    let candidate = within
+        .iter()
+        .filter(|h| h.statuses.iter().all(|s| s == "reproduced"))
+        .filter(|h| h.residual_s <= preset_residual)
+        .min_by(|a, b| a.residual_s.total_cmp(&b.residual_s));
+    out.push_str(&match candidate {
+        Some(h) => format!(
+            "**Proposed preset.** {} reproduces every claim and fits the means at least as well as the preset on {SEARCH_GRID} × {SEARCH_GRID} (residual {} s against {} s): {}. The `paper` preset is not switched by this report; switching it changes every committed map.\n\n",
+            h.origin,
+            fmt_s(h.residual_s),
+            fmt_s(preset_residual),
+            names.iter().zip(&h.values).map(|(n, v)| format!("{n} = {v}")).collect::<Vec<_>>().join(", ")
+        ),
+        None => format!(
+            "**No preset is proposed.** No configuration within {FIT_TOLERANCE_S} s of both means reproduces every claim while fitting at least as well as the preset (residual {} s on {SEARCH_GRID} × {SEARCH_GRID}); the `paper` preset stays.\n\n",
+            fmt_s(preset_residual)
+        ),
+    });
+    out
 }
 
 /// The closest the scan comes to claim 2 among pairs that keep claim 3.

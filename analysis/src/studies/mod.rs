@@ -14,8 +14,8 @@ use crate::error::{Error, Result};
 use crate::study::Study;
 
 /// The studies `make figures` runs, by name, for writing out as study files (to run them on a
-/// cluster): `repro-sensitivity`, `repro-calibration` (the coarse stage, rigid-body) and
-/// `estimators-noise`, each on its default grid.
+/// cluster): `repro-sensitivity`, `repro-calibration` (the coarse stage, rigid-body),
+/// `estimators-noise`, each on its default grid, and `repro-search` (`make repro-search`).
 pub fn builtin(name: &str) -> Result<Study> {
     match name {
         "repro-sensitivity" => reproduction::scan::sensitivity_study(101),
@@ -23,6 +23,7 @@ pub fn builtin(name: &str) -> Result<Study> {
             reproduction::scan::coarse_calibration_study(101, drifter::model::Convention::RigidBody)
         }
         "estimators-noise" => Ok(estimators::noise_study(21)?.0),
+        "repro-search" => reproduction::search::search_study(),
         other => Err(Error::invalid(format!(
             "unknown built-in study `{other}`; the built-in studies are {}",
             BUILTIN.join(", ")
@@ -31,4 +32,5 @@ pub fn builtin(name: &str) -> Result<Study> {
 }
 
 /// Names of the built-in studies.
-pub const BUILTIN: [&str; 3] = ["repro-sensitivity", "repro-calibration", "estimators-noise"];
+pub const BUILTIN: [&str; 4] =
+    ["repro-sensitivity", "repro-calibration", "estimators-noise", "repro-search"];

@@ -2,9 +2,12 @@
 //!
 //! A field is either a plain scenario key, given as a dotted path and set in the scenario's
 //! TOML (checked when the study is planned), or one of the concepts that are not plain keys: the
-//! grid size, a label column, the rudder pair ([`RudderPair`]) and the finite-time
-//! post-processor's gate.
+//! grid size, a label column, the rudder pair ([`RudderPair`]), the reference direction of the
+//! rudder angles ([`AngleReference`]) and the finite-time post-processor's gate.
 
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use drifter::input::InputConfig;
 use drifter::model::Rudder;
 use drifter::plane::V2;
 use drifter::scenario::Scenario;
@@ -27,6 +30,8 @@ pub enum Field {
     RudderPair(PairField),
     /// The finite-time post-processor's gate `η` (`post.finite_time_gate`; 0: off).
     PostProcessorGate,
+    /// How the input's angles are read (`input.angle_reference`, see [`AngleReference`]).
+    AngleReference,
 }
 
 /// The parameters of a [`RudderPair`] an axis can set.
@@ -38,6 +43,10 @@ pub enum PairField {
     Angle,
     /// `centre_body_m`.
     Centre,
+    /// `centre_body_m.0`, the midpoint's first body coordinate.
+    CentreX,
+    /// `centre_body_m.1`, the midpoint's second body coordinate.
+    CentreY,
 }
 
 impl Field {
@@ -49,9 +58,12 @@ impl Field {
             "geometry.spacing_m" => Field::RudderPair(PairField::Spacing),
             "geometry.angle_deg" => Field::RudderPair(PairField::Angle),
             "geometry.centre_body_m" => Field::RudderPair(PairField::Centre),
+            "geometry.centre_body_m.0" => Field::RudderPair(PairField::CentreX),
+            "geometry.centre_body_m.1" => Field::RudderPair(PairField::CentreY),
+            "input.angle_reference" => Field::AngleReference,
             t if t.starts_with("geometry.") => {
                 return Err(Error::invalid(format!(
-                    "unknown field `{t}`; geometry fields are geometry.spacing_m, geometry.angle_deg, geometry.centre_body_m"
+                    "unknown field `{t}`; geometry fields are geometry.spacing_m, geometry.angle_deg, geometry.centre_body_m (or its entry .0 or .1)"
                 )))
             }
             t if t.starts_with("label.") && t.len() > "label.".len() => {
@@ -76,7 +88,10 @@ impl Field {
             Field::RudderPair(PairField::Spacing) => "geometry.spacing_m".into(),
             Field::RudderPair(PairField::Angle) => "geometry.angle_deg".into(),
             Field::RudderPair(PairField::Centre) => "geometry.centre_body_m".into(),
+            Field::RudderPair(PairField::CentreX) => "geometry.centre_body_m.0".into(),
+            Field::RudderPair(PairField::CentreY) => "geometry.centre_body_m.1".into(),
             Field::PostProcessorGate => "post.finite_time_gate".into(),
+            Field::AngleReference => "input.angle_reference".into(),
         }
     }
 }
@@ -133,6 +148,8 @@ impl RudderPair {
         match which {
             PairField::Spacing => self.spacing_m = number(x).ok_or_else(bad)?,
             PairField::Angle => self.angle_deg = number(x).ok_or_else(bad)?,
+            PairField::CentreX => self.centre_body_m[0] = number(x).ok_or_else(bad)?,
+            PairField::CentreY => self.centre_body_m[1] = number(x).ok_or_else(bad)?,
             PairField::Centre => {
                 let v: Option<Vec<f64>> =
                     x.as_array().map(|a| a.iter().filter_map(number).collect());
@@ -149,6 +166,95 @@ impl RudderPair {
             }
         }
         Ok(())
+    }
+}
+
+/// The direction from which, and the sense in which, the input's rudder angles are measured.
+///
+/// The model measures `φ_i` counter-clockwise from the first body axis (the reading of eqs (26)
+/// and (28) in the `paper` preset). Fig 1 of the paper is the only statement of the reference;
+/// the other readings measure from the second body axis, clockwise, or both. In the model's
+/// terms they are `φ' = φ + π/2`, `φ' = π − φ` and `φ' = π/2 − φ` (a rudder's plane at `φ` and at
+/// `φ + π` is one plane, so a reflection is taken modulo `π`). A member read another way has
+/// its rudder limits widened to `[−π, 2π]`, since the read angles may leave `[0, π]`; the
+/// default limits restrict nothing physical, so nothing else changes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AngleReference {
+    /// Counter-clockwise from the first body axis (`first-axis`, the preset's).
+    FirstAxis,
+    /// Counter-clockwise from the second body axis (`second-axis`).
+    SecondAxis,
+    /// Clockwise from the first body axis (`first-axis-clockwise`).
+    FirstAxisClockwise,
+    /// Clockwise from the second body axis (`second-axis-clockwise`).
+    SecondAxisClockwise,
+}
+
+impl AngleReference {
+    /// Every reading, the preset's first.
+    pub const ALL: [AngleReference; 4] = [
+        AngleReference::FirstAxis,
+        AngleReference::SecondAxis,
+        AngleReference::FirstAxisClockwise,
+        AngleReference::SecondAxisClockwise,
+    ];
+
+    /// The name used in study files.
+    pub fn name(self) -> &'static str {
+        match self {
+            AngleReference::FirstAxis => "first-axis",
+            AngleReference::SecondAxis => "second-axis",
+            AngleReference::FirstAxisClockwise => "first-axis-clockwise",
+            AngleReference::SecondAxisClockwise => "second-axis-clockwise",
+        }
+    }
+
+    /// The reading named by a study value.
+    pub fn parse(x: &toml::Value) -> Result<AngleReference> {
+        let names: Vec<&str> = AngleReference::ALL.iter().map(|r| r.name()).collect();
+        x.as_str().and_then(|t| AngleReference::ALL.into_iter().find(|r| r.name() == t)).ok_or_else(
+            || {
+                Error::invalid(format!(
+                    "field `input.angle_reference`: expected one of {names:?}, got {x}"
+                ))
+            },
+        )
+    }
+
+    /// `(sign, offset)` of `φ' = sign φ + offset`.
+    fn map(self) -> (f64, f64) {
+        match self {
+            AngleReference::FirstAxis => (1.0, 0.0),
+            AngleReference::SecondAxis => (1.0, FRAC_PI_2),
+            AngleReference::FirstAxisClockwise => (-1.0, PI),
+            AngleReference::SecondAxisClockwise => (-1.0, FRAC_PI_2),
+        }
+    }
+
+    /// `s` with its input's angles read this way.
+    pub fn apply(self, s: &Scenario) -> Scenario {
+        if self == AngleReference::FirstAxis {
+            return s.clone();
+        }
+        let (k, c) = self.map();
+        let angle = |v: &mut Vec<f64>| v.iter_mut().for_each(|x| *x = k * *x + c);
+        let scale = |v: &mut Vec<f64>| v.iter_mut().for_each(|x| *x *= k);
+        let mut s = s.clone();
+        match &mut s.input {
+            InputConfig::Constant(i) => angle(&mut i.angles_rad),
+            InputConfig::Sinusoidal(i) => {
+                angle(&mut i.mean_rad);
+                scale(&mut i.amplitude_rad);
+            }
+            InputConfig::Table(i) => i.angles_rad.iter_mut().for_each(angle),
+            InputConfig::Piecewise(i) => i.angles_rad.iter_mut().for_each(angle),
+            InputConfig::SumOfSinusoids(i) => {
+                angle(&mut i.mean_rad);
+                i.amplitude_rad.iter_mut().for_each(scale);
+            }
+        }
+        s.rudder_limits_rad = [-PI, 2.0 * PI];
+        s
     }
 }
 

@@ -26,13 +26,20 @@
 //! `rudders.1.centre_body_m.0`, `estimator.gain_diagonal`, `measurement`), set to the given TOML
 //! value; the patched scenario must then parse and validate, and the error names the axis and
 //! field if it does not. Pseudo-fields: `grid` (points per axis of the member's grid);
-//! `geometry.spacing_m`, `geometry.angle_deg`, `geometry.centre_body_m`, which move the rudder
-//! pair ([`RudderPair`]); `label.NAME`,
+//! `geometry.spacing_m`, `geometry.angle_deg`, `geometry.centre_body_m` (or one of its entries,
+//! `geometry.centre_body_m.0|1`), which move the rudder pair ([`RudderPair`]);
+//! `input.angle_reference`, which reads the input's angles from another direction
+//! ([`AngleReference`]); `label.NAME`,
 //! which sets nothing and only names the value in the table (e.g. a placement's name); and
 //! `post.finite_time_gate`, which applies the finite-time post-processor
 //! ([`drifter::sweep::Basis::finite_time_post_processed`]) with that gate (0: off). Axes apply
 //! in file order; members are numbered in row-major order over the axes (the last axis varies
 //! fastest).
+//!
+//! An axis may instead draw its values: `design = "sobol"` with `members = N` and one
+//! `[[axis.dimension]]` per field (a `range` or `levels`) gives `N` members at the points of a
+//! Sobol sequence ([`design`]). A study of more than 4 096 members is checked on 4 096 of them
+//! when it is built, and every other member when it runs.
 //!
 //! # Studies as values
 //!
@@ -45,7 +52,7 @@
 //! hashes the study's content, so a built study and its file have the same one.
 //!
 //! The engine (this module) is generic: it knows no particular study. Its parts import one
-//! way: `field` → `spec` → `table` → `run` → `merge`, with `metrics` beside them.
+//! way: `field` → `design` → `spec` → `table` → `run` → `merge`, with `metrics` beside them.
 //!
 //! # Shards
 //!
@@ -58,6 +65,7 @@
 //! committed as one unit by a manifest written last (`NAME.manifest`), which the skip logic
 //! checks against both files.
 
+pub mod design;
 pub mod field;
 mod merge;
 pub mod metrics;
@@ -65,10 +73,11 @@ mod run;
 mod spec;
 mod table;
 
-pub use field::{Field, PairField, RudderPair};
+pub use design::{Design, Dimension};
+pub use field::{AngleReference, Field, PairField, RudderPair};
 pub use merge::{
     merge, shard_done, shard_file_name, whole_run_done, write, write_outputs, Outputs,
 };
 pub use run::{run_pools, run_rows, run_shard, MemberPool};
-pub use spec::{paper_bases, Axis, Study};
+pub use spec::{paper_bases, Axis, Study, CHECKED_MEMBERS};
 pub use table::MemberRow;

@@ -33,6 +33,18 @@ pub fn run_pools(
     n: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<MemberPool>> {
+    run_jobs(study, k, n, progress, &|p| p)
+}
+
+/// Each member × base of shard `k/n`, reduced by `reduce` as soon as it is computed (so that a
+/// large study never holds every grid point of every member).
+fn run_jobs<T: Send>(
+    study: &Study,
+    k: usize,
+    n: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    reduce: &(dyn Fn(MemberPool) -> T + Sync),
+) -> Result<Vec<T>> {
     let members = study.shard_members(k, n);
     let jobs: Vec<(usize, &str)> = members
         .iter()
@@ -49,7 +61,7 @@ pub fn run_pools(
             }
             let (pool, _) = evaluate(&basis, &s, &Grid::for_scenario(&s, grid), study.band);
             progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, jobs.len());
-            Ok(MemberPool { member: m, case: label.to_string(), grid, pool })
+            Ok(reduce(MemberPool { member: m, case: label.to_string(), grid, pool }))
         })
         .collect()
 }
@@ -61,15 +73,12 @@ pub fn run_rows(
     n: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<MemberRow>> {
-    Ok(run_pools(study, k, n, progress)?
-        .into_iter()
-        .map(|p| MemberRow {
-            member: p.member,
-            case: p.case,
-            grid: p.grid,
-            metrics: p.pool.metrics(),
-        })
-        .collect())
+    run_jobs(study, k, n, progress, &|p| MemberRow {
+        member: p.member,
+        case: p.case,
+        grid: p.grid,
+        metrics: p.pool.metrics(),
+    })
 }
 
 /// Runs shard `k/n` (every member for `1/1`) and returns the shard file's text.

@@ -7,7 +7,8 @@ use std::path::Path;
 use drifter::scenario::{Case, Scenario};
 use serde::{Deserialize, Serialize};
 
-use super::field::{gate, grid_size, set_path, Field, RudderPair, MAX_GRID};
+use super::design::{Design, DimensionSpec};
+use super::field::{gate, grid_size, set_path, AngleReference, Field, RudderPair, MAX_GRID};
 use crate::error::{Error, Result};
 
 /// One axis of a study file, as written.
@@ -17,7 +18,13 @@ struct AxisSpec {
     name: Option<String>,
     field: Option<String>,
     fields: Option<Vec<String>>,
+    #[serde(default)]
     values: Vec<toml::Value>,
+    /// `"sobol"`: the values are drawn ([`super::design`]), not listed.
+    design: Option<String>,
+    members: Option<usize>,
+    #[serde(default)]
+    dimension: Vec<DimensionSpec>,
 }
 
 /// A study file, as written.
@@ -56,6 +63,8 @@ pub struct Axis {
     pub fields: Vec<Field>,
     /// Values: `values[v][f]` for field `f`.
     pub values: Vec<Vec<toml::Value>>,
+    /// The design that drew the values, if they were drawn rather than listed.
+    pub design: Option<Design>,
 }
 
 impl Axis {
@@ -65,12 +74,23 @@ impl Axis {
             name: field.text(),
             fields: vec![field],
             values: values.into_iter().map(|v| vec![v]).collect(),
+            design: None,
         }
     }
 
     /// An axis of several fields set together.
     pub fn zipped(name: &str, fields: Vec<Field>, values: Vec<Vec<toml::Value>>) -> Axis {
-        Axis { name: name.to_string(), fields, values }
+        Axis { name: name.to_string(), fields, values, design: None }
+    }
+
+    /// An axis of `design.members` values drawn by a Sobol design over its dimensions.
+    pub fn sobol(name: &str, design: Design) -> Axis {
+        Axis {
+            name: name.to_string(),
+            fields: design.fields(),
+            values: design.values(),
+            design: Some(design),
+        }
     }
 
     /// Position of `field` among the axis' fields.
@@ -139,7 +159,10 @@ impl Study {
         Study::new(&spec.name, bases, spec.grid, spec.band, axes)
     }
 
-    /// A study built as a value; every member is built once, so a bad value is reported here.
+    /// A study built as a value. Every member is built once, so a bad value is reported here;
+    /// a study of more than [`CHECKED_MEMBERS`] members is checked on that many members spread
+    /// evenly over it ([`Study::sample_members`]), and any other member when it runs (the error
+    /// names it).
     pub fn new(
         name: &str,
         bases: Vec<(String, Scenario)>,
@@ -165,7 +188,7 @@ impl Study {
         let mut study =
             Study { name: name.to_string(), bases, grid, band, axes, fingerprint: String::new() };
         study.fingerprint = study.compute_fingerprint();
-        for m in 0..study.members() {
+        for m in study.sample_members(CHECKED_MEMBERS) {
             for (label, _) in &study.bases {
                 study.member_scenario(m, label)?;
             }
@@ -192,6 +215,16 @@ impl Study {
         h.write(env!("CARGO_PKG_VERSION").as_bytes());
         h.write(drifter::VERSION.as_bytes());
         format!("{:016x}", h.finish())
+    }
+
+    /// At most `limit` members, spread evenly over the study (every member if there are no
+    /// more than `limit`; always the first and the last).
+    pub fn sample_members(&self, limit: usize) -> Vec<usize> {
+        let n = self.members();
+        if n <= limit || limit < 2 {
+            return (0..n).collect();
+        }
+        (0..limit).map(|k| k * (n - 1) / (limit - 1)).collect()
     }
 
     /// Number of members (the product of the axes' lengths; 1 without axes).
@@ -221,6 +254,7 @@ impl Study {
             .map_err(|e| Error::invalid(format!("base `{label}`: {e}")))?;
         let mut grid = self.grid;
         let mut pair: Vec<(&Field, &toml::Value)> = Vec::new();
+        let mut reference: Option<AngleReference> = None;
         for (a, &v) in self.axes.iter().zip(&self.member_indices(m)) {
             for (field, x) in a.fields.iter().zip(&a.values[v]) {
                 let at = |e: Error| {
@@ -233,6 +267,9 @@ impl Study {
                     Field::Grid => grid = grid_size(x).map_err(at)?,
                     Field::RudderPair(_) => pair.push((field, x)),
                     Field::Label(_) => {}
+                    Field::AngleReference => {
+                        reference = Some(AngleReference::parse(x).map_err(at)?)
+                    }
                     Field::PostProcessorGate => {
                         gate(x).map_err(at)?;
                     }
@@ -244,7 +281,8 @@ impl Study {
             .map_err(|e| Error::study(format!("member {m}"), e.to_string()))?;
         let mut s = Scenario::from_toml_str(&text)
             .map_err(|e| Error::study(format!("member {m}"), e.to_string()))?;
-        if !pair.is_empty() {
+        let moved = !pair.is_empty();
+        if moved {
             let mut g = RudderPair::of(&s);
             for (f, x) in pair {
                 if let Field::RudderPair(which) = f {
@@ -252,6 +290,11 @@ impl Study {
                 }
             }
             s = g.apply(&s);
+        }
+        if let Some(r) = reference {
+            s = r.apply(&s);
+        }
+        if moved || reference.is_some() {
             s.validate().map_err(|e| Error::study(format!("member {m}"), e.to_string()))?;
         }
         Ok((s, grid))
@@ -274,6 +317,9 @@ impl Study {
     }
 }
 
+/// Members [`Study::new`] builds to check a study (all of them in a smaller study).
+pub const CHECKED_MEMBERS: usize = 4096;
+
 /// The `paper` preset of each case, labelled by the case's name.
 pub fn paper_bases(cases: &[Case]) -> Vec<(String, Scenario)> {
     cases.iter().map(|&c| (c.name().to_string(), Scenario::paper(c))).collect()
@@ -282,6 +328,25 @@ pub fn paper_bases(cases: &[Case]) -> Vec<(String, Scenario)> {
 /// Axis `k` of a study file, checked.
 fn axis(k: usize, a: &AxisSpec) -> Result<Axis> {
     let at = |m: String| Error::study(format!("axis {}", k + 1), m);
+    if let Some(kind) = &a.design {
+        if kind != "sobol" {
+            return Err(at(format!("unknown `design` `{kind}`; the one design is \"sobol\"")));
+        }
+        if a.field.is_some() || a.fields.is_some() || !a.values.is_empty() {
+            return Err(at(
+                "a design axis draws its values: give `members` and `[[axis.dimension]]`, not `field`, `fields` or `values`".into(),
+            ));
+        }
+        let members = a.members.ok_or_else(|| at("a design axis needs `members`".into()))?;
+        let design = Design::from_spec(members, &a.dimension).map_err(|e| at(e.to_string()))?;
+        return Ok(Axis::sobol(a.name.as_deref().unwrap_or("design"), design));
+    }
+    if a.members.is_some() || !a.dimension.is_empty() {
+        return Err(at(
+            "`members` and `[[axis.dimension]]` belong to a design axis (`design = \"sobol\"`)"
+                .into(),
+        ));
+    }
     let texts = match (&a.field, &a.fields) {
         (Some(f), None) => vec![f.clone()],
         (None, Some(fs)) if !fs.is_empty() => fs.clone(),
@@ -314,7 +379,7 @@ fn axis(k: usize, a: &AxisSpec) -> Result<Axis> {
         })
         .collect::<Result<Vec<_>>>()?;
     let name = a.name.clone().unwrap_or_else(|| texts.join("+"));
-    Ok(Axis { name, fields, values })
+    Ok(Axis { name, fields, values, design: None })
 }
 
 /// An axis as a study file writes it.
@@ -326,7 +391,14 @@ struct AxisOut<'a> {
     field: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     fields: Option<Vec<String>>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
     values: Vec<toml::Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    design: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    members: Option<usize>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    dimension: Vec<DimensionSpec>,
 }
 
 /// A study file as written.
@@ -363,20 +435,39 @@ impl Study {
             .iter()
             .map(|a| {
                 let texts: Vec<String> = a.fields.iter().map(Field::text).collect();
-                if texts.len() == 1 {
+                let listed = |name, field, fields, values| AxisOut {
+                    name,
+                    field,
+                    fields,
+                    values,
+                    design: None,
+                    members: None,
+                    dimension: Vec::new(),
+                };
+                if let Some(d) = &a.design {
                     AxisOut {
-                        name: (a.name != texts[0]).then_some(a.name.as_str()),
-                        field: Some(texts[0].clone()),
-                        fields: None,
-                        values: a.values.iter().map(|v| v[0].clone()).collect(),
-                    }
-                } else {
-                    AxisOut {
-                        name: (a.name != texts.join("+")).then_some(a.name.as_str()),
+                        name: Some(a.name.as_str()),
                         field: None,
-                        fields: Some(texts),
-                        values: a.values.iter().map(|v| toml::Value::Array(v.clone())).collect(),
+                        fields: None,
+                        values: Vec::new(),
+                        design: Some("sobol"),
+                        members: Some(d.members),
+                        dimension: d.specs(),
                     }
+                } else if texts.len() == 1 {
+                    listed(
+                        (a.name != texts[0]).then_some(a.name.as_str()),
+                        Some(texts[0].clone()),
+                        None,
+                        a.values.iter().map(|v| v[0].clone()).collect(),
+                    )
+                } else {
+                    listed(
+                        (a.name != texts.join("+")).then_some(a.name.as_str()),
+                        None,
+                        Some(texts),
+                        a.values.iter().map(|v| toml::Value::Array(v.clone())).collect(),
+                    )
                 }
             })
             .collect();

@@ -7,10 +7,14 @@
 //! | [`scan`] | the sensitivity scan and the calibration, as studies built here |
 //! | [`evidence`] | what the claims need, measured per case |
 //! | [`claims`] | the paper's claims as data, each with its fixed rule |
+//! | [`search`] | the joint search over every undisclosed choice (`make repro-search`) |
+//! | [`search_tables`] | its committed summary tables, written and read back |
 
 pub mod claims;
 pub mod evidence;
 pub mod scan;
+pub mod search;
+pub mod search_tables;
 
 use drifter::model::Convention;
 use drifter::scenario::{Case, Scenario};

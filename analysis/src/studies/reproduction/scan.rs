@@ -216,7 +216,7 @@ pub struct Calibration {
 
 /// Distance of the two parabolic-flow means from the paper's; `None` if a parabolic estimate
 /// fails, which contradicts claim 3 and so is not a fit.
-fn objective(summaries: &BTreeMap<Case, Summary>) -> Option<(f64, f64, f64)> {
+pub fn objective(summaries: &BTreeMap<Case, Summary>) -> Option<(f64, f64, f64)> {
     let (a, b) =
         (summaries.get(&Case::ParabolicConstant)?, summaries.get(&Case::ParabolicSinusoidal)?);
     if a.converged < a.points || b.converged < b.points {
