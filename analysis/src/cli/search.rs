@@ -155,7 +155,9 @@ fn summarise(table: &Path, out_dir: &Path) -> Result<()> {
         }
     }
     tables::write(&out_dir.join(st::CHECK_ROWS_FILE), kept.as_bytes())?;
-    let within = summary.held_out.len() - 1;
+    let member = |h: &&search::HeldOut| matches!(h.origin, search::Origin::Member(_));
+    let candidates = summary.held_out.iter().filter(member).count();
+    let fitting = summary.held_out.iter().filter(member).filter(|h| h.fits()).count();
     let best = summary
         .refined
         .iter()
@@ -163,9 +165,10 @@ fn summarise(table: &Path, out_dir: &Path) -> Result<()> {
         .filter(|r| r.is_finite())
         .fold(f64::INFINITY, f64::min);
     one_line(&format!(
-        "joint search: {} members, {} keep every parabolic estimate, {within} within {} s of both means; best refined residual {best:.3} s; summary in {} ({:.1} s)",
+        "joint search: {} members, {} keep every parabolic estimate, {candidates} candidates within {} s on the search's maps, {fitting} within {} s of both means on 101²; best refined residual {best:.1e} s; summary in {} ({:.1} s)",
         summary.members,
         summary.feasible,
+        search::CANDIDATE_TOLERANCE_S,
         search::FIT_TOLERANCE_S,
         out_dir.display(),
         start.elapsed().as_secs_f64()

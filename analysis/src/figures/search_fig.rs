@@ -30,10 +30,12 @@ pub fn draw_pareto(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let pts: Vec<(f64, f64)> = (0..origin.len())
         .map(|i| (res[i].unwrap_or(f64::NAN), ratio[i].unwrap_or(f64::NAN)))
         .collect();
+    let fits = t.bools("fits")?;
     let members: Vec<usize> = (0..pts.len()).filter(|&i| origin[i] != "paper preset").collect();
     if members.is_empty() {
-        return Err(Error::data(&path, "no member lies within the tolerance; nothing to draw"));
+        return Err(Error::data(&path, "no candidate member; nothing to draw"));
     }
+    let fitting = members.iter().filter(|&&i| fits[i]).count();
     let front: Vec<usize> = {
         let sub: Vec<(f64, f64)> = members.iter().map(|&i| pts[i]).collect();
         pareto_front(&sub).into_iter().map(|k| members[k]).collect()
@@ -46,7 +48,7 @@ pub fn draw_pareto(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!(
-                "Joint search · {} members within 0.2 s of both means: fit against claim 2",
+                "Joint search · {} candidates (0.5 s on 41²), {fitting} within 0.2 s on 101²: fit against claim 2",
                 members.len()
             ),
             (FONT, 18),
@@ -58,7 +60,7 @@ pub fn draw_pareto(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         .map_err(plot_err)?;
     chart
         .configure_mesh()
-        .x_desc("residual against the paper's two means (s), 41 × 41 grid")
+        .x_desc("residual against the paper's two means (s), 101 × 101 maps")
         .y_desc("claim 2: converged fraction, eq (28) / eq (26), uniform flow")
         .label_style((FONT, 12))
         .axis_desc_style((FONT, 13))
@@ -74,17 +76,28 @@ pub fn draw_pareto(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         .map_err(plot_err)?
         .label(format!("claim 2 holds below {CLAIM2_LIMIT}"))
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(0x80, 0x80, 0x80)));
+    // Filled: the fitting set (both means within 0.2 s); open: the other candidates.
     for (name, colour) in [("rigid-body", RIGID), ("as-printed", PRINTED)] {
+        let of = |fit: bool| {
+            members
+                .iter()
+                .filter(|&&i| conv[i] == name && fits[i] == fit)
+                .filter(|&&i| finite(pts[i].0) && finite(pts[i].1))
+                .copied()
+                .collect::<Vec<usize>>()
+        };
+        chart
+            .draw_series(of(true).into_iter().map(|i| Circle::new(pts[i], 4, colour.filled())))
+            .map_err(plot_err)?
+            .label(format!("fits (0.2 s), J {name}"))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
         chart
             .draw_series(
-                members
-                    .iter()
-                    .filter(|&&i| conv[i] == name && finite(pts[i].0) && finite(pts[i].1))
-                    .map(|&i| Circle::new(pts[i], 3, colour.mix(0.6).filled())),
+                of(false).into_iter().map(|i| Circle::new(pts[i], 3, colour.stroke_width(1))),
             )
             .map_err(plot_err)?
-            .label(format!("member, J {name}"))
-            .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
+            .label(format!("other candidate, J {name}"))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 3, colour.stroke_width(1)));
     }
     chart
         .draw_series(LineSeries::new(front.iter().map(|&i| pts[i]), BLACK.stroke_width(2)))

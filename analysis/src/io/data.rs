@@ -77,6 +77,12 @@ impl Columns {
             .collect()
     }
 
+    /// A boolean column (`true`/`false`); nulls are false.
+    pub fn bools(&self, name: &str) -> Result<Vec<bool>> {
+        let c = self.frame.column(name)?.cast(&DataType::Boolean)?;
+        Ok(c.bool()?.iter().map(|b| b.unwrap_or(false)).collect())
+    }
+
     /// A string column.
     pub fn strings(&self, name: &str) -> Result<Vec<String>> {
         let c = self.frame.column(name)?;

@@ -12,7 +12,9 @@ use crate::io::markdown::table;
 use crate::spectra::SpectrogramConfig;
 use crate::studies::reproduction::claims::{judge, CLAIMS};
 use crate::studies::reproduction::scan::{convention_name, ScanPoint};
-use crate::studies::reproduction::search::{self, dimensions, FIT_TOLERANCE_S, SEARCH_GRID};
+use crate::studies::reproduction::search::{
+    self, dimensions, CANDIDATE_TOLERANCE_S, FIT_TOLERANCE_S, REPORT_GRID, SEARCH_GRID,
+};
 use crate::studies::reproduction::search_tables::{pareto_front, SearchRecord, CHECK_STRIDE};
 use crate::studies::reproduction::Reproduction;
 use crate::studies::summary::{PAPER_MEAN_PARABOLIC_CONSTANT_S, PAPER_MEAN_PARABOLIC_SINUSOIDAL_S};
@@ -276,7 +278,7 @@ fn claims(study: &Reproduction, preset: &Scenario, search: Option<&SearchRecord>
 fn held_out_note(search: Option<&SearchRecord>) -> String {
     match search {
         Some(sr) => format!(
-            "The column \"held-out configurations satisfying it\" counts, among the {} configurations of the joint search (section 7) whose two parabolic-flow means both lie within {FIT_TOLERANCE_S} s of the paper's, those under which the claim is reproduced by its rule, judged on {SEARCH_GRID} × {SEARCH_GRID} maps. Only the two means were fitted; claim 4, their difference, is not independent of the fit.\n\n",
+            "The column \"held-out configurations satisfying it\" counts, among the {} configurations of the joint search (section 7) whose two parabolic-flow means both lie within {FIT_TOLERANCE_S} s of the paper's, those under which the claim is reproduced by its rule, judged on {REPORT_GRID} × {REPORT_GRID} maps as in this table. Only the two means were fitted; claim 4, their difference, is not independent of the fit.\n\n",
             sr.within().count()
         ),
         None => String::new(),
@@ -315,6 +317,21 @@ fn space_table() -> String {
     table(&["field", "range or levels", "`paper` preset"], &rows)
 }
 
+/// The numbers of the claims whose status label is "reproduced".
+fn reproduced_list(statuses: &[String]) -> String {
+    let v: Vec<String> = CLAIMS
+        .iter()
+        .zip(statuses)
+        .filter(|(_, s)| *s == "reproduced")
+        .map(|(c, _)| c.number.to_string())
+        .collect();
+    if v.is_empty() {
+        "none".into()
+    } else {
+        v.join(", ")
+    }
+}
+
 /// Section 7: the joint search's summary.
 fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String {
     let Some(sr) = search else {
@@ -333,8 +350,10 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
     ));
     out.push_str(&space_table());
     out.push_str(&format!(
-        "\n{} of the {} configurations keep every parabolic-flow estimate converging (claim 3); {w} have both means within {FIT_TOLERANCE_S} s of the paper's.\n\n",
-        sr.feasible, sr.members
+        "\n{} of the {} configurations keep every parabolic-flow estimate converging (claim 3). The {} whose two means lie within {CANDIDATE_TOLERANCE_S} s of the paper's on the search's maps were measured again on all four cases on {REPORT_GRID} × {REPORT_GRID} maps and judged on every claim there (`results/repro-search/held-out.csv`); {w} of them have both means within {FIT_TOLERANCE_S} s of the paper's: the fitting set.\n\n",
+        sr.feasible,
+        sr.members,
+        sr.candidates().count()
     ));
     // Refinement.
     out.push_str(&format!(
@@ -353,6 +372,8 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
                 fmt_s(r.means_s[1]),
                 fmt_s(r.residual_s),
                 r.evaluations.to_string(),
+                format!("{:.2}", r.claim2_ratio),
+                reproduced_list(&r.statuses),
             ]
         })
         .collect();
@@ -365,6 +386,8 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
             "PS mean (s)",
             "residual (s)",
             "evaluations",
+            "claim-2 ratio",
+            "claims reproduced there",
         ],
         &rrows,
     ));
@@ -396,12 +419,13 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
         ratios.iter().filter(|&&r| r <= 0.7).count()
     ));
     // Pareto front.
-    let pts: Vec<(f64, f64)> = within.iter().map(|h| (h.residual_s, h.claim2_ratio)).collect();
+    let candidates: Vec<_> = sr.candidates().collect();
+    let pts: Vec<(f64, f64)> = candidates.iter().map(|h| (h.residual_s, h.claim2_ratio)).collect();
     let front = pareto_front(&pts);
     let frows: Vec<Vec<String>> = front
         .iter()
         .map(|&i| {
-            let h = within[i];
+            let h = candidates[i];
             vec![
                 h.origin.clone(),
                 fmt_s(h.residual_s),
@@ -413,7 +437,8 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
         })
         .collect();
     out.push_str(&format!(
-        "**Pareto front** of the residual against claim 2's ratio among the {w} (`figures/repro-search-pareto.svg`):\n\n"
+        "**Pareto front** of the residual against claim 2's ratio among the {} candidates (`figures/repro-search-pareto.svg`):\n\n",
+        candidates.len()
     ));
     out.push_str(&table(
         &["configuration", "residual (s)", "claim-2 ratio", "J", "angle reference", "norm"],
@@ -444,7 +469,7 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
         })
         .collect();
     out.push_str(&format!(
-        "\n**Which single choice moves claim 2 most.** From the best refined configuration, one choice at a time over its range ({} values) or its levels, the others held (`figures/repro-search-sensitivity.svg`; {SEARCH_GRID} × {SEARCH_GRID} maps of the two uniform-flow cases):\n\n",
+        "\n**Which single choice moves claim 2 most.** From the best refined configuration, one choice at a time over its range ({} values) or its levels, the others held (`figures/repro-search-sensitivity.svg`; {REPORT_GRID} × {REPORT_GRID} maps of the two uniform-flow cases):\n\n",
         search::SENSITIVITY_STEPS
     ));
     out.push_str(&table(&["choice", "smallest ratio", "largest ratio", "span"], &srows));
@@ -453,21 +478,29 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
     }
     // Proposal.
     let preset_residual = preset_row.map_or(f64::NAN, |p| p.residual_s);
+    let all_hold = |st: &[String]| st.iter().all(|s| s == "reproduced");
     let candidate = within
         .iter()
-        .filter(|h| h.statuses.iter().all(|s| s == "reproduced"))
-        .filter(|h| h.residual_s <= preset_residual)
-        .min_by(|a, b| a.residual_s.total_cmp(&b.residual_s));
+        .filter(|h| all_hold(&h.statuses))
+        .map(|h| (h.origin.clone(), h.residual_s, h.values.clone()))
+        .chain(
+            sr.refined
+                .iter()
+                .filter(|r| all_hold(&r.statuses))
+                .map(|r| (format!("refined from {}", r.origin), r.residual_s, r.values.clone())),
+        )
+        .filter(|h| h.1 <= preset_residual)
+        .min_by(|a, b| a.1.total_cmp(&b.1));
     out.push_str(&match candidate {
-        Some(h) => format!(
-            "**Proposed preset.** {} reproduces every claim and fits the means at least as well as the preset on {SEARCH_GRID} × {SEARCH_GRID} (residual {} s against {} s): {}. The `paper` preset is not switched by this report; switching it changes every committed map.\n\n",
-            h.origin,
-            fmt_s(h.residual_s),
+        Some((origin, residual, values)) => format!(
+            "**Proposed preset.** {} reproduces every claim and fits the means at least as well as the preset (residual {} s against {} s on {REPORT_GRID} × {REPORT_GRID}): {}. The `paper` preset is not switched by this report; switching it changes every committed map.\n\n",
+            origin,
+            fmt_s(residual),
             fmt_s(preset_residual),
-            names.iter().zip(&h.values).map(|(n, v)| format!("{n} = {v}")).collect::<Vec<_>>().join(", ")
+            names.iter().zip(&values).map(|(n, v)| format!("{n} = {v}")).collect::<Vec<_>>().join(", ")
         ),
         None => format!(
-            "**No preset is proposed.** No configuration within {FIT_TOLERANCE_S} s of both means reproduces every claim while fitting at least as well as the preset (residual {} s on {SEARCH_GRID} × {SEARCH_GRID}); the `paper` preset stays.\n\n",
+            "**No preset is proposed.** No configuration within {FIT_TOLERANCE_S} s of both means, and no refined one, reproduces every claim while fitting at least as well as the preset (residual {} s on {REPORT_GRID} × {REPORT_GRID}); the `paper` preset stays.\n\n",
             fmt_s(preset_residual)
         ),
     });

@@ -14,8 +14,10 @@
 //! | sign of `J` | `convention` | rigid-body, as printed | section 2 |
 //! | angle reference | `input.angle_reference` | the four readings of [`AngleReference`] | Fig 1 only |
 //!
-//! Members are fitted on the two parabolic-flow means (the cases the study runs); every other
-//! claim is held out and judged later on the members that fit.
+//! Members are fitted on the two parabolic-flow means (the cases the study runs). The members
+//! whose means lie within [`CANDIDATE_TOLERANCE_S`] of the paper's on the search's 41-point maps
+//! are then measured again, on all four cases and on the report's 101-point maps, where every
+//! other claim is judged (held out); those within [`FIT_TOLERANCE_S`] there form the fitting set.
 
 use std::collections::BTreeMap;
 
@@ -108,8 +110,18 @@ pub fn preset_values() -> Vec<toml::Value> {
     ]
 }
 
-/// A member fits if both its parabolic-flow means lie within this distance of the paper's, s.
+/// A member fits if both its parabolic-flow means lie within this distance of the paper's on
+/// [`REPORT_GRID`]-point maps, s.
 pub const FIT_TOLERANCE_S: f64 = 0.2;
+
+/// Members whose means on the search's maps lie within this distance of the paper's are judged
+/// on every claim, s: wider than [`FIT_TOLERANCE_S`] by far more than the 41-point maps' error
+/// (0.036 s for the preset), so that no member of the fitting set is missed, and wide enough to
+/// show the trade-off between the fit and claim 2.
+pub const CANDIDATE_TOLERANCE_S: f64 = 0.5;
+
+/// Points per grid axis where claims are judged and the refinement runs (the report's maps).
+pub const REPORT_GRID: usize = 101;
 
 /// Nelder–Mead starts: the best members of the design by residual (the `paper` preset is a
 /// start as well).
@@ -117,9 +129,6 @@ pub const REFINE_STARTS: usize = 6;
 
 /// Nelder–Mead iterations per start.
 pub const REFINE_ITERATIONS: u64 = 120;
-
-/// Points per grid axis of the refinement (the report's maps).
-pub const REFINE_GRID: usize = 101;
 
 /// Values of each continuous dimension in the one-at-a-time sensitivity.
 pub const SENSITIVITY_STEPS: usize = 11;
@@ -154,14 +163,18 @@ pub struct Fit {
     pub residual_s: f64,
 }
 
+/// Whether both means lie within `tolerance` of the paper's.
+pub fn within(means_s: [f64; 2], tolerance: f64) -> bool {
+    use crate::studies::summary::{
+        PAPER_MEAN_PARABOLIC_CONSTANT_S as A, PAPER_MEAN_PARABOLIC_SINUSOIDAL_S as B,
+    };
+    (means_s[0] - A).abs() <= tolerance && (means_s[1] - B).abs() <= tolerance
+}
+
 impl Fit {
-    /// Whether both means lie within [`FIT_TOLERANCE_S`] of the paper's.
-    pub fn within_tolerance(&self) -> bool {
-        use crate::studies::summary::{
-            PAPER_MEAN_PARABOLIC_CONSTANT_S as A, PAPER_MEAN_PARABOLIC_SINUSOIDAL_S as B,
-        };
-        (self.means_s[0] - A).abs() <= FIT_TOLERANCE_S
-            && (self.means_s[1] - B).abs() <= FIT_TOLERANCE_S
+    /// Whether both means lie within [`CANDIDATE_TOLERANCE_S`] of the paper's.
+    pub fn candidate(&self) -> bool {
+        within(self.means_s, CANDIDATE_TOLERANCE_S)
     }
 }
 
@@ -233,7 +246,7 @@ pub struct HeldOut {
     pub origin: Origin,
     /// Its values, in [`dimensions`] order.
     pub values: Vec<toml::Value>,
-    /// Parabolic-flow means on the search grid, s.
+    /// Parabolic-flow means on the report's maps, s.
     pub means_s: [f64; 2],
     /// Residual against the paper's means, s.
     pub residual_s: f64,
@@ -243,9 +256,16 @@ pub struct HeldOut {
     pub claim2_ratio: f64,
 }
 
-/// Judges one configuration on every claim, on the search grid.
+impl HeldOut {
+    /// Whether it belongs to the fitting set (means within [`FIT_TOLERANCE_S`]).
+    pub fn fits(&self) -> bool {
+        within(self.means_s, FIT_TOLERANCE_S)
+    }
+}
+
+/// Judges one configuration on every claim, on the report's maps.
 pub fn judge_point(origin: Origin, values: &[toml::Value]) -> Result<HeldOut> {
-    let ev = evidence(&point_scenarios(values, &Case::ALL)?, &Grid::paper(SEARCH_GRID))?;
+    let ev = evidence(&point_scenarios(values, &Case::ALL)?, &Grid::paper(REPORT_GRID))?;
     let mean = |c: Case| ev[&c].summary.mean_s.unwrap_or(f64::NAN);
     let fit = objective(&ev.iter().map(|(c, e)| (*c, e.summary)).collect());
     let (a, b) = (mean(Case::ParabolicConstant), mean(Case::ParabolicSinusoidal));
@@ -260,12 +280,12 @@ pub fn judge_point(origin: Origin, values: &[toml::Value]) -> Result<HeldOut> {
     })
 }
 
-/// Every fitting member (and the preset, first) judged on every claim; `done()` after each.
+/// Every candidate member (and the preset, first) judged on every claim; `done()` after each.
 pub fn judge_fits(st: &Study, fits: &[Fit], done: &(dyn Fn() + Sync)) -> Result<Vec<HeldOut>> {
     let mut points: Vec<(Origin, Vec<toml::Value>)> = vec![(Origin::Preset, preset_values())];
     points.extend(
         fits.iter()
-            .filter(|f| f.within_tolerance())
+            .filter(|f| f.candidate())
             .map(|f| (Origin::Member(f.member), st.axes[0].values[f.member].clone())),
     );
     points
@@ -313,6 +333,8 @@ pub struct Refined {
     pub residual_s: f64,
     /// Cost evaluations spent.
     pub evaluations: u64,
+    /// The best point judged on every claim, on the report's maps.
+    pub judged: Option<HeldOut>,
 }
 
 /// `values` with the continuous dimensions set from `x`, clamped into their ranges and written
@@ -327,7 +349,7 @@ fn with_continuous(values: &[toml::Value], x: &[f64]) -> Vec<toml::Value> {
 }
 
 /// Nelder–Mead over the continuous dimensions from each start, the discrete ones held; the
-/// residual on a [`REFINE_GRID`]-point map is minimised. `done()` after each start.
+/// residual on a [`REPORT_GRID`]-point map is minimised. `done()` after each start.
 pub fn refine(
     starts: &[(Origin, Vec<toml::Value>)],
     done: &(dyn Fn() + Sync),
@@ -338,7 +360,7 @@ pub fn refine(
         type Output = f64;
         fn cost(&self, x: &Vec<f64>) -> std::result::Result<f64, argmin::core::Error> {
             let v = with_continuous(self.0, x);
-            Ok(match fit_point(&v, REFINE_GRID) {
+            Ok(match fit_point(&v, REPORT_GRID) {
                 Ok(Some((_, _, r))) if r.is_finite() => r,
                 _ => REFUSED_RESIDUAL_S,
             })
@@ -370,8 +392,9 @@ pub fn refine(
             let x = state.get_best_param().cloned().unwrap_or(x0);
             let values = with_continuous(v0, &x);
             let (a, b, r) =
-                fit_point(&values, REFINE_GRID)?.unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+                fit_point(&values, REPORT_GRID)?.unwrap_or((f64::NAN, f64::NAN, f64::NAN));
             done();
+            let judged = judge_point(*origin, &values)?;
             Ok(Refined {
                 start: *origin,
                 start_residual_s,
@@ -379,6 +402,7 @@ pub fn refine(
                 means_s: [a, b],
                 residual_s: r,
                 evaluations: state.get_func_counts().get("cost_count").copied().unwrap_or(0),
+                judged: Some(judged),
             })
         })
         .collect()
@@ -399,10 +423,10 @@ pub struct SensitivityRow {
     pub residual_s: f64,
 }
 
-/// Claim 2's ratio and the fit's residual of one point, on the search grid.
+/// Claim 2's ratio and the fit's residual of one point, on the report's maps.
 fn claim2_and_fit(values: &[toml::Value]) -> Result<(f64, f64)> {
     let sc = point_scenarios(values, &Case::ALL)?;
-    let sw = sweeps(&sc, &Grid::paper(SEARCH_GRID))?;
+    let sw = sweeps(&sc, &Grid::paper(REPORT_GRID))?;
     let sm: BTreeMap<Case, Summary> = sw.iter().map(|(c, s)| (*c, s.summary())).collect();
     let ratio = sm[&Case::UniformSinusoidal].converged_fraction()
         / sm[&Case::UniformConstant].converged_fraction();
@@ -461,7 +485,7 @@ pub struct SearchSummary {
     pub feasible: usize,
     /// The best members by residual (at most [`REFINE_STARTS`]).
     pub best: Vec<Fit>,
-    /// The preset and every member within [`FIT_TOLERANCE_S`], judged on every claim.
+    /// The preset and every candidate member, judged on every claim.
     pub held_out: Vec<HeldOut>,
     /// The refinements.
     pub refined: Vec<Refined>,
@@ -488,8 +512,8 @@ pub fn summarise(
             st.members()
         )));
     }
-    let within = fits.iter().filter(|f| f.within_tolerance()).count();
-    stage(0, within + 1);
+    let candidates = fits.iter().filter(|f| f.candidate()).count();
+    stage(0, candidates + 1);
     let held_out = judge_fits(st, &fits, done)?;
     let best: Vec<Fit> = fits.iter().take(REFINE_STARTS).cloned().collect();
     let mut starts: Vec<(Origin, Vec<toml::Value>)> = vec![(Origin::Preset, preset_values())];
@@ -539,8 +563,8 @@ mod tests {
         let (f, seen) = fits(&rows).unwrap();
         assert_eq!(seen, 3);
         assert_eq!(f.iter().map(|f| f.member).collect::<Vec<_>>(), vec![1, 0]);
-        assert!((f[0].residual_s - 0.1).abs() < 1e-9 && f[0].within_tolerance());
-        assert!(!f[1].within_tolerance());
+        assert!((f[0].residual_s - 0.1).abs() < 1e-9 && within(f[0].means_s, FIT_TOLERANCE_S));
+        assert!(!within(f[1].means_s, FIT_TOLERANCE_S) && f[1].candidate());
     }
 
     #[test]

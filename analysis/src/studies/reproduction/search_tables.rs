@@ -3,7 +3,7 @@
 //!
 //! | file | rows |
 //! |---|---|
-//! | `held-out.csv` | the `paper` preset and every member within 0.2 s of both means, each claim's status |
+//! | `held-out.csv` | the `paper` preset and every member within 0.5 s of both means on the search's maps, measured again on 101², each claim's status, and whether it fits (0.2 s) |
 //! | `refined.csv` | the Nelder–Mead refinements (start, best point, means on 101², residual) |
 //! | `sensitivity.csv` | one dimension moved at a time around the best refinement |
 //! | `summary.csv` | members, feasible members, members within the tolerance |
@@ -14,7 +14,9 @@ use std::path::Path;
 use polars::prelude::*;
 
 use super::claims::{Status, CLAIMS};
-use super::search::{dimensions, Origin, SearchSummary, FIT_TOLERANCE_S};
+use super::search::{
+    dimensions, within, Origin, SearchSummary, CANDIDATE_TOLERANCE_S, FIT_TOLERANCE_S,
+};
 use crate::error::{Error, Result};
 use crate::io::data::{read_study_table, Columns};
 
@@ -90,6 +92,7 @@ pub fn held_out_frame(s: &SearchSummary) -> PolarsResult<DataFrame> {
         "claim2_ratio".into(),
         h.iter().map(|r| r.claim2_ratio).collect::<Vec<_>>(),
     ));
+    cols.push(Column::new("fits".into(), h.iter().map(|r| r.fits()).collect::<Vec<_>>()));
     for (i, c) in CLAIMS.iter().enumerate() {
         cols.push(Column::new(
             claim_column(c.number).into(),
@@ -115,6 +118,16 @@ pub fn refined_frame(s: &SearchSummary) -> PolarsResult<DataFrame> {
         "evaluations".into(),
         r.iter().map(|x| x.evaluations).collect::<Vec<_>>(),
     ));
+    cols.push(Column::new(
+        "claim2_ratio".into(),
+        r.iter().map(|x| x.judged.as_ref().map(|h| h.claim2_ratio)).collect::<Vec<_>>(),
+    ));
+    for (i, c) in CLAIMS.iter().enumerate() {
+        cols.push(Column::new(
+            claim_column(c.number).into(),
+            r.iter().map(|x| x.judged.as_ref().map(|h| h.statuses[i].label())).collect::<Vec<_>>(),
+        ));
+    }
     DataFrame::new_infer_height(cols)
 }
 
@@ -132,11 +145,15 @@ pub fn sensitivity_frame(s: &SearchSummary) -> PolarsResult<DataFrame> {
 
 /// The counts table.
 pub fn summary_frame(s: &SearchSummary) -> PolarsResult<DataFrame> {
-    let within = s.held_out.iter().filter(|h| matches!(h.origin, Origin::Member(_))).count();
+    let member = |h: &&super::search::HeldOut| matches!(h.origin, Origin::Member(_));
+    let candidates = s.held_out.iter().filter(member).count();
+    let fitting = s.held_out.iter().filter(member).filter(|h| h.fits()).count();
     DataFrame::new_infer_height(vec![
         Column::new("members".into(), [s.members as u64]),
         Column::new("feasible".into(), [s.feasible as u64]),
-        Column::new("within_tolerance".into(), [within as u64]),
+        Column::new("candidates".into(), [candidates as u64]),
+        Column::new("candidate_tolerance_s".into(), [CANDIDATE_TOLERANCE_S]),
+        Column::new("fitting".into(), [fitting as u64]),
         Column::new("tolerance_s".into(), [FIT_TOLERANCE_S]),
         Column::new("best_member".into(), [s.best.first().map(|f| f.member as u64)]),
         Column::new("best_member_residual_s".into(), [s.best.first().map(|f| f.residual_s)]),
@@ -175,6 +192,10 @@ pub struct RefinedRecord {
     pub residual_s: f64,
     /// Cost evaluations.
     pub evaluations: u64,
+    /// Claim 2's ratio at the best point.
+    pub claim2_ratio: f64,
+    /// Each claim's status label at the best point, in the report's order.
+    pub statuses: Vec<String>,
 }
 
 /// The committed summary, read back.
@@ -192,9 +213,17 @@ pub struct SearchRecord {
     pub sensitivity: Vec<(String, String, f64, f64, f64)>,
 }
 
+/// A dimension's column as text: a choice's levels as written, a range's numbers in Rust's
+/// shortest form (the CSV reader types the column by its content).
+fn texts(c: &Columns, name: &str) -> Result<Vec<String>> {
+    c.strings(name).or_else(|_| {
+        Ok(c.f64s(name)?.into_iter().map(|x| x.map_or(String::new(), |x| x.to_string())).collect())
+    })
+}
+
 fn values_of(c: &Columns) -> Result<Vec<Vec<String>>> {
     let cols: Vec<Vec<String>> =
-        dimensions().iter().map(|d| c.strings(&d.field.text())).collect::<Result<_>>()?;
+        dimensions().iter().map(|d| texts(c, &d.field.text())).collect::<Result<_>>()?;
     let n = cols.first().map_or(0, |v| v.len());
     Ok((0..n).map(|i| cols.iter().map(|v| v[i].clone()).collect()).collect())
 }
@@ -242,6 +271,9 @@ pub fn read_search(dir: &Path) -> Result<SearchRecord> {
         r.f64s_dense("evaluations")?,
     );
     let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    let rc = r.f64s("claim2_ratio")?;
+    let rst: Vec<Vec<String>> =
+        CLAIMS.iter().map(|c| r.strings(&claim_column(c.number))).collect::<Result<_>>()?;
     let refined = (0..ro.len())
         .map(|i| RefinedRecord {
             origin: ro[i].clone(),
@@ -250,6 +282,8 @@ pub fn read_search(dir: &Path) -> Result<SearchRecord> {
             means_s: [nan(ra[i]), nan(rb[i])],
             residual_s: nan(rr[i]),
             evaluations: re[i] as u64,
+            claim2_ratio: nan(rc[i]),
+            statuses: rst.iter().map(|s| s[i].clone()).collect(),
         })
         .collect();
     let t = read_study_table(&dir.join(SENSITIVITY_FILE))?;
@@ -273,9 +307,14 @@ pub fn read_search(dir: &Path) -> Result<SearchRecord> {
 }
 
 impl SearchRecord {
-    /// The members within the tolerance (the preset's row left out).
-    pub fn within(&self) -> impl Iterator<Item = &HeldOutRecord> {
+    /// The candidate members (the preset's row left out).
+    pub fn candidates(&self) -> impl Iterator<Item = &HeldOutRecord> {
         self.held_out.iter().filter(|h| h.origin != Origin::Preset.label())
+    }
+
+    /// The fitting set: candidates whose means on the report's maps lie within the tolerance.
+    pub fn within(&self) -> impl Iterator<Item = &HeldOutRecord> {
+        self.candidates().filter(|h| within(h.means_s, FIT_TOLERANCE_S))
     }
 
     /// How many members within the tolerance satisfy claim `i` (index in the report's order).
