@@ -553,7 +553,7 @@ mod tests {
     fn fits_rank_members_by_residual_and_drop_any_whose_parabolic_estimates_fail() {
         let (pc, ps) = (Case::ParabolicConstant, Case::ParabolicSinusoidal);
         let rows = [
-            row(0, pc, 4, 7.5),
+            row(0, pc, 4, 7.4),
             row(0, ps, 4, 5.71),
             row(1, pc, 4, 6.98),
             row(1, ps, 4, 5.81),
