@@ -551,14 +551,18 @@ mod tests {
 
     #[test]
     fn fits_rank_members_by_residual_and_drop_any_whose_parabolic_estimates_fail() {
+        use crate::studies::summary::{
+            PAPER_MEAN_PARABOLIC_CONSTANT_S as PAPER_PC,
+            PAPER_MEAN_PARABOLIC_SINUSOIDAL_S as PAPER_PS,
+        };
         let (pc, ps) = (Case::ParabolicConstant, Case::ParabolicSinusoidal);
         let rows = [
-            row(0, pc, 4, 7.4),
-            row(0, ps, 4, 5.71),
-            row(1, pc, 4, 6.98),
-            row(1, ps, 4, 5.81),
-            row(2, pc, 3, 6.98),
-            row(2, ps, 4, 5.71),
+            row(0, pc, 4, PAPER_PC + 0.42),
+            row(0, ps, 4, PAPER_PS),
+            row(1, pc, 4, PAPER_PC),
+            row(1, ps, 4, PAPER_PS + 0.1),
+            row(2, pc, 3, PAPER_PC),
+            row(2, ps, 4, PAPER_PS),
         ];
         let (f, seen) = fits(&rows).unwrap();
         assert_eq!(seen, 3);
