@@ -354,3 +354,28 @@ fn the_finite_time_post_processor_gives_a_flat_map_without_noise() {
     let at_gate = times.iter().filter(|&&t| (t - latest).abs() < 2e-3).count();
     assert!(at_gate * 10 >= grid.len() * 9, "{at_gate} of {} enter at the gate", grid.len());
 }
+
+/// The entry search skips blocks by a rate bound; a post-processed basis jumps where its gate
+/// opens, which no rate bounds, so the skipping must still find the sample-by-sample entry there.
+#[test]
+fn post_processed_entry_with_block_skipping_equals_the_sample_by_sample_entry() {
+    let s = Scenario::paper(Case::ParabolicConstant);
+    let post = superposition_basis(&s).unwrap().finite_time_post_processed(1e-2);
+    let target = s.theta_star();
+    let grid = Grid::paper(11);
+    let differ: Vec<_> = (0..grid.len())
+        .filter_map(|k| {
+            let theta0 = grid.point(k).2;
+            let fast = post.outcome(&theta0, &target, &s.convergence);
+            let slow = post.outcome_exhaustive(&theta0, &target, &s.convergence);
+            (fast != slow).then_some((k, fast, slow))
+        })
+        .collect();
+    assert!(
+        differ.is_empty(),
+        "{} of {} differ, first {:?}",
+        differ.len(),
+        grid.len(),
+        differ.first()
+    );
+}

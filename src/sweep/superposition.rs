@@ -107,6 +107,13 @@ impl BasisSample {
 
 /// Samples per block of the entry search.
 const BLOCK: usize = 32;
+/// Blocks per super-block of an integrated basis: a super-block is tested with the same bound as
+/// a block, over its longer span, before its blocks are (most points stay outside, or inside,
+/// for many blocks). The bound holds for the super-block wherever it holds for each of its
+/// blocks, since its rates are the largest of theirs. A post-processed basis jumps where its gate
+/// opens: its blocks' rates also cover the samples' difference quotients, and it keeps
+/// super-blocks of one block.
+const SUPER: usize = 32;
 /// Margin on the sampled bound of ‖Θ̇‖ within a block (the bound is taken over samples only).
 const RATE_MARGIN: f64 = 1.5;
 
@@ -119,8 +126,13 @@ pub struct Basis {
     pub stats: IntegratorStats,
     /// `Θ*` of the scenario.
     pub theta_star: V2,
-    /// Per block of [`BLOCK`] samples: largest `‖Ṁ‖_F` and `‖Ṁ Θ* + ċ‖` over its samples.
+    /// Per block of [`BLOCK`] samples: largest `‖Ṁ‖_F` and `‖Ṁ Θ* + ċ‖` over its samples (and
+    /// over its difference quotients, for a basis that is not continuous in time).
     pub(super) block_rates: Vec<(f64, f64)>,
+    /// Blocks per super-block: [`SUPER`], or 1 for a basis that is not continuous in time.
+    super_len: usize,
+    /// Per super-block: the largest of its blocks' rates.
+    super_rates: Vec<(f64, f64)>,
     /// True if `‖Θ(t) − Θ*‖` cannot increase for any `Θ0`: the estimator says so when
     /// `y = Φᵀ Θ*`, and the basis confirms `c(t) = (I − M(t)) Θ*`, i.e. `Θ − Θ* = M (Θ0 − Θ*)`.
     /// The first entry is then found by bisection over the samples.
@@ -136,6 +148,7 @@ impl Basis {
         stats: IntegratorStats,
         theta_star: V2,
         estimator_monotone: bool,
+        continuous: bool,
     ) -> Basis {
         let homogeneous = samples.iter().all(|s| {
             (s.c - (Matrix2::identity() - s.m) * theta_star).norm() < HOMOGENEITY_TOLERANCE
@@ -146,16 +159,34 @@ impl Basis {
             .map(|(b, _)| {
                 // Include the first sample of the next block: the block's span ends there.
                 let end = ((b + 1) * BLOCK + 1).min(samples.len());
-                samples[b * BLOCK..end].iter().fold((0.0f64, 0.0f64), |(a, w), s| {
+                let span = &samples[b * BLOCK..end];
+                let rates = span.iter().fold((0.0f64, 0.0f64), |(a, w), s| {
                     (a.max(s.m_rate.norm()), w.max((s.m_rate * theta_star + s.c_rate).norm()))
+                });
+                if continuous {
+                    return rates;
+                }
+                // A jump between samples is bounded by the difference quotients instead: with
+                // `Θ − Θ* = M (Θ0 − Θ*) + (M Θ* + c − Θ*)` they bound the samples' steps as
+                // the rates bound the flow's.
+                span.windows(2).fold(rates, |(a, w), p| {
+                    let (dm, dc, dt) = (p[1].m - p[0].m, p[1].c - p[0].c, p[1].t - p[0].t);
+                    (a.max(dm.norm() / dt), w.max((dm * theta_star + dc).norm() / dt))
                 })
             })
+            .collect::<Vec<_>>();
+        let super_len = if continuous { SUPER } else { 1 };
+        let super_rates = block_rates
+            .chunks(super_len)
+            .map(|c| c.iter().fold((0.0f64, 0.0f64), |(a, w), r| (a.max(r.0), w.max(r.1))))
             .collect();
         Basis {
             samples,
             stats,
             theta_star,
             block_rates,
+            super_len,
+            super_rates,
             monotone: estimator_monotone && homogeneous,
         }
     }
@@ -165,7 +196,8 @@ impl Basis {
     ///
     /// If the basis is [`Basis::monotone`], the first sample inside is found by bisection.
     /// Otherwise samples are scanned in blocks, and a block is skipped when the estimate
-    /// provably cannot reach the ball within it (by `‖Θ(t) − Θ(t_a)‖ ≤ (t − t_a) sup ‖Θ̇‖`).
+    /// provably cannot reach the ball within it (by `‖Θ(t) − Θ(t_a)‖ ≤ (t − t_a) sup ‖Θ̇‖`);
+    /// the same test on super-blocks of [`SUPER`] blocks skips many blocks at once.
     pub fn outcome(&self, theta0: &V2, target: &V2, criterion: &ConvergenceCriterion) -> Outcome {
         let s = &self.samples;
         let r = criterion.threshold;
@@ -179,16 +211,28 @@ impl Basis {
             };
         }
         let d0 = (theta0 - self.theta_star).norm();
-        for (b, &(m_rate, w_rate)) in self.block_rates.iter().enumerate() {
-            let a = b * BLOCK;
-            let end = ((b + 1) * BLOCK).min(s.len());
-            let span = s[(end).min(s.len() - 1)].t - s[a].t;
+        // True if the estimate provably stays outside the ball over samples `a..end`, whose
+        // rates are bounded by `(m_rate, w_rate)`.
+        let stays_outside = |a: usize, end: usize, (m_rate, w_rate): (f64, f64)| {
+            let span = s[end.min(s.len() - 1)].t - s[a].t;
             let err_a = (s[a].at(theta0).0 - target).norm();
-            if err_a - RATE_MARGIN * span * (m_rate * d0 + w_rate) >= r {
+            err_a - RATE_MARGIN * span * (m_rate * d0 + w_rate) >= r
+        };
+        for (g, &rates) in self.super_rates.iter().enumerate() {
+            let (a, end) =
+                (g * self.super_len * BLOCK, ((g + 1) * self.super_len * BLOCK).min(s.len()));
+            if stays_outside(a, end, rates) {
                 continue;
             }
-            if let Some(k) = (a..end).find(|&k| (s[k].at(theta0).0 - target).norm() < r) {
-                return self.entry(k, theta0, target, criterion);
+            let blocks = g * self.super_len..((g + 1) * self.super_len).min(self.block_rates.len());
+            for b in blocks {
+                let (a, end) = (b * BLOCK, ((b + 1) * BLOCK).min(s.len()));
+                if stays_outside(a, end, self.block_rates[b]) {
+                    continue;
+                }
+                if let Some(k) = (a..end).find(|&k| (s[k].at(theta0).0 - target).norm() < r) {
+                    return self.entry(k, theta0, target, criterion);
+                }
             }
         }
         self.not_converged(theta0, target)
@@ -240,8 +284,8 @@ impl Basis {
     /// ("enter and stay"), located between samples like eq (27)'s entry; `None` if the estimate
     /// is outside the band at the horizon. If the basis is [`Basis::monotone`] and `target` is
     /// `Θ*`, the last sample outside is found by bisection; otherwise samples are scanned
-    /// backwards in blocks, skipping a block when the estimate provably stays inside it (the
-    /// bound of [`Basis::outcome`]).
+    /// backwards in blocks and super-blocks, skipping one when the estimate provably stays
+    /// inside it (the bound of [`Basis::outcome`]).
     pub fn settling_time(&self, theta0: &V2, target: &V2, band: f64) -> Option<f64> {
         let s = &self.samples;
         let n = s.len();
@@ -266,8 +310,9 @@ impl Basis {
         }
     }
 
-    /// The last sample outside `‖Θ − target‖ < band`, scanning blocks backwards and skipping a
-    /// block when the estimate provably stays inside it (the bound of [`Basis::outcome`]).
+    /// The last sample outside `‖Θ − target‖ < band`, scanning super-blocks and their blocks
+    /// backwards and skipping one when the estimate provably stays inside it (the bound of
+    /// [`Basis::outcome`]).
     fn last_outside(
         &self,
         theta0: &V2,
@@ -279,17 +324,26 @@ impl Basis {
         let s = &self.samples;
         let n = s.len();
         let err = |k: usize| (s[k].at(theta0).0 - target).norm();
-        'blocks: for (b, &(m_rate, w_rate)) in self.block_rates.iter().enumerate().rev() {
-            let a = b * BLOCK;
-            let end = ((b + 1) * BLOCK).min(n - 1);
-            let span = s[end].t - s[a].t;
-            if err(end) + RATE_MARGIN * span * (m_rate * d0 + w_rate) < band {
+        // True if the estimate provably stays inside the band over samples `a..=end`, whose
+        // rates are bounded by `(m_rate, w_rate)`.
+        let stays_inside = |a: usize, end: usize, (m_rate, w_rate): (f64, f64)| {
+            err(end) + RATE_MARGIN * (s[end].t - s[a].t) * (m_rate * d0 + w_rate) < band
+        };
+        for (g, &rates) in self.super_rates.iter().enumerate().rev() {
+            let (a, end) =
+                (g * self.super_len * BLOCK, ((g + 1) * self.super_len * BLOCK).min(n - 1));
+            if stays_inside(a, end, rates) {
                 continue;
             }
-            for k in (a..=end).rev() {
-                if err(k) >= band {
+            let blocks = g * self.super_len..((g + 1) * self.super_len).min(self.block_rates.len());
+            for b in blocks.rev() {
+                let (a, end) = (b * BLOCK, ((b + 1) * BLOCK).min(n - 1));
+                if stays_inside(a, end, self.block_rates[b]) {
+                    continue;
+                }
+                if let Some(k) = (a..=end).rev().find(|&k| err(k) >= band) {
                     *last_outside = Some(k);
-                    break 'blocks;
+                    return;
                 }
             }
         }
@@ -326,7 +380,7 @@ impl Basis {
                 }
             })
             .collect();
-        Basis::new(samples, self.stats, self.theta_star, false)
+        Basis::new(samples, self.stats, self.theta_star, false, false)
     }
 
     /// `σ_min(I − M(t))` at every sample (the post-processor's gate quantity).
@@ -416,5 +470,6 @@ pub fn basis_for<E: Estimator + Copy, const D: usize>(
         stats,
         scenario.theta_star(),
         estimator.euclidean_error_is_nonincreasing(),
+        true,
     ))
 }
