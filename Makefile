@@ -7,7 +7,7 @@
 #   make bench-check    instruction counts (valgrind) against benches/history.csv; fails on a rise > 3 %
 #   make bench-record   append instruction counts and criterion medians to benches/history.csv
 #   make reproduction   the reproduction study (analysis/REPRODUCTION.md; part of make figures)
-#   make repro-search   the joint search over every undisclosed choice (10^5 members, about 40 min
+#   make repro-search   the joint search over every undisclosed choice (10^5 members, about 25 min
 #                       on 2 cores; not part of make figures, which reads its committed summary)
 #   make repro-search-slurm  the same search's shards on a real single-node Slurm, compared
 #                       byte for byte with the local run of make repro-search

@@ -293,6 +293,16 @@ fn fmt_s(x: f64) -> String {
     }
 }
 
+/// A residual, s: like [`fmt_s`], but one below a millisecond in scientific notation (a refined
+/// fit's residual would otherwise print as 0.000).
+fn fmt_residual(x: f64) -> String {
+    if x.is_finite() && x.abs() < 5e-4 && x != 0.0 {
+        format!("{x:.1e}")
+    } else {
+        fmt_s(x)
+    }
+}
+
 /// The search space as a table.
 fn space_table() -> String {
     let rows: Vec<Vec<String>> = dimensions()
@@ -366,11 +376,11 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
         .map(|r| {
             vec![
                 r.origin.clone(),
-                fmt_s(r.start_residual_s),
+                fmt_residual(r.start_residual_s),
                 r.values.join(", "),
                 fmt_s(r.means_s[0]),
                 fmt_s(r.means_s[1]),
-                fmt_s(r.residual_s),
+                fmt_residual(r.residual_s),
                 r.evaluations.to_string(),
                 format!("{:.2}", r.claim2_ratio),
                 reproduced_list(&r.statuses),
@@ -399,9 +409,9 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
     if let Some(b) = best {
         out.push_str(&format!(
             "\nBest fit: residual {} s on 101 × 101 (from {}), against {} s for today's preset in section 3{}.\n\n",
-            fmt_s(b.residual_s),
+            fmt_residual(b.residual_s),
             b.origin,
-            fmt_s(today),
+            fmt_residual(today),
             if b.residual_s <= today { "; the search fits at least as well" } else { "; the search does not fit as well" }
         ));
     }
@@ -428,7 +438,7 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
             let h = candidates[i];
             vec![
                 h.origin.clone(),
-                fmt_s(h.residual_s),
+                fmt_residual(h.residual_s),
                 format!("{:.2}", h.claim2_ratio),
                 h.values[col("convention")].clone(),
                 h.values[col("input.angle_reference")].clone(),
@@ -445,7 +455,7 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
         &frows,
     ));
     // Sensitivity.
-    let mut spans: Vec<(String, f64, f64, String, String)> = Vec::new();
+    let mut spans: Vec<(String, f64, f64, String, String, f64)> = Vec::new();
     for n in &names {
         let rows: Vec<&(String, String, f64, f64, f64)> =
             sr.sensitivity.iter().filter(|r| &r.0 == n && r.3.is_finite()).collect();
@@ -453,18 +463,19 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
             rows.iter().min_by(|a, b| a.3.total_cmp(&b.3)),
             rows.iter().max_by(|a, b| a.3.total_cmp(&b.3)),
         ) {
-            spans.push((n.clone(), lo.3, hi.3, lo.1.clone(), hi.1.clone()));
+            spans.push((n.clone(), lo.3, hi.3, lo.1.clone(), hi.1.clone(), lo.4));
         }
     }
     spans.sort_by(|a, b| (b.2 - b.1).total_cmp(&(a.2 - a.1)));
     let srows: Vec<Vec<String>> = spans
         .iter()
-        .map(|(n, lo, hi, at_lo, at_hi)| {
+        .map(|(n, lo, hi, at_lo, at_hi, residual)| {
             vec![
                 format!("`{n}`"),
                 format!("{lo:.2} (at {at_lo})"),
                 format!("{hi:.2} (at {at_hi})"),
                 format!("{:.2}", hi - lo),
+                fmt_residual(*residual),
             ]
         })
         .collect();
@@ -472,7 +483,16 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
         "\n**Which single choice moves claim 2 most.** From the best refined configuration, one choice at a time over its range ({} values) or its levels, the others held (`figures/repro-search-sensitivity.svg`; {REPORT_GRID} × {REPORT_GRID} maps of the two uniform-flow cases):\n\n",
         search::SENSITIVITY_STEPS
     ));
-    out.push_str(&table(&["choice", "smallest ratio", "largest ratio", "span"], &srows));
+    out.push_str(&table(
+        &[
+            "choice",
+            "smallest ratio",
+            "largest ratio",
+            "span",
+            "residual at the smallest ratio (s)",
+        ],
+        &srows,
+    ));
     if let Some((n, ..)) = spans.first() {
         out.push_str(&format!("\nClaim 2 moves most with `{n}`.\n\n"));
     }
@@ -495,13 +515,13 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
         Some((origin, residual, values)) => format!(
             "**Proposed preset.** {} reproduces every claim and fits the means at least as well as the preset (residual {} s against {} s on {REPORT_GRID} × {REPORT_GRID}): {}. The `paper` preset is not switched by this report; switching it changes every committed map.\n\n",
             origin,
-            fmt_s(residual),
-            fmt_s(preset_residual),
+            fmt_residual(residual),
+            fmt_residual(preset_residual),
             names.iter().zip(&values).map(|(n, v)| format!("{n} = {v}")).collect::<Vec<_>>().join(", ")
         ),
         None => format!(
             "**No preset is proposed.** No configuration within {FIT_TOLERANCE_S} s of both means, and no refined one, reproduces every claim while fitting at least as well as the preset (residual {} s on {REPORT_GRID} × {REPORT_GRID}); the `paper` preset stays.\n\n",
-            fmt_s(preset_residual)
+            fmt_residual(preset_residual)
         ),
     });
     out
