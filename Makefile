@@ -11,7 +11,7 @@
 #                       on 2 cores; not part of make figures, which reads its committed summary)
 #   make repro-search-slurm  the same search's shards on a real single-node Slurm, compared
 #                       byte for byte with the local run of make repro-search
-#   make repro-search-check  re-runs every 500th member of the search against its committed rows
+#   make repro-search-check  re-runs every 499th member of the search against its committed rows
 #   make estimators     the estimator comparison (analysis/ESTIMATORS.md; part of make figures)
 #   make identifiability the limit under noise (analysis/IDENTIFIABILITY.md; part of make figures)
 #   make design         the experiment design (analysis/DESIGN.md; part of make figures)
@@ -176,7 +176,7 @@ repro-search-slurm: build
 		SLURM_CHECK_KEEP=$(SEARCH_FULL)/slurm \
 		bash analysis/slurm/check.sh analysis/studies/repro-search.toml $(SEARCH_SLURM_SHARDS)
 
-# Every 500th member of the search (200 members, 400 rows), re-run and compared byte for byte
+# Every 499th member of the search (201 members, 402 rows), re-run and compared byte for byte
 # with its committed rows (CI).
 repro-search-check: build
 	$(DRIFTER) repro-search check --rows $(SEARCH)/check-rows.csv

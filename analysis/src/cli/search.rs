@@ -38,7 +38,7 @@ pub enum Action {
         #[arg(long)]
         data: PathBuf,
     },
-    /// Re-run the members of the committed check rows (every 500th member) and compare their
+    /// Re-run the members of the committed check rows (every 499th member) and compare their
     /// rows byte for byte; fails on any difference.
     Check {
         /// The committed check rows.

@@ -7,7 +7,7 @@
 //! | `refined.csv` | the Nelder–Mead refinements (start, best point, means on 101², residual) |
 //! | `sensitivity.csv` | one dimension moved at a time around the best refinement |
 //! | `summary.csv` | members, feasible members, members within the tolerance |
-//! | `check-rows.csv` | every 500th member's rows of the full table, verbatim (`drifter repro-search check`) |
+//! | `check-rows.csv` | every 499th member's rows of the full table, verbatim (`drifter repro-search check`) |
 
 use std::path::Path;
 
@@ -36,8 +36,10 @@ pub const HELD_OUT_DATA_FILE: &str = "repro-search-held-out.csv";
 /// The sensitivity table as a figure input in the data folder.
 pub const SENSITIVITY_DATA_FILE: &str = "repro-search-sensitivity.csv";
 
-/// Every how many members a row is kept for the check.
-pub const CHECK_STRIDE: usize = 500;
+/// Every how many members a row is kept for the check. Odd: the low bits of a Sobol index set
+/// the leading bits of its first coordinates, so an even stride keeps members from part of the
+/// space only (every 500th member has spacings below 0.775 m and directions below 180° only).
+pub const CHECK_STRIDE: usize = 499;
 
 fn text(v: &toml::Value) -> String {
     match v {
