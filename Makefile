@@ -109,21 +109,27 @@ GUNGRAUN_VERSION := 0.18.2
 GUNGRAUN_RUNNER ?= $(firstword $(abspath $(wildcard target/gungraun-runner/bin/gungraun-runner)) gungraun-runner)
 BENCH_JSON := target/bench-instructions.jsonl
 BENCH_THRESHOLD ?= 0.03
+# The instruction benchmarks are built with the test profile: the build of the pipeline binary
+# that runs make figures (workspace optimised, dependencies not, debug assertions and overflow
+# checks on), which make test has already compiled, so bench-check compiles only the benchmark
+# itself (--workspace: the same feature set as make test, or cargo would rebuild the core). Counts
+# of different profiles are never compared (benches/history.csv has the column).
+BENCH_PROFILE ?= test
 # The criterion benchmarks timed beside the counts (their ids are mapped in cli/bench.rs).
 CRITERION_FILTER := ^(rhs/|simulate/|convergence_time/|fisher/|superposition/basis)
 
 bench-instructions: | build
 	@mkdir -p target
-	GUNGRAUN_RUNNER=$(GUNGRAUN_RUNNER) $(CARGO) bench --bench instructions -- --output-format=json > $(BENCH_JSON).tmp
+	GUNGRAUN_RUNNER=$(GUNGRAUN_RUNNER) $(CARGO) bench --workspace --profile $(BENCH_PROFILE) --bench instructions -- --output-format=json > $(BENCH_JSON).tmp
 	mv $(BENCH_JSON).tmp $(BENCH_JSON)
 
 bench-check: bench-instructions | build
-	$(DRIFTER) bench check --instructions $(BENCH_JSON) --history benches/history.csv --threshold $(BENCH_THRESHOLD)
+	$(DRIFTER) bench check --instructions $(BENCH_JSON) --history benches/history.csv --profile $(BENCH_PROFILE) --threshold $(BENCH_THRESHOLD)
 
 bench-record: bench-instructions | build
 	$(CARGO) bench --bench simulation -- '$(CRITERION_FILTER)'
 	$(CARGO) bench --bench sweep -- '$(CRITERION_FILTER)'
-	$(DRIFTER) bench record --instructions $(BENCH_JSON) --criterion target/criterion --history benches/history.csv \
+	$(DRIFTER) bench record --instructions $(BENCH_JSON) --criterion target/criterion --history benches/history.csv --profile $(BENCH_PROFILE) \
 		--commit "$$(git rev-parse --short HEAD)$$(git diff --quiet HEAD -- src benches/*.rs Cargo.toml Cargo.lock || echo +dirty)" --date "$$(date -u +%F)"
 
 # The binary is built by the same command as the tests (`cargo test --workspace --no-run`):

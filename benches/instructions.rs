@@ -7,8 +7,10 @@
 //! going through rayon, whose worker start-up would add a count that varies from run to run.
 //! What each benchmark's setup builds (scenario, basis, record) is not counted.
 //!
-//! Run with `make bench-check` (or `cargo bench --bench instructions`), which needs valgrind and
-//! the `gungraun-runner` binary of the same version as the `gungraun` dev-dependency.
+//! Run with `make bench-check` (or `cargo bench --profile test --bench instructions`), which
+//! needs valgrind and the `gungraun-runner` binary of the same version as the `gungraun`
+//! dev-dependency. The counts are of the test profile, the build `make figures` runs; see
+//! `docs/performance.md`.
 
 use std::hint::black_box;
 

@@ -1,5 +1,6 @@
 //! The regression check of `make bench-check`: today's instruction counts against the latest row
-//! of each benchmark in `benches/history.csv`.
+//! of each benchmark in `benches/history.csv` built with the same cargo profile (counts of
+//! different profiles are not comparable and are never compared).
 //!
 //! A benchmark fails when its count rises by more than the threshold (3 % by default) over a
 //! baseline recorded on the same machine (see [`crate::io::bench_history`] for what "machine"
@@ -46,14 +47,16 @@ impl Comparison {
     }
 }
 
-/// Compares today's counts with the latest history row of each benchmark.
+/// Compares today's counts, built with `profile`, with the latest history row of each
+/// benchmark built with the same profile.
 pub fn compare(
     history: &[HistoryRow],
     now: &[(String, u64)],
     machine: &str,
+    profile: &str,
     threshold: f64,
 ) -> Vec<Comparison> {
-    let last = latest(history);
+    let last = latest(history, profile);
     now.iter()
         .map(|(bench, count)| {
             let baseline = last
@@ -108,6 +111,10 @@ mod tests {
     use super::*;
 
     fn row(bench: &str, n: u64, machine: &str) -> HistoryRow {
+        profiled(bench, n, machine, "test")
+    }
+
+    fn profiled(bench: &str, n: u64, machine: &str, profile: &str) -> HistoryRow {
         HistoryRow {
             commit: "abc".into(),
             date: "2026-12-14".into(),
@@ -116,6 +123,7 @@ mod tests {
             criterion_id: String::new(),
             criterion_ns: None,
             machine: machine.into(),
+            profile: profile.into(),
         }
     }
 
@@ -123,14 +131,26 @@ mod tests {
     fn a_rise_beyond_the_threshold_fails_only_on_the_same_machine() {
         let history = [row("a", 100, "m"), row("a", 1000, "m"), row("b", 1000, "other")];
         let now = [("a".to_string(), 1031), ("b".to_string(), 1100), ("c".to_string(), 5)];
-        let c = compare(&history, &now, "m", DEFAULT_THRESHOLD);
+        let c = compare(&history, &now, "m", "test", DEFAULT_THRESHOLD);
         // The latest row of `a` (1000) is the baseline, not the first (100).
         assert_eq!(c[0].verdict, Verdict::Regression);
         assert!((c[0].change().unwrap() - 0.031).abs() < 1e-12);
         assert_eq!(c[1].verdict, Verdict::OtherMachine);
         assert_eq!(c[2].verdict, Verdict::New);
-        let ok = compare(&history, &[("a".to_string(), 1029)], "m", DEFAULT_THRESHOLD);
+        let ok = compare(&history, &[("a".to_string(), 1029)], "m", "test", DEFAULT_THRESHOLD);
         assert_eq!(ok[0].verdict, Verdict::Ok);
         assert!(report(&c, DEFAULT_THRESHOLD).contains("REGRESSION (> 3 %)"));
+    }
+
+    #[test]
+    fn counts_of_another_build_profile_are_not_a_baseline() {
+        // The latest row of `a` is a release-profile count far below today's: it is ignored,
+        // and the test-profile row before it is the baseline.
+        let history = [profiled("a", 1000, "m", "test"), profiled("a", 10, "m", "bench")];
+        let c = compare(&history, &[("a".to_string(), 1010)], "m", "test", DEFAULT_THRESHOLD);
+        assert_eq!(c[0].verdict, Verdict::Ok);
+        assert_eq!(c[0].baseline.as_ref().map(|b| b.0), Some(1000));
+        let none = compare(&history[..1], &[("a".to_string(), 1)], "m", "bench", DEFAULT_THRESHOLD);
+        assert_eq!(none[0].verdict, Verdict::New);
     }
 }

@@ -50,6 +50,8 @@ impl Signals {
 
     /// Reads the first [`SIGNALS_DIM`] entries of `x`.
     pub fn unpack(x: &[f64]) -> Signals {
+        // One length check for the whole block, instead of one per entry.
+        let x: &[f64; SIGNALS_DIM] = x[..SIGNALS_DIM].try_into().expect("SIGNALS_DIM entries");
         let f = |k: usize| FilterState { z1: x[k], z2: x[k + 1] };
         Signals {
             plant: PlantState {
@@ -69,6 +71,8 @@ impl Signals {
 
     /// Writes the first [`SIGNALS_DIM`] entries of `x`.
     pub fn pack(&self, x: &mut [f64]) {
+        let x: &mut [f64; SIGNALS_DIM] =
+            (&mut x[..SIGNALS_DIM]).try_into().expect("SIGNALS_DIM entries");
         let p = &self.plant;
         x[..6].copy_from_slice(&[
             p.position.x,
@@ -132,7 +136,8 @@ pub struct AngularSignals {
 impl AngularSignals {
     /// Reads [`ANGULAR_DIM`] entries of `x` from `at`.
     pub fn unpack(x: &[f64], at: usize) -> AngularSignals {
-        let x = &x[at..at + ANGULAR_DIM];
+        let x: &[f64; ANGULAR_DIM] =
+            x[at..at + ANGULAR_DIM].try_into().expect("ANGULAR_DIM entries");
         let f = |k: usize| FilterState { z1: x[k], z2: x[k + 1] };
         AngularSignals {
             heading_filter: f(0),
@@ -232,13 +237,18 @@ impl<F: Flow, U: RudderInput, E: Estimator> ClosedLoop<'_, F, U, E> {
     /// with the angular one ([`Regression::combine`]).
     #[inline]
     pub fn regression_at(&self, x: &[f64]) -> (Matrix2<f64>, V2) {
-        let s = Signals::unpack(x);
-        let (phi, y) = (s.phi(), self.y(&s));
+        self.regression_with(&Signals::unpack(x), x)
+    }
+
+    /// [`ClosedLoop::regression_at`] with the signals of `x` already unpacked.
+    #[inline]
+    fn regression_with(&self, s: &Signals, x: &[f64]) -> (Matrix2<f64>, V2) {
+        let (phi, y) = (s.phi(), self.y(s));
         if !self.regression.outputs.uses_angular() {
             return (phi, y);
         }
         let a = AngularSignals::unpack(x, self.angular_at());
-        self.regression.combine(&phi, &y, &a.phi(), self.y_theta(&s, &a))
+        self.regression.combine(&phi, &y, &a.phi(), self.y_theta(s, &a))
     }
 
     /// `ẋ = f(t, x)` for the whole closed loop.
@@ -305,7 +315,7 @@ impl<F: Flow, U: RudderInput, E: Estimator> ClosedLoop<'_, F, U, E> {
             .pack(dx, self.angular_at());
         }
         // Estimator, eqs (16)–(20) or another law.
-        let (phi, y) = self.regression_at(x);
+        let (phi, y) = self.regression_with(&s, x);
         let (sig, aff) = estimator_parts::<E>(x);
         let (dsig, daff) = dx[SIGNALS_DIM..state_dim::<E>()].split_at_mut(E::SIGNAL_DIM);
         self.estimator.derivative(&phi, &y, sig, aff, dsig, daff);

@@ -221,7 +221,8 @@ impl Basis {
         for (g, &rates) in self.super_rates.iter().enumerate() {
             let (a, end) =
                 (g * self.super_len * BLOCK, ((g + 1) * self.super_len * BLOCK).min(s.len()));
-            if stays_outside(a, end, rates) {
+            // A super-block of one block is that block: its test follows.
+            if self.super_len > 1 && stays_outside(a, end, rates) {
                 continue;
             }
             let blocks = g * self.super_len..((g + 1) * self.super_len).min(self.block_rates.len());
@@ -332,7 +333,7 @@ impl Basis {
         for (g, &rates) in self.super_rates.iter().enumerate().rev() {
             let (a, end) =
                 (g * self.super_len * BLOCK, ((g + 1) * self.super_len * BLOCK).min(n - 1));
-            if stays_inside(a, end, rates) {
+            if self.super_len > 1 && stays_inside(a, end, rates) {
                 continue;
             }
             let blocks = g * self.super_len..((g + 1) * self.super_len).min(self.block_rates.len());

@@ -33,6 +33,24 @@ pub struct Inputs {
     /// The history table.
     #[arg(long, default_value = "benches/history.csv")]
     history: PathBuf,
+    /// The cargo profile the instruction benchmarks were built with (`make` passes
+    /// `BENCH_PROFILE`, by default `test`: the build that runs `make figures`).
+    #[arg(long, default_value = "test")]
+    profile: String,
+}
+
+impl Inputs {
+    /// The profile, refused if it is not a cargo profile name.
+    fn profile(&self) -> Result<&str> {
+        let p = self.profile.as_str();
+        let ok =
+            !p.is_empty() && p.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+        if ok {
+            Ok(p)
+        } else {
+            Err(Error::invalid(format!("--profile: `{p}` is not a cargo profile name")))
+        }
+    }
 }
 
 /// `bench record`.
@@ -96,6 +114,7 @@ fn record(r: Record) -> Result<()> {
     if r.commit.trim().is_empty() {
         return Err(Error::invalid("--commit: empty"));
     }
+    let profile = r.inputs.profile()?.to_string();
     let counts = read_instruction_counts(&r.inputs.instructions)?;
     let medians = read_criterion_medians(&r.criterion)?;
     let machine = machine();
@@ -112,13 +131,14 @@ fn record(r: Record) -> Result<()> {
                 criterion_id: if ns.is_some() { crit.unwrap_or_default() } else { String::new() },
                 criterion_ns: ns,
                 machine: machine.clone(),
+                profile: profile.clone(),
             }
         })
         .collect();
     append_history(&r.inputs.history, &rows)?;
     let timed = rows.iter().filter(|r| r.criterion_ns.is_some()).count();
     one_line(&format!(
-        "recorded {} benchmarks ({timed} with a criterion median) at {} in {}",
+        "recorded {} benchmarks ({timed} with a criterion median) at {} ({profile} profile) in {}",
         rows.len(),
         r.commit,
         r.inputs.history.display()
@@ -145,9 +165,10 @@ fn check(c: Check) -> Result<()> {
             c.threshold
         )));
     }
+    let profile = c.inputs.profile()?;
     let history = read_history(&c.inputs.history)?;
     let now = read_instruction_counts(&c.inputs.instructions)?;
-    let rows = compare(&history, &now, &machine(), c.threshold);
+    let rows = compare(&history, &now, &machine(), profile, c.threshold);
     println!("{}", report(&rows, c.threshold));
     let failed: Vec<&str> = rows
         .iter()
@@ -171,7 +192,7 @@ fn check(c: Check) -> Result<()> {
     }
     let worst = rows.iter().filter_map(|r| r.change()).fold(f64::NEG_INFINITY, f64::max);
     one_line(&format!(
-        "bench-check: {} benchmarks, none regressed (largest change {})",
+        "bench-check: {} benchmarks ({profile} profile), none regressed (largest change {})",
         rows.len(),
         if worst.is_finite() { format!("{:+.2} %", 100.0 * worst) } else { "–".into() }
     ));

@@ -1,5 +1,7 @@
 //! The benchmark history (`benches/history.csv`): instruction counts and criterion medians of
-//! every benchmark against the recordings, relative to each benchmark's first recording.
+//! every benchmark against the recordings, relative to each benchmark's first recording. Counts
+//! of different build profiles are different series (a count is relative to the first one of
+//! its own profile), so a line starts afresh where the benchmarks' profile changed.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -13,7 +15,7 @@ use crate::io::bench_history::{read_history, HistoryRow};
 
 /// One benchmark's points: recording index and (value, interval low, interval high), relative
 /// to its first recording.
-type Series<'a> = (&'a str, Vec<(f64, [f64; 3])>);
+type Series = (String, Vec<(f64, [f64; 3])>);
 
 /// The function part of a benchmark id `group::function::case` (the series are per function,
 /// the cases of one function drawn in its colour).
@@ -39,10 +41,17 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let index = |r: &HistoryRow| {
         recordings.iter().rposition(|k| k.0 == r.commit && k.1 == r.date).unwrap_or(0) as f64
     };
-    let mut benches: BTreeMap<&str, Vec<&HistoryRow>> = BTreeMap::new();
-    for r in &history {
-        benches.entry(r.bench.as_str()).or_default().push(r);
-    }
+    // Criterion medians are of the release build whatever the instruction benchmarks' profile;
+    // instruction counts are grouped by benchmark and profile.
+    let group = |key: &dyn Fn(&HistoryRow) -> String| {
+        let mut g: BTreeMap<String, Vec<&HistoryRow>> = BTreeMap::new();
+        for r in &history {
+            g.entry(key(r)).or_default().push(r);
+        }
+        g
+    };
+    let benches = group(&|r| r.bench.clone());
+    let profiled = group(&|r| format!("{}::{}", r.bench, r.profile));
     let functions: Vec<&str> = {
         let mut f: Vec<&str> = benches.keys().map(|b| function(b)).collect();
         f.dedup();
@@ -52,20 +61,21 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         let k = functions.iter().position(|f| *f == function(bench)).unwrap_or(0);
         Palette99::pick(k).to_rgba()
     };
-    let ratios = |pick: &dyn Fn(&HistoryRow) -> Option<[f64; 3]>| {
+    let ratios = |groups: &BTreeMap<String, Vec<&HistoryRow>>,
+                  pick: &dyn Fn(&HistoryRow) -> Option<[f64; 3]>| {
         let mut series = Vec::new();
-        for (bench, rows) in &benches {
+        for (bench, rows) in groups {
             let Some(first) = rows.iter().find_map(|r| pick(r)) else { continue };
             let pts: Vec<(f64, [f64; 3])> = rows
                 .iter()
                 .filter_map(|r| pick(r).map(|v| (index(r), v.map(|x| x / first[0]))))
                 .collect();
-            series.push((*bench, pts));
+            series.push((bench.clone(), pts));
         }
         series
     };
-    let counts = ratios(&|r| Some([r.instructions as f64; 3]));
-    let times = ratios(&|r| r.criterion_ns);
+    let counts = ratios(&profiled, &|r| Some([r.instructions as f64; 3]));
+    let times = ratios(&benches, &|r| r.criterion_ns);
     let n = recordings.len() as f64;
     let range = |s: &[Series]| {
         let (lo, hi) = s
@@ -96,7 +106,7 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
             &panels[0],
             &counts,
             "instructions / first recording (–)",
-            "instructions (callgrind, deterministic)",
+            "instructions (callgrind, deterministic; one line per build profile)",
         ),
         (
             &panels[1],

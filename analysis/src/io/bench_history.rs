@@ -15,10 +15,12 @@
 //! | `criterion_id` | the criterion benchmark timed with it, or empty |
 //! | `criterion_median_ns`, `criterion_lo_ns`, `criterion_hi_ns` | its median and 95 % interval, ns |
 //! | `machine` | CPU model, a hash of its feature flags, and the valgrind version |
+//! | `profile` | the cargo profile the instruction benchmarks were built with (`test`, the build of `make figures`; rows recorded before this column existed are `bench`) |
 //!
 //! Instruction counts do not depend on the machine's load, but they do depend on the CPU's
 //! features (the C library picks, for example, an FMA variant of `sin` when the CPU has one),
-//! on the compiler and on valgrind; the `machine` column records the first and the last.
+//! on the compiler and on valgrind; the `machine` column records the first and the last. They
+//! also depend on the build profile: counts of different profiles are never compared.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -30,7 +32,7 @@ use crate::io::tables::write;
 
 /// The header of `benches/history.csv`.
 pub const HISTORY_HEADER: &str = "commit,date,bench,instructions,criterion_id,criterion_median_ns,\
-                                  criterion_lo_ns,criterion_hi_ns,machine";
+                                  criterion_lo_ns,criterion_hi_ns,machine,profile";
 
 /// One row of the history.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,6 +51,8 @@ pub struct HistoryRow {
     pub criterion_ns: Option<[f64; 3]>,
     /// Machine description (see the module documentation).
     pub machine: String,
+    /// Cargo profile of the instruction benchmarks' build.
+    pub profile: String,
 }
 
 impl HistoryRow {
@@ -59,14 +63,15 @@ impl HistoryRow {
             None => ",,".into(),
         };
         format!(
-            "{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{}",
             clean(&self.commit),
             clean(&self.date),
             clean(&self.bench),
             self.instructions,
             clean(&self.criterion_id),
             ns,
-            clean(&self.machine)
+            clean(&self.machine),
+            clean(&self.profile)
         )
     }
 }
@@ -92,6 +97,7 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
         Field::new("criterion_lo_ns".into(), DataType::Float64),
         Field::new("criterion_hi_ns".into(), DataType::Float64),
         Field::new("machine".into(), DataType::String),
+        Field::new("profile".into(), DataType::String),
     ]);
     let frame = CsvReadOptions::default()
         .with_has_header(true)
@@ -106,12 +112,13 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
     let floats = |name: &str| -> Result<Vec<Option<f64>>> {
         Ok(frame.column(name)?.f64()?.iter().collect())
     };
-    let (commit, date, bench, crit, machine) = (
+    let (commit, date, bench, crit, machine, profile) = (
         strings("commit")?,
         strings("date")?,
         strings("bench")?,
         strings("criterion_id")?,
         strings("machine")?,
+        strings("profile")?,
     );
     let instructions: Vec<Option<u64>> = frame.column("instructions")?.u64()?.iter().collect();
     let (med, lo, hi) =
@@ -121,6 +128,9 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
             let instructions = instructions[k].ok_or_else(|| {
                 Error::data(path, format!("row {}: column `instructions` is empty", k + 2))
             })?;
+            if profile[k].is_empty() {
+                return Err(Error::data(path, format!("row {}: column `profile` is empty", k + 2)));
+            }
             Ok(HistoryRow {
                 commit: commit[k].clone(),
                 date: date[k].clone(),
@@ -132,6 +142,7 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
                     _ => None,
                 },
                 machine: machine[k].clone(),
+                profile: profile[k].clone(),
             })
         })
         .collect()
@@ -154,9 +165,9 @@ pub fn append_history(path: &Path, rows: &[HistoryRow]) -> Result<()> {
     write(path, text.as_bytes())
 }
 
-/// The latest row of every benchmark, by id.
-pub fn latest(history: &[HistoryRow]) -> BTreeMap<&str, &HistoryRow> {
-    history.iter().map(|r| (r.bench.as_str(), r)).collect()
+/// The latest row of every benchmark built with `profile`, by id.
+pub fn latest<'a>(history: &'a [HistoryRow], profile: &str) -> BTreeMap<&'a str, &'a HistoryRow> {
+    history.iter().filter(|r| r.profile == profile).map(|r| (r.bench.as_str(), r)).collect()
 }
 
 /// Instruction counts from gungraun's `--output-format=json` output (one JSON object a line;
@@ -334,6 +345,7 @@ mod tests {
             },
             criterion_ns: ns,
             machine: "cpu, with a comma (flags 0123abcd) valgrind-3.19.0".into(),
+            profile: "test".into(),
         };
         let rows = [row("core::a::x", Some([4.0e6, 3.9e6, 4.2e6])), row("core::b", None)];
         append_history(&p, &rows[..1]).unwrap();
@@ -345,6 +357,7 @@ mod tests {
         assert_eq!(back[1].instructions, 76947625);
         // Commas in free text are replaced, so the row keeps its columns.
         assert_eq!(back[0].machine, "cpu  with a comma (flags 0123abcd) valgrind-3.19.0");
-        assert_eq!(latest(&back).len(), 2);
+        assert_eq!(latest(&back, "test").len(), 2);
+        assert!(latest(&back, "bench").is_empty());
     }
 }
