@@ -323,11 +323,16 @@ impl<F: Flow, U: RudderInput, E: Estimator> ClosedLoop<'_, F, U, E> {
 
     /// `(Θ, Θ̇)` at state `x`.
     pub fn estimate_and_rate(&self, x: &[f64]) -> (V2, V2) {
+        self.estimate_and_rate_with(&Signals::unpack(x), x)
+    }
+
+    /// [`ClosedLoop::estimate_and_rate`] with the signals of `x` already unpacked.
+    pub(super) fn estimate_and_rate_with(&self, s: &Signals, x: &[f64]) -> (V2, V2) {
         const { assert!(E::SIGNAL_DIM + E::AFFINE_DIM <= 128, "estimator state too large") };
         let n = E::SIGNAL_DIM + E::AFFINE_DIM;
         let mut rate = [0.0; 128];
         let rate = &mut rate[..n];
-        let (phi, y) = self.regression_at(x);
+        let (phi, y) = self.regression_with(s, x);
         let (sig, aff) = estimator_parts::<E>(x);
         let (dsig, daff) = rate.split_at_mut(E::SIGNAL_DIM);
         self.estimator.derivative(&phi, &y, sig, aff, dsig, daff);

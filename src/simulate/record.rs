@@ -34,16 +34,32 @@ pub struct Sample {
 impl Sample {
     /// True if every recorded number is finite.
     pub fn is_finite(&self) -> bool {
-        let p = &self.plant;
-        [p.position.x, p.position.y, p.velocity.x, p.velocity.y, p.heading, p.angular_velocity]
-            .iter()
-            .chain(&self.rudder_angles)
-            .chain(self.y.iter())
-            .chain(self.phi.iter())
-            .chain(self.theta.iter())
-            .chain(self.theta_rate.iter())
-            .chain(self.epsilon.iter())
-            .all(|v| v.is_finite())
+        let (p, phi) = (&self.plant, &self.phi);
+        // One flat array rather than a chain of iterators: this runs at every sample.
+        [
+            p.position.x,
+            p.position.y,
+            p.velocity.x,
+            p.velocity.y,
+            p.heading,
+            p.angular_velocity,
+            self.rudder_angles[0],
+            self.rudder_angles[1],
+            self.y.x,
+            self.y.y,
+            phi[(0, 0)],
+            phi[(1, 0)],
+            phi[(0, 1)],
+            phi[(1, 1)],
+            self.theta.x,
+            self.theta.y,
+            self.theta_rate.x,
+            self.theta_rate.y,
+            self.epsilon.x,
+            self.epsilon.y,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
             // Norms of the record (e.g. ‖Θ − Θ*‖) must be finite too.
             && self.theta.norm().is_finite()
             && self.theta_rate.norm().is_finite()
@@ -93,7 +109,7 @@ fn record<E: Estimator, const D: usize>(
                     let s = Signals::unpack(x.as_slice());
                     let y = cl.y(&s);
                     let phi = s.phi();
-                    let (theta, theta_rate) = cl.estimate_and_rate(x.as_slice());
+                    let (theta, theta_rate) = cl.estimate_and_rate_with(&s, x.as_slice());
                     Sample {
                         t,
                         plant: s.plant,
