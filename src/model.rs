@@ -125,6 +125,15 @@ pub struct PlantState {
     pub angular_velocity: f64,
 }
 
+impl PlantState {
+    /// `(p⁰, ṗ⁰, θ, ω)` as six numbers, in the order of the closed-loop state.
+    #[inline]
+    pub fn to_array(&self) -> [f64; 6] {
+        let (p, v) = (&self.position, &self.velocity);
+        [p.x, p.y, v.x, v.y, self.heading, self.angular_velocity]
+    }
+}
+
 /// What one rudder sees at one instant (all vectors in Σ0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RudderKinematics {

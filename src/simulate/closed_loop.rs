@@ -73,15 +73,7 @@ impl Signals {
     pub fn pack(&self, x: &mut [f64]) {
         let x: &mut [f64; SIGNALS_DIM] =
             (&mut x[..SIGNALS_DIM]).try_into().expect("SIGNALS_DIM entries");
-        let p = &self.plant;
-        x[..6].copy_from_slice(&[
-            p.position.x,
-            p.position.y,
-            p.velocity.x,
-            p.velocity.y,
-            p.heading,
-            p.angular_velocity,
-        ]);
+        x[..6].copy_from_slice(&self.plant.to_array());
         let blocks = [
             self.position_filter[0],
             self.position_filter[1],

@@ -34,15 +34,15 @@ pub struct Sample {
 impl Sample {
     /// True if every recorded number is finite.
     pub fn is_finite(&self) -> bool {
-        let (p, phi) = (&self.plant, &self.phi);
+        let (p, phi) = (self.plant.to_array(), &self.phi);
         // One flat array rather than a chain of iterators: this runs at every sample.
         [
-            p.position.x,
-            p.position.y,
-            p.velocity.x,
-            p.velocity.y,
-            p.heading,
-            p.angular_velocity,
+            p[0],
+            p[1],
+            p[2],
+            p[3],
+            p[4],
+            p[5],
             self.rudder_angles[0],
             self.rudder_angles[1],
             self.y.x,
