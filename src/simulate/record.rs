@@ -34,15 +34,8 @@ pub struct Sample {
 impl Sample {
     /// True if every recorded number is finite.
     pub fn is_finite(&self) -> bool {
-        let (p, phi) = (self.plant.to_array(), &self.phi);
-        // One flat array rather than a chain of iterators: this runs at every sample.
-        [
-            p[0],
-            p[1],
-            p[2],
-            p[3],
-            p[4],
-            p[5],
+        let phi = &self.phi;
+        let rest = [
             self.rudder_angles[0],
             self.rudder_angles[1],
             self.y.x,
@@ -57,9 +50,11 @@ impl Sample {
             self.theta_rate.y,
             self.epsilon.x,
             self.epsilon.y,
-        ]
-        .iter()
-        .all(|v| v.is_finite())
+        ];
+        // Flat arrays rather than a chain of iterators: this runs at every sample.
+        let finite = |v: &f64| v.is_finite();
+        self.plant.to_array().iter().all(finite)
+            && rest.iter().all(finite)
             // Norms of the record (e.g. ‖Θ − Θ*‖) must be finite too.
             && self.theta.norm().is_finite()
             && self.theta_rate.norm().is_finite()
