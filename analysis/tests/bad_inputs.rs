@@ -1,7 +1,7 @@
 //! Bad inputs as a careful user would try them: every one ends with a documented exit code, a
 //! message that names the field, flag or file, and no output written or changed.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn drifter(args: &[&str]) -> Output {
@@ -11,12 +11,9 @@ fn drifter(args: &[&str]) -> Output {
         .expect("the drifter binary runs")
 }
 
-/// A fresh folder for one test.
-fn folder(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("drifter-bad-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh folder for one test, removed with everything in it when the test ends.
+fn folder(test: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("drifter-bad-{test}-")).tempdir().unwrap()
 }
 
 fn paper_toml() -> String {
@@ -40,7 +37,8 @@ fn refused(args: &[&str], code: i32, needles: &[&str], out: &Path) {
 
 #[test]
 fn bad_scenario_files_name_the_field_and_the_file_and_write_nothing() {
-    let dir = folder("scenario");
+    let scratch = folder("scenario");
+    let dir = scratch.path();
     let base = paper_toml();
     let out = dir.join("out.csv");
     let cases: Vec<(&str, String, Vec<&str>)> = vec![
@@ -128,7 +126,8 @@ fn bad_scenario_files_name_the_field_and_the_file_and_write_nothing() {
 
 #[test]
 fn an_edited_preset_must_carry_its_own_name() {
-    let dir = folder("name");
+    let scratch = folder("name");
+    let dir = scratch.path();
     let preset =
         String::from_utf8(drifter(&["scenario", "--case", "uniform-constant"]).stdout).unwrap();
     let file = dir.join("edited.toml");
@@ -148,7 +147,8 @@ fn an_edited_preset_must_carry_its_own_name() {
 
 #[test]
 fn bad_flags_are_refused_with_the_flag_named() {
-    let dir = folder("flags");
+    let scratch = folder("flags");
+    let dir = scratch.path();
     let out = dir.join("out.csv");
     let o = out.to_str().unwrap();
     refused(&["sweep"], 2, &["--out"], &out);
@@ -172,7 +172,8 @@ fn bad_flags_are_refused_with_the_flag_named() {
 
 #[test]
 fn runs_too_large_for_memory_are_refused_before_they_start() {
-    let dir = folder("memory");
+    let scratch = folder("memory");
+    let dir = scratch.path();
     let out = dir.join("out.csv");
     let base = paper_toml();
     for (name, text) in [
@@ -199,7 +200,8 @@ fn runs_too_large_for_memory_are_refused_before_they_start() {
 
 #[test]
 fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
-    let dir = folder("same");
+    let scratch = folder("same");
+    let dir = scratch.path();
     let file = dir.join("in.toml");
     let text = paper_toml();
     std::fs::write(&file, &text).unwrap();
@@ -220,7 +222,8 @@ fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
 
 #[test]
 fn an_unwritable_output_is_found_before_the_work() {
-    let dir = folder("unwritable");
+    let scratch = folder("unwritable");
+    let dir = scratch.path();
     let blocker = dir.join("not-a-folder");
     std::fs::write(&blocker, "x").unwrap();
     let out = blocker.join("out.csv");
@@ -233,7 +236,8 @@ fn an_unwritable_output_is_found_before_the_work() {
 
 #[test]
 fn an_edited_shard_is_refused_by_merge_and_rerun_by_run() {
-    let dir = folder("shard");
+    let scratch = folder("shard");
+    let dir = scratch.path();
     let study = dir.join("small.toml");
     std::fs::write(
         &study,
@@ -264,7 +268,8 @@ fn an_edited_shard_is_refused_by_merge_and_rerun_by_run() {
 
 #[test]
 fn a_whole_run_counts_as_done_only_with_a_matching_manifest() {
-    let dir = folder("manifest");
+    let scratch = folder("manifest");
+    let dir = scratch.path();
     let study = dir.join("tiny.toml");
     std::fs::write(&study, "name = \"tiny\"\ncases = [\"uniform-constant\"]\ngrid = 3\n").unwrap();
     let out = dir.join("out");
@@ -283,7 +288,8 @@ fn a_whole_run_counts_as_done_only_with_a_matching_manifest() {
 /// previous complete file, and the next complete run leaves no temporary file behind.
 #[test]
 fn a_killed_run_never_leaves_a_partial_target_or_stale_temporaries() {
-    let dir = folder("kill");
+    let scratch = folder("kill");
+    let dir = scratch.path();
     let out = dir.join("map.csv");
     let o = out.to_str().unwrap();
     let args =
@@ -302,7 +308,7 @@ fn a_killed_run_never_leaves_a_partial_target_or_stale_temporaries() {
         assert_eq!(now, reference, "kill {k}: the target changed");
     }
     assert!(drifter(&args).status.success());
-    let left: Vec<String> = std::fs::read_dir(&dir)
+    let left: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .flatten()
         .map(|e| e.file_name().to_string_lossy().into_owned())

@@ -12,18 +12,18 @@ fn drifter(args: &[&str], env: &[(&str, &str)]) -> Output {
     c.output().expect("the drifter binary runs")
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("drifter-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+/// A file `name` in the test's own scratch folder, removed with it when the test ends.
+fn tmp(scratch: &tempfile::TempDir, name: &str) -> PathBuf {
+    scratch.path().join(name)
 }
 
 #[test]
 fn sweep_csv_is_byte_identical_across_runs_thread_counts_and_engines_classes() {
+    let scratch = tempfile::tempdir().unwrap();
     for engine in ["superposition", "literal"] {
         let mut outputs = Vec::new();
         for threads in ["1", "2", "2"] {
-            let out = tmp(&format!("sweep-{engine}-{threads}-{}.csv", outputs.len()));
+            let out = tmp(&scratch, &format!("sweep-{engine}-{threads}-{}.csv", outputs.len()));
             let o = drifter(
                 &[
                     "sweep",
@@ -56,7 +56,8 @@ fn sweep_csv_is_byte_identical_across_runs_thread_counts_and_engines_classes() {
 
 #[test]
 fn errors_give_the_whole_message_and_a_non_zero_exit() {
-    let out = tmp("never-written.csv");
+    let scratch = tempfile::tempdir().unwrap();
+    let out = tmp(&scratch, "never-written.csv");
     let out = out.to_str().unwrap();
     let cases: &[&[&str]] = &[
         &["sweep", "--case", "parabolic", "--out", out],
@@ -92,9 +93,10 @@ fn errors_give_the_whole_message_and_a_non_zero_exit() {
 
 #[test]
 fn an_invalid_scenario_file_names_the_field() {
+    let scratch = tempfile::tempdir().unwrap();
     let text = String::from_utf8(drifter(&["scenario", "--case", "uniform-constant"], &[]).stdout)
         .unwrap();
-    let bad = tmp("bad.toml");
+    let bad = tmp(&scratch, "bad.toml");
     std::fs::write(&bad, text.replace("added_mass_kg = 15.0", "added_mass_kg = -15.0")).unwrap();
     let o = drifter(&["sweep", "--scenario", bad.to_str().unwrap(), "--out", "-"], &[]);
     let err = String::from_utf8(o.stderr).unwrap();
@@ -104,9 +106,10 @@ fn an_invalid_scenario_file_names_the_field() {
 
 #[test]
 fn printed_scenario_reads_back_unchanged() {
+    let scratch = tempfile::tempdir().unwrap();
     for case in ["parabolic-constant", "uniform-sinusoidal"] {
         let text = drifter(&["scenario", "--case", case, "--convention", "as-printed"], &[]).stdout;
-        let file = tmp(&format!("{case}.toml"));
+        let file = tmp(&scratch, &format!("{case}.toml"));
         std::fs::write(&file, &text).unwrap();
         let again = drifter(&["scenario", "--scenario", file.to_str().unwrap()], &[]).stdout;
         assert_eq!(text, again);
@@ -116,7 +119,8 @@ fn printed_scenario_reads_back_unchanged() {
 
 #[test]
 fn simulate_writes_every_sample_with_units_in_the_header() {
-    let out = tmp("traj.csv");
+    let scratch = tempfile::tempdir().unwrap();
+    let out = tmp(&scratch, "traj.csv");
     let o = drifter(
         &[
             "simulate",
@@ -139,12 +143,13 @@ fn simulate_writes_every_sample_with_units_in_the_header() {
 
 #[test]
 fn map_of_an_edited_drifter_contains_its_own_theta_star() {
+    let scratch = tempfile::tempdir().unwrap();
     let args = ["scenario", "--case", "parabolic-constant", "--name", "big-rudder"];
     let text = String::from_utf8(drifter(&args, &[]).stdout).unwrap();
-    let file = tmp("big-rudder.toml");
+    let file = tmp(&scratch, "big-rudder.toml");
     // A first rudder of 0.2 m² gives Θ* = (−8.0, −3.8), outside the paper's box of eqs (22)–(23).
     std::fs::write(&file, text.replacen("area_m2 = 0.105", "area_m2 = 0.2", 1)).unwrap();
-    let (svg, csv) = (tmp("big-rudder.svg"), tmp("big-rudder.csv"));
+    let (svg, csv) = (tmp(&scratch, "big-rudder.svg"), tmp(&scratch, "big-rudder.csv"));
     let o = drifter(
         &[
             "map",

@@ -12,7 +12,8 @@ fn make(args: &[&str]) -> String {
         Command::new(env!("CARGO_BIN_EXE_drifter")).arg("laws").output().expect("drifter runs");
     let names =
         String::from_utf8(laws.stdout).unwrap().split_whitespace().collect::<Vec<_>>().join(" ");
-    let mk = std::env::temp_dir().join(format!("drifter-laws-{}.mk", std::process::id()));
+    let scratch = tempfile::tempdir().unwrap();
+    let mk = scratch.path().join("laws.mk");
     std::fs::write(&mk, format!("LAWS := {names}\n")).unwrap();
     let mk = mk.to_str().unwrap().to_string();
     let mut all = vec![format!("LAWS_MK={mk}"), "-o".into(), mk];

@@ -95,9 +95,8 @@ fn merge_refuses_missing_duplicate_foreign_and_incomplete_shards() {
 #[test]
 fn a_finished_shard_is_recognised_and_a_truncated_or_foreign_one_is_not() {
     let s = study();
-    let dir = std::env::temp_dir().join(format!("drifter-study-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(shard_file_name(&s, 2, 3));
+    let scratch = tempfile::tempdir().unwrap();
+    let path = scratch.path().join(shard_file_name(&s, 2, 3));
     assert!(!shard_done(&s, &path, 2, 3), "nothing written yet");
     let text = run_shard(&s, 2, 3, &|_, _| {}).unwrap();
     std::fs::write(&path, &text).unwrap();
@@ -108,7 +107,6 @@ fn a_finished_shard_is_recognised_and_a_truncated_or_foreign_one_is_not() {
     let other = Study::from_toml(&STUDY.replace("grid = 9", "grid = 7"), Path::new(".")).unwrap();
     std::fs::write(&path, run_shard(&other, 2, 3, &|_, _| {}).unwrap()).unwrap();
     assert!(!shard_done(&s, &path, 2, 3), "foreign");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
