@@ -157,7 +157,7 @@ $(DATA)/trajectory-%.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
 $(DATA)/flow-profile.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
 	$(DRIFTER) flow-profile --out $@
 
-# The reproduction study (123 s at 101 x 101 in the clean-clone CI of 2026-12-15, 2 cores): sensitivity scan, calibration, claims.
+# The reproduction study (73 s at 101 x 101 in the clean-clone CI of 2026-12-15, 2 cores): sensitivity scan, calibration, claims.
 reproduction: $(REPORT) $(FIG)/repro-sensitivity.svg $(CASES:%=$(FIG)/repro-trench-%.svg)
 
 $(DATA)/repro-sensitivity.csv $(REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/reproduction/*.rs) analysis/src/report/reproduction.rs analysis/src/report/templates/reproduction.md analysis/src/spectra.rs $(SEARCH_TABLES) | build
@@ -196,20 +196,20 @@ $(FIG)/repro-search-pareto.svg: $(DATA)/repro-search-held-out.csv analysis/src/f
 $(FIG)/repro-search-sensitivity.svg: $(DATA)/repro-search-sensitivity.csv analysis/src/figures/search_fig.rs $(DRAW_COMMON) | build
 	$(DRIFTER) figure repro-search-sensitivity --data $(DATA) --out $@
 
-# The estimator comparison (26 s there): every law on the four cases, gain sensitivity, noise.
+# The estimator comparison (21 s there): every law on the four cases, gain sensitivity, noise.
 estimators: $(ESTIMATORS_REPORT) $(ESTIMATOR_FIGURES)
 
 $(ESTIMATOR_DATA) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/estimators/*.rs) analysis/src/report/estimators.rs | build
 	$(DRIFTER) estimators --grid $(GRID) --noise-grid $(NOISE_GRID) --data $(DATA) --csv $(SUMMARY)/estimators.csv --report $(ESTIMATORS_REPORT)
 
-# The identifiability study (549 s there): Cramér–Rao bound, record lengths,
+# The identifiability study (370 s there): Cramér–Rao bound, record lengths,
 # leave-one-out, and the Monte Carlo of the MLE, the EKF and every law (924 records).
 identifiability: $(IDENTIFIABILITY_REPORT) $(IDENTIFIABILITY_FIGURES)
 
 $(DATA)/identifiability.csv $(DATA)/identifiability-ellipses.csv $(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/identifiability/*.rs) $(wildcard analysis/src/report/identifiability/*.rs) analysis/src/report/templates/identifiability.md | build
 	$(DRIFTER) identifiability --data $(DATA) --csv $(IDENTIFIABILITY_CSV) --report $(IDENTIFIABILITY_REPORT)
 
-# The experiment design (424 s there): A-optimal schedules of two families against
+# The experiment design (385 s there): A-optimal schedules of two families against
 # the paper's inputs, both flows, two sensors, 10/30/60 s; Monte Carlo on the best design.
 design: $(DESIGN_REPORT) $(DESIGN_FIGURES)
 
