@@ -93,14 +93,7 @@ fn measure<'a>(
     for (t, s) in truth {
         let m = rng.measure(&DrifterPlant::state(s.x.as_slice()));
         record.t.push(t);
-        record.z.push([
-            m.position.x,
-            m.position.y,
-            m.velocity.x,
-            m.velocity.y,
-            m.heading,
-            m.angular_velocity,
-        ]);
+        record.z.push(m.to_array());
     }
     record
 }
