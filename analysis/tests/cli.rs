@@ -182,3 +182,23 @@ fn map_of_an_edited_drifter_contains_its_own_theta_star() {
     assert!(drawing.contains("big-rudder"), "the map is titled from the scenario's name");
     assert!(!drawing.contains("outside this map"));
 }
+
+/// A reader that closes standard output early (`drifter laws | head -1`) has what it asked for:
+/// the command ends with success and no panic, for every command that prints to standard output.
+#[test]
+fn a_closed_standard_output_is_not_a_failure() {
+    for args in [&["laws"][..], &["registry"], &["scenario"], &["--help"], &["sweep", "--help"]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_drifter"))
+            .args(args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Close the read end before the command writes anything.
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{args:?}: {:?}, stderr: {err}", out.status);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}

@@ -10,7 +10,7 @@ use drifter_analysis::io::bench_history::{
 };
 use drifter_analysis::{Error, Result};
 
-use super::output::{note, one_line};
+use super::output::{self, note, one_line};
 
 /// What to do with the history.
 #[derive(Subcommand)]
@@ -169,7 +169,7 @@ fn check(c: Check) -> Result<()> {
     let history = read_history(&c.inputs.history)?;
     let now = read_instruction_counts(&c.inputs.instructions)?;
     let rows = compare(&history, &now, &machine(), profile, c.threshold);
-    println!("{}", report(&rows, c.threshold));
+    output::stdout(&format!("{}\n", report(&rows, c.threshold)))?;
     let failed: Vec<&str> = rows
         .iter()
         .filter(|r| r.verdict == Verdict::Regression)

@@ -52,18 +52,18 @@ pub fn figure(cmd: Figure) -> Result<()> {
 
 /// Runs `registry`: id, paper figure, inputs, output, drawing module, tab-separated.
 pub fn registry() -> Result<()> {
-    println!("id\tpaper_figure\tinputs\toutput\tmodule");
+    let mut text = String::from("id\tpaper_figure\tinputs\toutput\tmodule\n");
     for f in figures::registry() {
-        println!(
-            "{}\t{}\t{}\t{}\t{}",
+        text.push_str(&format!(
+            "{}\t{}\t{}\t{}\t{}\n",
             f.id,
             f.paper_figure.unwrap_or("-"),
             f.inputs.join(" "),
             f.output,
             f.module
-        );
+        ));
     }
-    Ok(())
+    super::output::stdout(&text)
 }
 
 /// Summarise the four sweeps beside the paper's values (CSV and Markdown).

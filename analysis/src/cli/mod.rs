@@ -116,10 +116,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Figure(c) => data::figure(c),
         Command::Registry => data::registry(),
         Command::Laws => {
-            for name in drifter_analysis::studies::estimators::law::law_names() {
-                println!("{name}");
-            }
-            Ok(())
+            let names = drifter_analysis::studies::estimators::law::law_names();
+            output::stdout(&names.iter().map(|n| format!("{n}\n")).collect::<String>())
         }
         Command::Summary(c) => data::summary(c),
         Command::Reproduce(c) => studies::reproduce(c),

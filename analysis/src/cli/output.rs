@@ -230,6 +230,19 @@ pub fn one_line(text: &str) {
     }
 }
 
+/// Writes `text` to standard output. A reader that closed the pipe early (`drifter laws | head -1`)
+/// has what it wanted: the rest is dropped without an error. Any other failure names standard
+/// output.
+pub fn stdout(text: &str) -> Result<()> {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(Error::Write { path: PathBuf::from("<standard output>"), source: e })
+        }
+        _ => Ok(()),
+    }
+}
+
 /// A line on standard error, on a terminal only.
 pub fn note(text: &str) {
     if !quiet() && std::io::stderr().is_terminal() {

@@ -3,7 +3,7 @@
 use clap::Args;
 use drifter_analysis::{Error, Result};
 
-use super::output::ScenarioArgs;
+use super::output::{self, ScenarioArgs};
 
 /// Print a complete scenario as TOML (every parameter, editable).
 #[derive(Args)]
@@ -49,6 +49,6 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         s.input = drifter::input::InputConfig::Table(table);
         s.validate().map_err(|e| Error::from(e).in_file(path))?;
     }
-    print!("{}", s.to_toml_string());
+    output::stdout(&s.to_toml_string())?;
     Ok(())
 }

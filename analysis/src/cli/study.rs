@@ -155,8 +155,8 @@ pub fn exec(action: Action) -> Result<()> {
 }
 
 fn plan(st: &Study, shards: Option<usize>) -> Result<()> {
-    println!(
-        "study {}: {} members × {} cases = {} rows (fingerprint {})",
+    let mut text = format!(
+        "study {}: {} members × {} cases = {} rows (fingerprint {})\n",
         st.name,
         st.members(),
         st.bases.len(),
@@ -180,7 +180,8 @@ fn plan(st: &Study, shards: Option<usize>) -> Result<()> {
         }
         head.push("shard".into());
     }
-    println!("{}", head.join("\t"));
+    text.push_str(&head.join("\t"));
+    text.push('\n');
     for m in 0..st.members() {
         let mut row = vec![m.to_string()];
         for (a, v) in st.axes.iter().zip(st.member_indices(m)) {
@@ -192,9 +193,10 @@ fn plan(st: &Study, shards: Option<usize>) -> Result<()> {
         if let Some(n) = shards {
             row.push(format!("{}/{n}", m % n + 1));
         }
-        println!("{}", row.join("\t"));
+        text.push_str(&row.join("\t"));
+        text.push('\n');
     }
-    Ok(())
+    super::output::stdout(&text)
 }
 
 /// Refuses outputs that are one of the inputs, and checks that every output can be written.
