@@ -2,7 +2,9 @@
 
 use std::path::Path;
 
-use drifter_analysis::study::{merge, run_shard, shard_done, shard_file_name, Study};
+use drifter_analysis::study::{
+    merge, run_rows, run_shard, run_summaries, shard_done, shard_file_name, Study,
+};
 
 const STUDY: &str = r#"
 name = "test-study"
@@ -64,6 +66,22 @@ fn a_sharded_run_merges_to_the_same_bytes_as_a_whole_run_whatever_the_split() {
     let text = String::from_utf8(whole.0).unwrap();
     assert_eq!(text.lines().filter(|l| !l.starts_with('#')).count(), 1 + 12 * 2);
     assert!(text.contains("member,convention,pair.label.pair,pair.geometry.spacing_m"), "{text}");
+}
+
+/// The summaries-only run skips the band and the horizon error, not the convergence times: its
+/// statistics are those of the full run, bit for bit (the reproduction study's calibration
+/// relies on it).
+#[test]
+fn summaries_alone_equal_the_full_runs_summaries_bit_for_bit() {
+    let s = study();
+    let rows = run_rows(&s, 2, 3, &|_, _| {}).unwrap();
+    let summaries = run_summaries(&s, 2, 3, &|_, _| {}).unwrap();
+    assert_eq!(rows.len(), summaries.len());
+    for (r, (member, case, summary)) in rows.iter().zip(&summaries) {
+        assert_eq!((r.member, &r.case), (*member, case));
+        assert_eq!(format!("{:?}", r.metrics.summary), format!("{summary:?}"));
+    }
+    assert!(summaries.iter().any(|x| x.2.converged > 0), "no member converged: a weak test");
 }
 
 #[test]

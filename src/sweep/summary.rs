@@ -32,7 +32,9 @@ impl Summary {
     /// Statistics of `times` (the convergence times of the converged points) out of `points`
     /// grid points, `failed` of which failed to integrate.
     pub fn from_times(points: usize, failed: usize, mut times: Vec<f64>) -> Summary {
-        times.sort_by(f64::total_cmp);
+        // Values equal under `total_cmp` have the same bits: an unstable sort gives the stable one's
+        // order, so the sum below (taken in sorted order) is unchanged.
+        times.sort_unstable_by(f64::total_cmp);
         let n = times.len();
         let median = match n {
             0 => None,

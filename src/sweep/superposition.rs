@@ -105,6 +105,23 @@ impl BasisSample {
     }
 }
 
+/// `M` and `c` of one sample, without the rates: what the searches read at most samples, kept
+/// apart so that a bisection's scattered reads touch one cache line each.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Affine {
+    m: Matrix2<f64>,
+    c: V2,
+}
+
+impl Affine {
+    /// `Θ` for initial estimate `theta0`: the same operations as [`BasisSample::at`], so the
+    /// same bits.
+    #[inline]
+    fn theta(&self, theta0: &V2) -> V2 {
+        self.m * theta0 + self.c
+    }
+}
+
 /// Samples per block of the entry search.
 const BLOCK: usize = 32;
 /// Blocks per super-block of an integrated basis: a super-block is tested with the same bound as
@@ -122,6 +139,8 @@ const RATE_MARGIN: f64 = 1.5;
 pub struct Basis {
     /// Samples at the scenario's output interval.
     pub samples: Vec<BasisSample>,
+    /// `M`, `c` of every sample (a copy of theirs in [`Basis::samples`]).
+    affine: Vec<Affine>,
     /// Integrator work of the single integration.
     pub stats: IntegratorStats,
     /// `Θ*` of the scenario.
@@ -181,6 +200,7 @@ impl Basis {
             .map(|c| c.iter().fold((0.0f64, 0.0f64), |(a, w), r| (a.max(r.0), w.max(r.1))))
             .collect();
         Basis {
+            affine: samples.iter().map(|s| Affine { m: s.m, c: s.c }).collect(),
             samples,
             stats,
             theta_star,
@@ -200,9 +220,10 @@ impl Basis {
     /// the same test on super-blocks of [`SUPER`] blocks skips many blocks at once.
     pub fn outcome(&self, theta0: &V2, target: &V2, criterion: &ConvergenceCriterion) -> Outcome {
         let s = &self.samples;
+        let a = &self.affine;
         let r = criterion.threshold;
         if self.monotone {
-            let outside = |k: usize| (s[k].at(theta0).0 - target).norm() >= r;
+            let outside = |k: usize| (a[k].theta(theta0) - target).norm() >= r;
             let k = first_inside(s.len(), outside);
             return if k < s.len() {
                 self.entry(k, theta0, target, criterion)
@@ -213,25 +234,25 @@ impl Basis {
         let d0 = (theta0 - self.theta_star).norm();
         // True if the estimate provably stays outside the ball over samples `a..end`, whose
         // rates are bounded by `(m_rate, w_rate)`.
-        let stays_outside = |a: usize, end: usize, (m_rate, w_rate): (f64, f64)| {
-            let span = s[end.min(s.len() - 1)].t - s[a].t;
-            let err_a = (s[a].at(theta0).0 - target).norm();
+        let stays_outside = |k: usize, end: usize, (m_rate, w_rate): (f64, f64)| {
+            let span = s[end.min(s.len() - 1)].t - s[k].t;
+            let err_a = (a[k].theta(theta0) - target).norm();
             err_a - RATE_MARGIN * span * (m_rate * d0 + w_rate) >= r
         };
         for (g, &rates) in self.super_rates.iter().enumerate() {
-            let (a, end) =
+            let (first, end) =
                 (g * self.super_len * BLOCK, ((g + 1) * self.super_len * BLOCK).min(s.len()));
             // A super-block of one block is that block: its test follows.
-            if self.super_len > 1 && stays_outside(a, end, rates) {
+            if self.super_len > 1 && stays_outside(first, end, rates) {
                 continue;
             }
             let blocks = g * self.super_len..((g + 1) * self.super_len).min(self.block_rates.len());
             for b in blocks {
-                let (a, end) = (b * BLOCK, ((b + 1) * BLOCK).min(s.len()));
-                if stays_outside(a, end, self.block_rates[b]) {
+                let (first, end) = (b * BLOCK, ((b + 1) * BLOCK).min(s.len()));
+                if stays_outside(first, end, self.block_rates[b]) {
                     continue;
                 }
-                if let Some(k) = (a..end).find(|&k| (s[k].at(theta0).0 - target).norm() < r) {
+                if let Some(k) = (first..end).find(|&k| (a[k].theta(theta0) - target).norm() < r) {
                     return self.entry(k, theta0, target, criterion);
                 }
             }
@@ -290,7 +311,7 @@ impl Basis {
     pub fn settling_time(&self, theta0: &V2, target: &V2, band: f64) -> Option<f64> {
         let s = &self.samples;
         let n = s.len();
-        let err = |k: usize| (s[k].at(theta0).0 - target).norm();
+        let err = |k: usize| (self.affine[k].theta(theta0) - target).norm();
         let d0 = (theta0 - self.theta_star).norm();
         let mut last_outside = None;
         if self.monotone && *target == self.theta_star {
@@ -324,7 +345,7 @@ impl Basis {
     ) {
         let s = &self.samples;
         let n = s.len();
-        let err = |k: usize| (s[k].at(theta0).0 - target).norm();
+        let err = |k: usize| (self.affine[k].theta(theta0) - target).norm();
         // True if the estimate provably stays inside the band over samples `a..=end`, whose
         // rates are bounded by `(m_rate, w_rate)`.
         let stays_inside = |a: usize, end: usize, (m_rate, w_rate): (f64, f64)| {

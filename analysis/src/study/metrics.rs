@@ -64,8 +64,23 @@ pub fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
     if v.is_empty() {
         return None;
     }
-    v.sort_by(f64::total_cmp);
+    // Values equal under `total_cmp` have the same bits: an unstable sort leaves the same
+    // sequence as a stable one.
+    v.sort_unstable_by(f64::total_cmp);
     Some(v[((v.len() - 1) as f64 * q).round() as usize])
+}
+
+/// Eq (27)'s statistics of every point of `grid` through `basis` (of scenario `s`): the
+/// [`Metrics::summary`] of [`evaluate`]'s pool, the same bits, without the band and the horizon
+/// error.
+pub fn summarize(basis: &Basis, s: &Scenario, grid: &Grid) -> Summary {
+    let target = s.theta_star();
+    let outcomes: Vec<Outcome> = (0..grid.len())
+        .into_par_iter()
+        .map(|k| basis.outcome(&grid.point(k).2, &target, &s.convergence))
+        .collect();
+    let failed = outcomes.iter().filter(|o| matches!(o, Outcome::Failed { .. })).count();
+    Summary::from_times(grid.len(), failed, outcomes.iter().filter_map(Outcome::time_s).collect())
 }
 
 /// Every point of `grid` through `basis` (of scenario `s`), with settling band `band`: the

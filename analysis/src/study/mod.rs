@@ -78,6 +78,6 @@ pub use field::{AngleReference, Field, PairField, RudderPair};
 pub use merge::{
     merge, shard_done, shard_file_name, whole_run_done, write, write_outputs, Outputs,
 };
-pub use run::{run_pools, run_rows, run_shard, MemberPool};
+pub use run::{run_pools, run_rows, run_shard, run_summaries, MemberPool};
 pub use spec::{paper_bases, Axis, Study, CHECKED_MEMBERS};
 pub use table::MemberRow;

@@ -2,11 +2,12 @@
 
 use std::fmt::Write as _;
 
-use drifter::sweep::Grid;
+use drifter::scenario::Scenario;
+use drifter::sweep::{Basis, Grid, Summary};
 use polars::prelude::*;
 use rayon::prelude::*;
 
-use super::metrics::{evaluate, Pool};
+use super::metrics::{evaluate, summarize, Pool};
 use super::spec::Study;
 use super::table::{rows_frame, MemberRow};
 use crate::error::{Error, Result};
@@ -33,17 +34,34 @@ pub fn run_pools(
     n: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<MemberPool>> {
-    run_jobs(study, k, n, progress, &|p| p)
+    run_jobs(study, k, n, progress, &|job| job.pool(study.band))
 }
 
-/// Each member × base of shard `k/n`, reduced by `reduce` as soon as it is computed (so that a
-/// large study never holds every grid point of every member).
+/// One member × base, integrated: what a study reduces it to is computed from this.
+struct Job<'a> {
+    member: usize,
+    case: &'a str,
+    grid: usize,
+    scenario: Scenario,
+    basis: Basis,
+}
+
+impl Job<'_> {
+    fn pool(&self, band: f64) -> MemberPool {
+        let g = Grid::for_scenario(&self.scenario, self.grid);
+        let (pool, _) = evaluate(&self.basis, &self.scenario, &g, band);
+        MemberPool { member: self.member, case: self.case.to_string(), grid: self.grid, pool }
+    }
+}
+
+/// Each member × base of shard `k/n`, reduced by `reduce` as soon as it is integrated (so that
+/// a large study never holds every grid point of every member).
 fn run_jobs<T: Send>(
     study: &Study,
     k: usize,
     n: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
-    reduce: &(dyn Fn(MemberPool) -> T + Sync),
+    reduce: &(dyn Fn(Job) -> T + Sync),
 ) -> Result<Vec<T>> {
     let members = study.shard_members(k, n);
     let jobs: Vec<(usize, &str)> = members
@@ -59,9 +77,9 @@ fn run_jobs<T: Send>(
             if let Some(eta) = study.post_processor_gate(m)? {
                 basis = basis.finite_time_post_processed(eta);
             }
-            let (pool, _) = evaluate(&basis, &s, &Grid::for_scenario(&s, grid), study.band);
+            let out = reduce(Job { member: m, case: label, grid, scenario: s, basis });
             progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, jobs.len());
-            Ok(reduce(MemberPool { member: m, case: label.to_string(), grid, pool }))
+            Ok(out)
         })
         .collect()
 }
@@ -73,11 +91,24 @@ pub fn run_rows(
     n: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<MemberRow>> {
-    run_jobs(study, k, n, progress, &|p| MemberRow {
-        member: p.member,
-        case: p.case,
-        grid: p.grid,
-        metrics: p.pool.metrics(),
+    run_jobs(study, k, n, progress, &|job| {
+        let p = job.pool(study.band);
+        MemberRow { member: p.member, case: p.case, grid: p.grid, metrics: p.pool.metrics() }
+    })
+}
+
+/// Eq (27)'s statistics alone of each member × base of shard `k/n`: `(member, base label,
+/// summary)`, in the order of [`run_rows`], whose summaries they equal. The band and the horizon
+/// error are not computed (for searches that read only the convergence times).
+pub fn run_summaries(
+    study: &Study,
+    k: usize,
+    n: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<(usize, String, Summary)>> {
+    run_jobs(study, k, n, progress, &|job| {
+        let g = Grid::for_scenario(&job.scenario, job.grid);
+        (job.member, job.case.to_string(), summarize(&job.basis, &job.scenario, &g))
     })
 }
 

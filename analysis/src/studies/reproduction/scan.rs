@@ -167,16 +167,17 @@ fn member_setting(st: &Study, m: usize, default: Convention) -> Result<(RudderPa
     Ok((pair, convention))
 }
 
-/// Rows of a study grouped by member, in member order, keyed by case.
-fn by_member(rows: Vec<study::MemberRow>) -> Result<Vec<(usize, BTreeMap<Case, Summary>)>> {
+/// Summaries of a study ([`study::run_summaries`]) grouped by member, in member order, keyed by
+/// case.
+fn by_member(rows: Vec<(usize, String, Summary)>) -> Result<Vec<(usize, BTreeMap<Case, Summary>)>> {
     let mut out: Vec<(usize, BTreeMap<Case, Summary>)> = Vec::new();
-    for r in rows {
-        let case: Case = r.case.parse()?;
+    for (member, case, summary) in rows {
+        let case: Case = case.parse()?;
         match out.last_mut() {
-            Some((m, v)) if *m == r.member => {
-                v.insert(case, r.metrics.summary);
+            Some((m, v)) if *m == member => {
+                v.insert(case, summary);
             }
-            _ => out.push((r.member, BTreeMap::from([(case, r.metrics.summary)]))),
+            _ => out.push((member, BTreeMap::from([(case, summary)]))),
         }
     }
     Ok(out)
@@ -186,7 +187,7 @@ fn by_member(rows: Vec<study::MemberRow>) -> Result<Vec<(usize, BTreeMap<Case, S
 /// each placement and both conventions.
 pub fn sensitivity(grid: &Grid) -> Result<Vec<ScanPoint>> {
     let st = sensitivity_study(grid.beta1.n)?;
-    let rows = study::run_rows(&st, 1, 1, &|_, _| {})?;
+    let rows = study::run_summaries(&st, 1, 1, &|_, _| {})?;
     by_member(rows)?
         .into_iter()
         .map(|(m, summaries)| {
@@ -234,7 +235,7 @@ type Fit = (RudderPair, (f64, f64, f64));
 
 /// The best member of a calibration study, and the number of members evaluated.
 fn best_member(st: &Study, convention: Convention) -> Result<(Option<Fit>, usize)> {
-    let rows = by_member(study::run_rows(st, 1, 1, &|_, _| {})?)?;
+    let rows = by_member(study::run_summaries(st, 1, 1, &|_, _| {})?)?;
     let evaluated = rows.len();
     let mut best: Option<Fit> = None;
     for (m, summaries) in rows {
