@@ -194,3 +194,33 @@ fn superposition_refuses_an_estimator_that_is_not_affine() {
     assert_eq!(err, SweepError::NotAffine("dead-zone"));
     assert!(err.to_string().contains("literal engine"));
 }
+
+/// `Ṁ`, `ċ` of a basis (which bound its blocks and shape every Hermite crossing) are the time
+/// derivatives of its samples `M`, `c`: they are the law's own rates at the recorded state, which
+/// a central difference of the samples must match.
+#[test]
+fn basis_rates_are_the_derivative_of_its_samples_for_every_affine_law() {
+    let mut checked = 0;
+    for law in drifter::scenario::EstimatorConfig::all_defaults() {
+        let mut s = Scenario::paper(Case::ParabolicSinusoidal);
+        s.estimator = law;
+        let basis = match superposition_basis(&s) {
+            Ok(b) => b,
+            Err(SweepError::NotAffine(_)) => continue,
+            Err(e) => panic!("{}: {e}", law.name()),
+        };
+        let b = &basis.samples;
+        for k in (1..b.len() - 1).step_by(1499) {
+            let dt = b[k + 1].t - b[k - 1].t;
+            let (dm, dc) = ((b[k + 1].m - b[k - 1].m) / dt, (b[k + 1].c - b[k - 1].c) / dt);
+            let (m_rate, c_rate) = (b[k].m_rate, b[k].c_rate);
+            // The difference's own error is O(dt²); concurrent learning's stack updates make the
+            // largest miss (1.7e-5 of the scale); every other law's is below 1e-5.
+            let scale = 1.0 + m_rate.norm() + c_rate.norm();
+            let miss = (dm - m_rate).norm() + (dc - c_rate).norm();
+            assert!(miss < 1e-3 * scale, "{} at t = {}: miss {miss:.3e}", law.name(), b[k].t);
+        }
+        checked += 1;
+    }
+    assert!(checked >= 5, "only {checked} affine laws checked");
+}
