@@ -74,13 +74,7 @@ pub fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
 /// [`Metrics::summary`] of [`evaluate`]'s pool, the same bits, without the band and the horizon
 /// error.
 pub fn summarize(basis: &Basis, s: &Scenario, grid: &Grid) -> Summary {
-    let target = s.theta_star();
-    let outcomes: Vec<Outcome> = (0..grid.len())
-        .into_par_iter()
-        .map(|k| basis.outcome(&grid.point(k).2, &target, &s.convergence))
-        .collect();
-    let failed = outcomes.iter().filter(|o| matches!(o, Outcome::Failed { .. })).count();
-    Summary::from_times(grid.len(), failed, outcomes.iter().filter_map(Outcome::time_s).collect())
+    drifter::sweep::sweep_on_basis(s, grid, basis, &|_| {}).summary()
 }
 
 /// Every point of `grid` through `basis` (of scenario `s`), with settling band `band`: the
