@@ -14,7 +14,7 @@
 
 use std::hint::black_box;
 
-use drifter::identifiability::{fisher, Measured};
+use drifter::identify::{fisher, Measured};
 use drifter::measurement::Sampled;
 use drifter::scenario::{Case, Scenario};
 use drifter::simulate::{convergence_time, simulate, Outcome, PAPER_STATE_DIM};

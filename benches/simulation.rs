@@ -51,7 +51,7 @@ fn convergence(c: &mut Criterion) {
 }
 
 fn information(c: &mut Criterion) {
-    use drifter::identifiability::{fisher, Measured};
+    use drifter::identify::{fisher, Measured};
     use drifter::measurement::Sampled;
     let mut g = c.benchmark_group("fisher/30 s at 10 Hz, every quantity");
     g.sampling_mode(SamplingMode::Flat).sample_size(10).measurement_time(Duration::from_secs(4));
@@ -68,10 +68,11 @@ fn information(c: &mut Criterion) {
 /// One MLE fit (from the grid corner) and one EKF run on a 30-s, 10-Hz record at the default
 /// noise.
 fn estimators(c: &mut Criterion) {
-    use drifter::ekf::{self, EkfTuning};
-    use drifter::identifiability::Measured;
+    use drifter::identify::ekf::{self, EkfTuning};
+    use drifter::identify::mle::fit;
+    use drifter::identify::simulate_record;
+    use drifter::identify::Measured;
     use drifter::measurement::Sampled;
-    use drifter::mle::{fit, simulate_record};
     let mut g = c.benchmark_group("estimate/30 s at 10 Hz");
     g.sampling_mode(SamplingMode::Flat).sample_size(10).measurement_time(Duration::from_secs(4));
     for case in Case::ALL {
@@ -91,8 +92,8 @@ fn estimators(c: &mut Criterion) {
 /// One criterion evaluation of the experiment design: `F(30 s)` of a piecewise schedule (three
 /// segments, a slew between them) with the full sensor at 10 Hz, and its D-optimal cost.
 fn design_criterion(c: &mut Criterion) {
-    use drifter::design::{evaluate_schedule, Criterion as Crit, Family};
-    use drifter::identifiability::Measured;
+    use drifter::identify::design::{evaluate_schedule, Criterion as Crit, Family};
+    use drifter::identify::Measured;
     use drifter::measurement::Sampled;
     let mut g = c.benchmark_group("design/criterion, 30 s at 10 Hz");
     g.sampling_mode(SamplingMode::Flat).sample_size(20).measurement_time(Duration::from_secs(3));

@@ -118,6 +118,26 @@ pub enum FlowConfig {
     Uniform(Uniform),
 }
 
+impl FlowConfig {
+    /// The flow's speed parameter: the parabolic profile's peak speed or the uniform speed, m/s.
+    pub fn speed_m_s(&self) -> f64 {
+        match self {
+            FlowConfig::Parabolic(p) => p.peak_speed_m_s,
+            FlowConfig::Uniform(u) => u.speed_m_s,
+        }
+    }
+
+    /// The same flow with its speed parameter set to `speed_m_s` (shape and width unchanged).
+    pub fn with_speed(&self, speed_m_s: f64) -> FlowConfig {
+        let mut f = *self;
+        match &mut f {
+            FlowConfig::Parabolic(p) => p.peak_speed_m_s = speed_m_s,
+            FlowConfig::Uniform(u) => u.speed_m_s = speed_m_s,
+        }
+        f
+    }
+}
+
 impl Flow for FlowConfig {
     #[inline]
     fn velocity(&self, position: &V2) -> V2 {

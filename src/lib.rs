@@ -4,6 +4,11 @@
 //! estimator of *Adaptive Parameter Estimation of a Steerable Drifter*, as a library for
 //! reproducing and extending that paper's simulations.
 //!
+//! Two layers: the paper's (model, flows, inputs, filters, adaptation laws, the closed-loop
+//! simulation and the convergence maps) and, on top of it, identification ([`identify`]: how
+//! much a sampled, noisy record says about `Θ`, and the estimators that get it out). The
+//! paper's layer knows nothing of identification.
+//!
 //! The library does no I/O: it knows nothing of files, tables or plots. The `analysis` crate of
 //! this workspace builds the figures and tables on top of it.
 //!
@@ -25,8 +30,12 @@
 //! | (6), (13) | the angular regression, alone or stacked with eq (13)'s | [`regression`] |
 //! | Section 5 | faster laws (least squares, HOT, DREM, Kreisselmeier, concurrent learning, longitudinal only) | [`estimator`] |
 //! | – | sampled, noisy measurement | [`measurement::Measurement`] |
-//! | – | Fisher information, Cramér–Rao bound, MLE, EKF | [`identifiability`], [`mle`], [`ekf`] |
-//! | (26), (28) and beyond | rudder schedules designed for information | [`design`] |
+//! | (7), (9), (6) in `Θ` | forward sensitivities `S = ∂x/∂Θ` of the plant | [`identify::sensitivity`], [`identify::DrifterPlant`] |
+//! | – | the sampled record an estimator reads | [`identify::Record`], [`identify::Measured`] |
+//! | – | Fisher information and the Cramér–Rao bound | [`identify::fisher()`](identify::fisher::fisher), [`identify::crlb`] |
+//! | – | output-error maximum likelihood and how it ended | [`identify::mle::fit`], [`identify::mle::Termination`] |
+//! | – | extended Kalman filter on `(x, Θ)` | [`identify::ekf::run`] |
+//! | (26), (28) and beyond | rudder schedules designed for information | [`identify::design`] |
 //! | (22)–(23) | grid of initial estimates | [`sweep::Grid::paper`] |
 //! | Figs 3–6 | convergence maps, literal and superposition engines | [`sweep::sweep`] |
 //! | (26), (28) | rudder inputs | [`input::Constant`], [`input::Sinusoidal`] |
@@ -48,15 +57,12 @@
 
 #![warn(missing_docs)]
 
-pub mod design;
-pub mod ekf;
 pub mod estimator;
 pub mod filter;
 pub mod flow;
-pub mod identifiability;
+pub mod identify;
 pub mod input;
 pub mod measurement;
-pub mod mle;
 pub mod model;
 pub mod plane;
 pub mod regression;

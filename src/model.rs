@@ -125,8 +125,27 @@ pub struct PlantState {
     pub angular_velocity: f64,
 }
 
+/// Rows of the plant state `(p⁰, ṗ⁰, θ, ω)` in the order of [`PlantState::to_array`] (and of the
+/// plant part of the closed-loop state, the sensitivities and a record's samples).
+pub mod row {
+    /// `p⁰_x`, the cross-stream position (m).
+    pub const POSITION_X: usize = 0;
+    /// `p⁰_y`, the along-stream position (m).
+    pub const POSITION_Y: usize = 1;
+    /// `ṗ⁰_x` (m/s).
+    pub const VELOCITY_X: usize = 2;
+    /// `ṗ⁰_y` (m/s).
+    pub const VELOCITY_Y: usize = 3;
+    /// `θ` (rad).
+    pub const HEADING: usize = 4;
+    /// `ω = θ̇` (rad/s).
+    pub const TURN_RATE: usize = 5;
+    /// Number of plant states.
+    pub const COUNT: usize = 6;
+}
+
 impl PlantState {
-    /// `(p⁰, ṗ⁰, θ, ω)` as six numbers, in the order of the closed-loop state.
+    /// `(p⁰, ṗ⁰, θ, ω)` as six numbers, in the order of the closed-loop state ([`row`]).
     #[inline]
     pub fn to_array(&self) -> [f64; 6] {
         let (p, v) = (&self.position, &self.velocity);

@@ -18,3 +18,13 @@ pub fn rotation(theta: f64) -> Matrix2<f64> {
 pub fn cross(a: &V2, b: &V2) -> f64 {
     a.x * b.y - a.y * b.x
 }
+
+/// `(λ_min, λ_max)` of a symmetric 2×2 matrix, in closed form.
+#[inline]
+pub fn symmetric_eigenvalues(m: &Matrix2<f64>) -> (f64, f64) {
+    let half_trace = 0.5 * (m[(0, 0)] + m[(1, 1)]);
+    let off = 0.5 * (m[(0, 1)] + m[(1, 0)]);
+    let half_diff = 0.5 * (m[(0, 0)] - m[(1, 1)]);
+    let r = (half_diff * half_diff + off * off).sqrt();
+    (half_trace - r, half_trace + r)
+}

@@ -358,6 +358,25 @@ impl Scenario {
         V2::new(self.initial_estimate[0], self.initial_estimate[1])
     }
 
+    /// The box of initial estimates of this scenario's maps: its own [`Scenario::grid`], the
+    /// paper's eqs (22)–(23) when its `Θ*` is the paper's, and otherwise `Θ*` ± max(0.5, |Θ*|/8)
+    /// per parameter.
+    pub fn initial_estimate_bounds(&self) -> GridBounds {
+        if let Some(b) = self.grid {
+            return b;
+        }
+        let star = self.theta_star();
+        let paper = Scenario::paper(Case::ParabolicConstant).theta_star();
+        if (star - paper).norm() < 1e-9 {
+            return GridBounds { beta1: [-4.7, -3.7], beta2: [-4.3, -3.3] };
+        }
+        let half = |x: f64| 0.5f64.max(0.125 * x.abs());
+        GridBounds {
+            beta1: [star.x - half(star.x), star.x + half(star.x)],
+            beta2: [star.y - half(star.y), star.y + half(star.y)],
+        }
+    }
+
     /// Checks every field's domain; the error names the first offending field.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         Ok(self.check_fields()?)

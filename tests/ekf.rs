@@ -1,9 +1,9 @@
-//! The extended Kalman filter of `src/ekf.rs` on `(p, ṗ, θ, ω, Θ)`, with its one tuning rule.
+//! The extended Kalman filter of `src/identify/ekf.rs` on `(p, ṗ, θ, ω, Θ)`, with its one tuning rule.
 
-use drifter::ekf::{run, EkfTuning};
-use drifter::identifiability::{fisher, sqrt_trace_crlb, Measured};
+use drifter::identify::ekf::{run, EkfTuning};
+use drifter::identify::simulate_record;
+use drifter::identify::{fisher, sqrt_trace_crlb, Measured};
 use drifter::measurement::Sampled;
-use drifter::mle::simulate_record;
 use drifter::plane::V2;
 use drifter::scenario::{Case, Scenario};
 

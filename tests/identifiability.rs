@@ -1,9 +1,7 @@
 //! Forward sensitivities `∂x/∂Θ` against central finite differences of whole simulations, and
 //! the Fisher information's basic laws.
 
-use drifter::identifiability::{
-    fisher, integrate_sensitivities, sqrt_trace_crlb, DrifterPlant, Measured,
-};
+use drifter::identify::{fisher, integrate_sensitivities, sqrt_trace_crlb, DrifterPlant, Measured};
 use drifter::measurement::Sampled;
 use drifter::scenario::{Case, Scenario};
 
@@ -86,12 +84,12 @@ fn information_grows_with_time_and_falls_with_noise() {
 /// complement is below the full-knowledge information in the Loewner order, so the bound grows.
 #[test]
 fn freeing_initial_values_never_lowers_the_bound() {
-    use drifter::identifiability::{fisher_with_nuisance, sqrt_trace_crlb, Nuisance};
+    use drifter::identify::{fisher_with_nuisance, sqrt_trace_crlb, Nuisance};
     for case in Case::ALL {
         let s = Scenario::paper(case);
         let noise = Sampled::gnss_imu(0);
         let known = fisher_with_nuisance(&s, &noise, Measured::ALL, 10.0, Nuisance::NONE).unwrap();
-        let plain = drifter::identifiability::fisher(&s, &noise, Measured::ALL, 10.0).unwrap();
+        let plain = drifter::identify::fisher(&s, &noise, Measured::ALL, 10.0).unwrap();
         approx::assert_relative_eq!(
             known.information.last().unwrap(),
             plain.information.last().unwrap(),
@@ -100,7 +98,7 @@ fn freeing_initial_values_never_lowers_the_bound() {
         let free = Nuisance { initial_velocity: true, initial_heading: true, ..Nuisance::NONE };
         let freed = fisher_with_nuisance(&s, &noise, Measured::ALL, 10.0, free).unwrap();
         let (k, f) = (known.information.last().unwrap(), freed.information.last().unwrap());
-        let (lo, _) = drifter::estimator::symmetric_eigenvalues(&(k - f));
+        let (lo, _) = drifter::plane::symmetric_eigenvalues(&(k - f));
         assert!(lo >= -1e-9 * k.norm(), "{}: F − F_free has eigenvalue {lo}", case.name());
         let (bk, bf) = (sqrt_trace_crlb(k).unwrap(), sqrt_trace_crlb(f).unwrap());
         eprintln!(
@@ -115,10 +113,8 @@ fn freeing_initial_values_never_lowers_the_bound() {
 /// difference of whole simulations with the speed changed.
 #[test]
 fn flow_speed_sensitivity_matches_finite_differences_of_whole_simulations() {
-    use drifter::identifiability::{
-        flow_speed, sensitivities_at_fixed_step, with_flow_speed, Nuisance, WithInitialState,
-    };
-    use drifter::mle::model_output;
+    use drifter::identify::model_output;
+    use drifter::identify::{sensitivities_at_fixed_step, Nuisance, WithInitialState};
     let s = Scenario::paper(Case::ParabolicSinusoidal);
     let times: Vec<f64> = (1..=100).map(|k| k as f64 * 0.1).collect();
     let sys = WithInitialState::new(&s, Nuisance { flow_speed: true, ..Nuisance::NONE }).unwrap();
@@ -129,11 +125,11 @@ fn flow_speed_sensitivity_matches_finite_differences_of_whole_simulations() {
         &times,
     )
     .unwrap();
-    let v = flow_speed(&s.flow);
+    let v = s.flow.speed_m_s();
     let h = 1e-5 * v;
     let at = |speed: f64| {
         let mut t = s.clone();
-        t.flow = with_flow_speed(&s.flow, speed);
+        t.flow = s.flow.with_speed(speed);
         model_output(&t, &times).unwrap()
     };
     let (up, down) = (at(v + h), at(v - h));

@@ -1,9 +1,10 @@
 //! The output-error maximum-likelihood fit: it recovers `Θ*` from noise-free records, and its
 //! 95 % confidence ellipse covers the truth as often as it claims under noise.
 
-use drifter::identifiability::Measured;
+use drifter::identify::mle::fit;
+use drifter::identify::simulate_record;
+use drifter::identify::Measured;
 use drifter::measurement::Sampled;
-use drifter::mle::{fit, simulate_record};
 use drifter::plane::V2;
 use drifter::scenario::{Case, Scenario};
 
@@ -26,7 +27,7 @@ fn a_noise_free_record_gives_back_the_true_parameters() {
     let mut record = simulate_record(&s, &noise, Measured::ALL, 10.0).unwrap();
     record.noise = Sampled::gnss_imu(0);
     let f = fit(&s, &record, &V2::new(-4.7, -4.3)).unwrap();
-    assert!(f.converged, "{}", f.termination);
+    assert!(f.converged(), "{}", f.termination);
     approx::assert_relative_eq!(f.theta, s.theta_star(), epsilon = 1e-6);
 }
 
@@ -48,7 +49,7 @@ fn the_95_percent_ellipse_covers_the_truth_in_92_5_to_97_5_percent_of_400_seeds(
     for seed in 0..SEEDS {
         let record = simulate_record(&s, &Sampled::gnss_imu(seed), Measured::ALL, 30.0).unwrap();
         let f = fit(&s, &record, &star).unwrap();
-        assert!(f.converged, "seed {seed}: {}", f.termination);
+        assert!(f.converged(), "seed {seed}: {}", f.termination);
         let c = f.covariance.expect("a regular information");
         let e = f.theta - star;
         sq_err += e.norm_squared();
@@ -77,8 +78,8 @@ fn the_95_percent_ellipse_covers_the_truth_in_92_5_to_97_5_percent_of_400_seeds(
 /// from a scenario that believes it starts at rest, heading 0.
 #[test]
 fn nuisance_initial_velocity_and_heading_are_recovered_with_theta() {
-    use drifter::identifiability::Nuisance;
-    use drifter::mle::fit_with_nuisance;
+    use drifter::identify::mle::fit_with_nuisance;
+    use drifter::identify::Nuisance;
     let mut truth = Scenario::paper(Case::ParabolicSinusoidal);
     truth.initial.velocity_m_s = [0.1, -0.05];
     truth.initial.heading_rad = 0.3;
@@ -88,7 +89,7 @@ fn nuisance_initial_velocity_and_heading_are_recovered_with_theta() {
     let believed = Scenario::paper(Case::ParabolicSinusoidal);
     let free = Nuisance { initial_velocity: true, initial_heading: true, ..Nuisance::NONE };
     let f = fit_with_nuisance(&believed, &record, &V2::new(-4.7, -4.3), free).unwrap();
-    assert!(f.converged, "{}", f.termination);
+    assert!(f.converged(), "{}", f.termination);
     approx::assert_relative_eq!(f.theta, truth.theta_star(), epsilon = 1e-6);
     for (got, want) in f.nuisance.iter().zip([0.1, -0.05, 0.3]) {
         approx::assert_relative_eq!(*got, want, epsilon = 1e-7);
@@ -102,22 +103,87 @@ fn nuisance_initial_velocity_and_heading_are_recovered_with_theta() {
 /// record gives back the true speed and `Θ*`, in both flows.
 #[test]
 fn a_nuisance_flow_speed_is_recovered_with_theta() {
-    use drifter::identifiability::{flow_speed, with_flow_speed, Nuisance};
-    use drifter::mle::fit_with_nuisance;
+    use drifter::identify::mle::fit_with_nuisance;
+    use drifter::identify::Nuisance;
     for case in [Case::ParabolicConstant, Case::UniformSinusoidal] {
         let believed = Scenario::paper(case);
         let mut truth = believed.clone();
-        let speed = 1.2 * flow_speed(&believed.flow);
-        truth.flow = with_flow_speed(&believed.flow, speed);
+        let speed = 1.2 * believed.flow.speed_m_s();
+        truth.flow = believed.flow.with_speed(speed);
         let noise = noise_free();
         let mut record = simulate_record(&truth, &noise, Measured::ALL, 10.0).unwrap();
         record.noise = Sampled::gnss_imu(0);
         let free = Nuisance { flow_speed: true, ..Nuisance::NONE };
         let f = fit_with_nuisance(&believed, &record, &V2::new(-4.7, -4.3), free).unwrap();
-        assert!(f.converged, "{}: {}", case.name(), f.termination);
+        assert!(f.converged(), "{}: {}", case.name(), f.termination);
         // 1e-5: the fit's fixed 10-ms steps against the record's adaptive 1e-10 integration
         // differ by a few 1e-6 in Θ at this faster flow (the bound at the default noise is 6e-3).
         approx::assert_relative_eq!(f.theta, truth.theta_star(), epsilon = 1e-5);
         approx::assert_relative_eq!(f.nuisance[0], speed, epsilon = 1e-6);
+    }
+}
+
+/// Each way a real fit can end, from the fit itself (the mapping of every optimiser reason is
+/// a unit test of `drifter::identify::mle`).
+mod termination {
+    use drifter::flow::FlowConfig;
+    use drifter::identify::mle::{fit, fit_with_optimiser, Termination};
+    use drifter::identify::{simulate_record, Measured, Nuisance};
+    use drifter::measurement::Sampled;
+    use drifter::plane::V2;
+    use drifter::scenario::{Case, Scenario};
+    use levenberg_marquardt::LevenbergMarquardt;
+
+    #[test]
+    fn a_fit_of_an_informative_record_converges() {
+        let s = Scenario::paper(Case::ParabolicConstant);
+        let record = simulate_record(&s, &Sampled::gnss_imu(3), Measured::ALL, 10.0).unwrap();
+        let f = fit(&s, &record, &V2::new(-4.7, -4.3)).unwrap();
+        assert!(f.termination.is_converged(), "{}", f.termination);
+        assert!(f.covariance.is_some());
+    }
+
+    #[test]
+    fn a_record_of_a_drifter_at_rest_in_still_water_has_singular_information() {
+        // No flow: the drifter never moves, its drag is zero and the record says nothing of Θ.
+        let mut s = Scenario::paper(Case::UniformConstant);
+        if let FlowConfig::Uniform(u) = &mut s.flow {
+            u.speed_m_s = 1e-300;
+        }
+        let record = simulate_record(&s, &Sampled::gnss_imu(5), Measured::ALL, 5.0).unwrap();
+        let f = fit(&s, &record, &V2::new(-4.7, -4.3)).unwrap();
+        assert_eq!(f.termination, Termination::SingularInformation, "{f:?}");
+        assert!(!f.converged());
+        assert!(f.covariance.is_none());
+    }
+
+    #[test]
+    fn a_fit_out_of_patience_stops_at_its_step_limit() {
+        let s = Scenario::paper(Case::ParabolicConstant);
+        let record = simulate_record(&s, &Sampled::gnss_imu(4), Measured::ALL, 10.0).unwrap();
+        let lm = LevenbergMarquardt::new().with_patience(1);
+        let f = fit_with_optimiser(&s, &record, &V2::new(-4.7, -4.3), Nuisance::NONE, lm).unwrap();
+        assert_eq!(f.termination, Termination::StepLimit, "{f:?}");
+        assert!(!f.converged());
+    }
+
+    #[test]
+    fn a_start_with_a_non_positive_rudder_area_is_not_physical() {
+        let s = Scenario::paper(Case::ParabolicConstant);
+        let record = simulate_record(&s, &Sampled::gnss_imu(6), Measured::ALL, 5.0).unwrap();
+        // β > 0 means a negative area (eq (7)): the model does not exist there.
+        let f = fit(&s, &record, &V2::new(4.2, -3.8)).unwrap();
+        assert_eq!(f.termination, Termination::NotPhysical, "{f:?}");
+        assert!(!f.converged());
+    }
+
+    #[test]
+    fn an_empty_record_is_refused_by_name() {
+        let s = Scenario::paper(Case::ParabolicConstant);
+        let mut record = simulate_record(&s, &Sampled::gnss_imu(6), Measured::ALL, 1.0).unwrap();
+        record.t.clear();
+        record.z.clear();
+        let e = fit(&s, &record, &V2::new(-4.7, -4.3)).unwrap_err();
+        assert_eq!(e, drifter::identify::IdentifyError::EmptyRecord);
     }
 }

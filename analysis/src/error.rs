@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use drifter::identify::IdentifyError;
 use drifter::scenario::ScenarioError;
 use drifter::simulate::SimError;
 use drifter::sweep::SweepError;
@@ -39,6 +40,18 @@ pub enum Error {
     /// A simulation that could not be completed.
     #[error(transparent)]
     Simulation(#[from] SimError),
+    /// A bound, fit, filter or design that could not be computed.
+    #[error(transparent)]
+    Identify(#[from] IdentifyError),
+    /// An error of the scenario, member or case named by `origin` (the cause is kept as the
+    /// source).
+    #[error("{origin}: {source}")]
+    Within {
+        /// Scenario, member or case concerned.
+        origin: String,
+        /// The error.
+        source: Box<Error>,
+    },
     /// A study file, member or shard that is not what it must be; `origin` names the file or
     /// member.
     #[error("{origin}: {message}")]
@@ -55,6 +68,15 @@ pub enum Error {
         path: PathBuf,
         /// What is wrong.
         message: String,
+    },
+    /// An estimator that ran to its end without an estimate (a fit that did not converge, a
+    /// filter that diverged); `end` is the word of its result file.
+    #[error("the {method} estimate did not converge: it ended `{end}`; the result file says so in its first line")]
+    NoEstimate {
+        /// The estimator.
+        method: &'static str,
+        /// How it ended.
+        end: &'static str,
     },
     /// A bad command-line value or input; the message names it.
     #[error("{0}")]
@@ -86,6 +108,12 @@ impl Error {
     /// An [`Error::Invalid`].
     pub fn invalid(message: impl Into<String>) -> Error {
         Error::Invalid(message.into())
+    }
+
+    /// A converter for `map_err`: the error, said of the scenario, member or case `origin`.
+    pub fn of<E: Into<Error>>(origin: impl Into<String>) -> impl FnOnce(E) -> Error {
+        let origin = origin.into();
+        move |e| Error::Within { origin, source: Box::new(e.into()) }
     }
 
     /// This error, said of `path`.

@@ -13,7 +13,7 @@
 //! |---|---|
 //! | command line | `cli` (the binary) |
 //! | reports and figures | [`report`], [`figures`] |
-//! | particular studies | [`studies`] |
+//! | particular studies, and single-scenario tools beside them | [`studies`], [`tools`] |
 //! | the study engine | [`study`] |
 //! | files, names and computations on data | [`io`], [`paths`], [`spectra`], [`bench_check`], [`error`] |
 //! | the core | the `drifter` crate |
@@ -27,5 +27,6 @@ pub mod report;
 pub mod spectra;
 pub mod studies;
 pub mod study;
+pub mod tools;
 
 pub use error::{Error, Result};

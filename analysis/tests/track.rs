@@ -5,15 +5,13 @@
 use std::path::Path;
 use std::process::Command;
 
-use drifter::identifiability::Nuisance;
+use drifter::identify::Nuisance;
 use drifter::measurement::Sampled;
 use drifter::scenario::{Case, Scenario};
 use drifter_analysis::io::track::{
     read_track, relocate, track_frame, write_track, HeadingConvention, PositionForm, TrackOptions,
 };
-use drifter_analysis::studies::estimation::{
-    estimate, record_of, simulate_track, Method, Sampling,
-};
+use drifter_analysis::tools::estimation::{estimate, record_of, simulate_track, Method, Sampling};
 use rayon::prelude::*;
 
 const OPTIONS: TrackOptions =
@@ -45,7 +43,7 @@ fn round_trip_through_csv_covers_the_truth_in_92_5_to_97_5_percent_of_400_seeds(
             let (m, record) = record_of(&s, &back, &noise, [0.0, 0.0]).unwrap();
             let est =
                 estimate(&m, &record, &s.initial_estimate(), Method::Mle, Nuisance::NONE).unwrap();
-            assert!(est.converged, "seed {seed}: {}", est.termination);
+            assert!(est.converged(), "seed {seed}: {}", est.end.word());
             let e = est.theta - s.theta_star();
             let info = est.covariance.unwrap().try_inverse().unwrap();
             (e.transpose() * info * e)[(0, 0)] <= CHI2_2_95

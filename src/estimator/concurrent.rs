@@ -30,7 +30,8 @@ use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
 use super::registry::Law;
-use super::shape::{mat, normaliser, put_mat, symmetric_eigenvalues, Estimator};
+use super::shape::{mat, normaliser, put_mat, Estimator};
+use crate::plane::symmetric_eigenvalues;
 use crate::plane::V2;
 use crate::validate::{invalid, multiple_of, non_negative, positive, FieldError};
 
@@ -180,16 +181,16 @@ impl Law for ConcurrentLearning {
         Self::defaults()
     }
 
-    fn main_gain(&self) -> (&'static str, f64) {
-        ("gain, stack_gain", self.stack_gain)
+    const MAIN_GAIN: &'static str = "gain, stack_gain";
+
+    fn main_gain_mut(&mut self) -> &mut f64 {
+        &mut self.stack_gain
     }
 
-    fn with_main_gain_scaled(&self, factor: f64) -> Self {
-        // Both gains scale.
-        let mut x = *self;
-        x.gain *= factor;
-        x.stack_gain *= factor;
-        x
+    /// Both gains scale.
+    fn scale_main_gain(&mut self, factor: f64) {
+        self.gain *= factor;
+        self.stack_gain *= factor;
     }
 
     fn validate(&self, output_interval_s: f64) -> Result<(), FieldError> {

@@ -236,14 +236,10 @@ impl Law for Drem {
     }
 
     /// `ρ` only rescales `Δ`, so the rate `γ` plays the role of the paper's gain.
-    fn main_gain(&self) -> (&'static str, f64) {
-        ("gamma_1_s", self.gamma_1_s)
-    }
+    const MAIN_GAIN: &'static str = "gamma_1_s";
 
-    fn with_main_gain_scaled(&self, factor: f64) -> Self {
-        let mut x = *self;
-        x.gamma_1_s *= factor;
-        x
+    fn main_gain_mut(&mut self) -> &mut f64 {
+        &mut self.gamma_1_s
     }
 
     fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {
@@ -267,14 +263,10 @@ impl Law for FiniteTimeDrem {
         FiniteTimeDrem::defaults()
     }
 
-    fn main_gain(&self) -> (&'static str, f64) {
-        ("gamma_1_s", self.gamma_1_s)
-    }
+    const MAIN_GAIN: &'static str = "gamma_1_s";
 
-    fn with_main_gain_scaled(&self, factor: f64) -> Self {
-        let mut x = *self;
-        x.gamma_1_s *= factor;
-        x
+    fn main_gain_mut(&mut self) -> &mut f64 {
+        &mut self.gamma_1_s
     }
 
     fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {

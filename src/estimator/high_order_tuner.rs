@@ -108,16 +108,16 @@ impl Law for HighOrderTuner {
         Self::defaults()
     }
 
-    fn main_gain(&self) -> (&'static str, f64) {
-        ("gamma", self.gamma)
+    const MAIN_GAIN: &'static str = "gamma";
+
+    fn main_gain_mut(&mut self) -> &mut f64 {
+        &mut self.gamma
     }
 
-    fn with_main_gain_scaled(&self, factor: f64) -> Self {
-        // μ = 2γ/β follows γ, so that the stability condition keeps holding.
-        let mut x = *self;
-        x.gamma *= factor;
-        x.mu = 2.0 * x.gamma / x.beta_1_s;
-        x
+    /// `μ = 2γ/β` follows `γ`, so that the stability condition keeps holding.
+    fn scale_main_gain(&mut self, factor: f64) {
+        self.gamma *= factor;
+        self.mu = 2.0 * self.gamma / self.beta_1_s;
     }
 
     fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {

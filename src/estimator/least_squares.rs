@@ -102,14 +102,10 @@ impl Law for LeastSquares {
         Self::defaults()
     }
 
-    fn main_gain(&self) -> (&'static str, f64) {
-        ("initial_gain", self.initial_gain)
-    }
+    const MAIN_GAIN: &'static str = "initial_gain";
 
-    fn with_main_gain_scaled(&self, factor: f64) -> Self {
-        let mut x = *self;
-        x.initial_gain *= factor;
-        x
+    fn main_gain_mut(&mut self) -> &mut f64 {
+        &mut self.initial_gain
     }
 
     fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {

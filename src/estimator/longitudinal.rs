@@ -77,14 +77,10 @@ impl Law for Longitudinal {
         Self::defaults()
     }
 
-    fn main_gain(&self) -> (&'static str, f64) {
-        ("gain", self.gain)
-    }
+    const MAIN_GAIN: &'static str = "gain";
 
-    fn with_main_gain_scaled(&self, factor: f64) -> Self {
-        let mut x = *self;
-        x.gain *= factor;
-        x
+    fn main_gain_mut(&mut self) -> &mut f64 {
+        &mut self.gain
     }
 
     fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {

@@ -59,4 +59,4 @@ pub use least_squares::LeastSquares;
 pub use longitudinal::Longitudinal;
 pub use normalized_gradient::{NormalizedGradient, RegressorNorm};
 pub use registry::{EstimatorConfig, Law};
-pub use shape::{normaliser, prediction_error, symmetric_eigenvalues, Estimator};
+pub use shape::{normaliser, prediction_error, Estimator};

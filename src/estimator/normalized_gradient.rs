@@ -140,14 +140,16 @@ impl Law for NormalizedGradient {
         Self::eq24()
     }
 
-    fn main_gain(&self) -> (&'static str, f64) {
-        ("gain_diagonal", self.gain_diagonal[0])
+    const MAIN_GAIN: &'static str = "gain_diagonal";
+
+    /// The first diagonal entry of `Γ` (eq (24) makes both equal).
+    fn main_gain_mut(&mut self) -> &mut f64 {
+        &mut self.gain_diagonal[0]
     }
 
-    fn with_main_gain_scaled(&self, factor: f64) -> Self {
-        let mut x = *self;
-        x.gain_diagonal = x.gain_diagonal.map(|g| g * factor);
-        x
+    /// Both diagonal entries of `Γ` scale.
+    fn scale_main_gain(&mut self, factor: f64) {
+        self.gain_diagonal = self.gain_diagonal.map(|g| g * factor);
     }
 
     fn validate(&self, _output_interval_s: f64) -> Result<(), FieldError> {

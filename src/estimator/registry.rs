@@ -25,10 +25,26 @@ pub trait Law: Estimator + Copy {
     /// The documented defaults (the gain that multiplies the regressor information is the
     /// paper's `Γ = 5·10⁵` of eq (24) in every law).
     fn defaults() -> Self;
-    /// The main gain: its field name(s) and value (the one the gain sensitivity scales).
-    fn main_gain(&self) -> (&'static str, f64);
+    /// Field name(s) of the main gain (the one the gain sensitivity scales).
+    const MAIN_GAIN: &'static str;
+    /// The main gain's field.
+    fn main_gain_mut(&mut self) -> &mut f64;
+    /// Multiplies the main gain by `factor` in place; laws whose other constants are tied to
+    /// it (or that have several such gains) scale those too.
+    fn scale_main_gain(&mut self, factor: f64) {
+        *self.main_gain_mut() *= factor;
+    }
+    /// The main gain: its field name(s) and value.
+    fn main_gain(&self) -> (&'static str, f64) {
+        let mut x = *self;
+        (Self::MAIN_GAIN, *x.main_gain_mut())
+    }
     /// The same law with its main gain multiplied by `factor`.
-    fn with_main_gain_scaled(&self, factor: f64) -> Self;
+    fn with_main_gain_scaled(&self, factor: f64) -> Self {
+        let mut x = *self;
+        x.scale_main_gain(factor);
+        x
+    }
     /// Checks the parameters; the field is named relative to `estimator.` (e.g. `gain`).
     /// `output_interval_s` is the integrator's sampling interval, for laws with jumps.
     fn validate(&self, output_interval_s: f64) -> Result<(), FieldError>;

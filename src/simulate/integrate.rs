@@ -1,5 +1,5 @@
-//! The adapter around `ode_solvers`: dense output, the clock state, the end-point guard and
-//! the jumps.
+//! The closed loop's integration: dense output through the crate's one `ode_solvers` adapter
+//! ([`super::ode`]), the clock state, the end-point guard and the jumps.
 //!
 //! `ode_solvers`' Dormand–Prince pairs (DOP853 by default) with per-component error control and
 //! dense output at a fixed sampling interval. `Γ = 5·10⁵ I` makes the estimator block moderately
@@ -39,17 +39,18 @@
 use std::cell::Cell;
 
 use nalgebra::SVector;
-use ode_solvers::{Dop853, Dopri5, OutputType, System};
+use ode_solvers::System;
 
 use super::closed_loop::{ClosedLoop, Signals};
 use super::layout::{integrated_dim, IntegratorStats, SimError, SIGNALS_DIM};
+use super::ode::{self, DenseRun};
 use crate::estimator::Estimator;
 use crate::flow::Flow;
 use crate::input::RudderInput;
 use crate::measurement::{Measurement, Noise};
 use crate::model::PlantState;
 use crate::plane::V2;
-use crate::scenario::{IntegratorConfig, Method};
+use crate::scenario::IntegratorConfig;
 
 /// When to stop before the horizon.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -261,77 +262,26 @@ where
     let bad = Cell::new(None);
     let stopped = Cell::new(false);
     let f = Integrand { cl, stop, stopped: &stopped, first_non_finite: &bad };
-    let dx = config.output_interval_s;
-    // Half a sample past the end, so that no sample comes from the crate's faulty end-point
-    // branch (see the module documentation); samples beyond the end are dropped below.
-    let x_end = x_stop + 0.5 * dx;
-    let last_kept = x_stop + 1e-6 * dx;
-    // Positional arguments of ode_solvers' `from_param`, named here once:
-    let (h_max, h_initial, n_stiff_off) = (horizon_s + 0.5 * dx, 0.0, u32::MAX);
-    macro_rules! run {
-        ($stepper:expr) => {{
-            let mut s = $stepper;
-            let result = s.integrate();
-            let keep = s.x_out().partition_point(|&t| t <= last_kept);
-            let (times, states) = (&s.x_out()[..keep], &s.y_out()[..keep]);
-            if let Some((t, x)) = bad.get() {
-                return Err(SimError::NonFinite { time_s: t, state: cl.describe(x.as_slice()) });
-            }
-            let stats = match result {
-                Ok(st) => IntegratorStats {
-                    rhs_evaluations: st.num_eval as u64,
-                    accepted_steps: st.accepted_steps as u64,
-                    rejected_steps: st.rejected_steps as u64,
-                },
-                Err(e) => {
-                    let last = states.last().copied().unwrap_or(x0);
-                    return Err(SimError::Integrator {
-                        time_s: times.last().copied().unwrap_or(x_start),
-                        reason: e.to_string(),
-                        state: cl.describe(last.as_slice()),
-                    });
-                }
-            };
-            let stopped = stopped.get();
-            (consume(times, states, stopped), stats, stopped)
-        }};
-    }
-    Ok(match config.method {
-        Method::Dop853 => run!(Dop853::from_param(
-            f,
-            x_start,
-            x_end,
-            dx,
-            x0,
-            config.rtol,
-            config.atol,
-            0.9,
-            0.0,
-            0.333,
-            6.0, // safety, β, fac_min, fac_max: the crate's DOP853 defaults
-            h_max,
-            h_initial,
-            config.max_steps,
-            n_stiff_off,
-            OutputType::Dense,
-        )),
-        Method::Dopri5 => run!(Dopri5::from_param(
-            f,
-            x_start,
-            x_end,
-            dx,
-            x0,
-            config.rtol,
-            config.atol,
-            0.9,
-            0.04,
-            0.2,
-            10.0, // safety, β, fac_min, fac_max: the crate's DOPRI5 defaults
-            h_max,
-            h_initial,
-            config.max_steps,
-            n_stiff_off,
-            OutputType::Dense,
-        )),
+    let run = DenseRun {
+        method: config.method,
+        start: x_start,
+        stop: x_stop,
+        dt: config.output_interval_s,
+        rtol: config.rtol,
+        atol: config.atol,
+        h_max: horizon_s + 0.5 * config.output_interval_s,
+        max_steps: config.max_steps,
+    };
+    ode::dense(f, x0, &run, |times, states, outcome| {
+        if let Some((t, x)) = bad.get() {
+            return Err(SimError::NonFinite { time_s: t, state: cl.describe(x.as_slice()) });
+        }
+        let stats = outcome.map_err(|e| SimError::Integrator {
+            time_s: e.time_s,
+            reason: e.reason,
+            state: cl.describe(states.last().copied().unwrap_or(x0).as_slice()),
+        })?;
+        let stopped = stopped.get();
+        Ok((consume(times, states, stopped), stats, stopped))
     })
 }

@@ -34,6 +34,7 @@ mod closed_loop;
 mod convergence;
 mod integrate;
 mod layout;
+pub mod ode;
 mod record;
 mod replay;
 

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::plane::V2;
-use crate::scenario::{Case, Scenario, ScenarioError};
+use crate::scenario::{Scenario, ScenarioError};
 
 /// One axis of the grid: `n` evenly spaced values from `lo` to `hi` inclusive.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -60,19 +60,8 @@ impl Grid {
     /// [`Scenario::grid`]).
     pub fn for_scenario(scenario: &Scenario, n: usize) -> Grid {
         let axis = |[lo, hi]: [f64; 2]| Axis { lo, hi, n };
-        if let Some(b) = &scenario.grid {
-            return Grid { beta1: axis(b.beta1), beta2: axis(b.beta2) };
-        }
-        let star = scenario.theta_star();
-        let paper = Scenario::paper(Case::ParabolicConstant).theta_star();
-        if (star - paper).norm() < 1e-9 {
-            return Grid::paper(n);
-        }
-        let half = |x: f64| 0.5f64.max(0.125 * x.abs());
-        Grid {
-            beta1: axis([star.x - half(star.x), star.x + half(star.x)]),
-            beta2: axis([star.y - half(star.y), star.y + half(star.y)]),
-        }
+        let b = scenario.initial_estimate_bounds();
+        Grid { beta1: axis(b.beta1), beta2: axis(b.beta2) }
     }
 
     /// True if `theta` lies inside the grid's box.

@@ -3,14 +3,14 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use drifter::identifiability::{crlb, fisher, sqrt_trace_crlb};
+use drifter::identify::{crlb, fisher, sqrt_trace_crlb};
 use drifter_analysis::{Error, Result};
 use polars::prelude::{Column, DataFrame};
 
 use super::output::{emit_table, one_line, refuse_overwriting_inputs, ScenarioArgs, SensorArgs};
 
 /// The Cramér–Rao bound on Θ against record length: Fisher information of the sampled, noisy
-/// measurement from the forward sensitivities of the plant (src/identifiability/).
+/// measurement from the forward sensitivities of the plant (src/identify/).
 #[derive(Args)]
 pub struct Cmd {
     #[command(flatten)]

@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use drifter::design::{evaluate, Criterion, Evaluation, Family};
-use drifter::identifiability::crlb;
+use drifter::identify::crlb;
+use drifter::identify::design::{evaluate, Criterion, Evaluation, Family};
 use drifter::input::{Constant, InputConfig, RudderInput, Sinusoidal};
 use drifter_analysis::io::tables;
 use drifter_analysis::studies::design::{design, Settings};

@@ -7,7 +7,7 @@ use clap::Args;
 use drifter::scenario::{Case, Scenario};
 use drifter::sweep::Grid;
 use drifter_analysis::io::markdown::markdown;
-use drifter_analysis::studies::engines;
+use drifter_analysis::tools::engines;
 use drifter_analysis::{Error, Result};
 
 use super::output::{check_grid, note, write_markdown, ConventionArg, Progress};

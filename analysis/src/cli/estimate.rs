@@ -1,16 +1,17 @@
 //! `drifter estimate`: `Θ` with its uncertainty from a recorded track.
 
-use std::fmt::Write as _;
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
-use drifter::identifiability::Nuisance;
+use drifter::identify::Nuisance;
 use drifter::plane::V2;
 use drifter_analysis::io::tables;
 use drifter_analysis::io::track::{read_track, HeadingConvention, TrackOptions};
-use drifter_analysis::studies::estimation::{estimate, record_of, residuals, sensor_of, Method};
+use drifter_analysis::tools::estimation::{estimate, record_of, residuals, sensor_of, Method};
 use drifter_analysis::{Error, Result};
+use serde::Serialize;
 
 use super::output::{one_line, refuse_overwriting_inputs, ScenarioArgs};
 
@@ -124,7 +125,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     let (model_scenario, record) = record_of(&s, &track, &noise, offset)?;
     let est = estimate(&model_scenario, &record, &theta0, method, free)?;
     let (model, rms) = residuals(&model_scenario, &record, &est, free)?.unwrap_or_default();
-    let text = result_toml(&cmd, &est, &rms, &record, &s, free);
+    let text = result_toml(&cmd, &est, &rms, &record, &s, free)?;
     tables::write(&cmd.out, text.as_bytes())?;
     if let Some(path) = &cmd.figure {
         let rows = record.measured.rows(&record.noise);
@@ -163,87 +164,102 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         track.t.last().copied().unwrap_or(0.0),
         est.theta.x,
         est.theta.y,
-        if est.converged { "converged" } else { "NOT converged" },
+        if est.converged() {
+            "converged".to_string()
+        } else {
+            format!("NOT converged ({})", est.end.word())
+        },
         cmd.out.display(),
         start.elapsed().as_secs_f64()
     ));
-    if !est.converged {
-        return Err(Error::invalid(format!("the estimate did not converge: {}", est.termination)));
+    if !est.converged() {
+        return Err(Error::NoEstimate { method: est.method.name(), end: est.end.word() });
     }
     Ok(())
 }
 
+/// The result file, as serde writes it (a leading comment line says what Θ is, or that the
+/// estimate failed).
+#[derive(Serialize)]
+struct ResultFile {
+    track: String,
+    scenario: String,
+    method: &'static str,
+    converged: bool,
+    termination: &'static str,
+    samples: usize,
+    measured: String,
+    theta: [f64; 2],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    covariance: Option<[[f64; 2]; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    interval_95: Option<[[f64; 2]; 2]>,
+    /// Θ of the scenario's rudder areas (the truth, if the track was simulated from it).
+    scenario_theta: [f64; 2],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    nuisance: Option<NuisanceValues>,
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    residual_rms: BTreeMap<&'static str, f64>,
+}
+
+/// The estimated nuisance values.
+#[derive(Serialize)]
+struct NuisanceValues {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    initial_velocity_m_s: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    initial_heading_rad: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    flow_speed_m_s: Option<f64>,
+}
+
 fn result_toml(
     cmd: &Cmd,
-    est: &drifter_analysis::studies::estimation::Estimate,
-    rms: &[(&str, f64)],
-    record: &drifter::mle::Record,
+    est: &drifter_analysis::tools::estimation::Estimate,
+    rms: &[(&'static str, f64)],
+    record: &drifter::identify::Record,
     s: &drifter::scenario::Scenario,
     free: Nuisance,
-) -> String {
-    let mut t = String::new();
-    let _ = writeln!(t, "# drifter estimate: Θ = (β1, β2) of eq (7), 1/m");
-    let _ = writeln!(t, "track = {:?}", cmd.track.display().to_string());
-    let _ = writeln!(t, "scenario = {:?}", s.name);
-    let _ = writeln!(t, "method = {:?}", est.method.name());
-    let _ = writeln!(t, "converged = {}", est.converged);
-    let _ = writeln!(t, "termination = {:?}", est.termination);
-    let _ = writeln!(t, "samples = {}", record.t.len());
-    let _ = writeln!(t, "measured = {:?}", record.measured.name());
-    let _ = writeln!(t, "theta = [{:e}, {:e}]", est.theta.x, est.theta.y);
-    if let Some(c) = est.covariance {
-        let _ = writeln!(
-            t,
-            "covariance = [[{:e}, {:e}], [{:e}, {:e}]]",
-            c[(0, 0)],
-            c[(0, 1)],
-            c[(1, 0)],
-            c[(1, 1)]
-        );
-        let h = est.half_width_95().expect("covariance");
-        let _ = writeln!(
-            t,
-            "interval_95 = [[{:e}, {:e}], [{:e}, {:e}]]",
-            est.theta.x - h[0],
-            est.theta.x + h[0],
-            est.theta.y - h[1],
-            est.theta.y + h[1]
-        );
-    }
+) -> Result<String> {
     let star = s.theta_star();
-    let _ = writeln!(
-        t,
-        "# Θ of the scenario's rudder areas (the truth, if the track was simulated from it)"
-    );
-    let _ = writeln!(t, "scenario_theta = [{:e}, {:e}]", star.x, star.y);
-    if !est.nuisance.is_empty() {
-        // The estimated nuisance values, in the order of the parameter vector.
-        let _ = writeln!(t, "\n[nuisance]");
-        let mut k = 0;
-        if free.initial_velocity {
-            let _ = writeln!(
-                t,
-                "initial_velocity_m_s = [{:e}, {:e}]",
-                est.nuisance[k],
-                est.nuisance[k + 1]
-            );
-            k += 2;
+    let nuisance = (!est.nuisance.is_empty()).then(|| {
+        // The estimated values in the order of the parameter vector (Nuisance::states, then the
+        // flow speed).
+        let mut values = est.nuisance.iter().copied();
+        NuisanceValues {
+            initial_velocity_m_s: free
+                .initial_velocity
+                .then(|| [values.next().unwrap_or(f64::NAN), values.next().unwrap_or(f64::NAN)]),
+            initial_heading_rad: free.initial_heading.then(|| values.next().unwrap_or(f64::NAN)),
+            flow_speed_m_s: free.flow_speed.then(|| values.next().unwrap_or(f64::NAN)),
         }
-        if free.initial_heading {
-            let _ = writeln!(t, "initial_heading_rad = {:e}", est.nuisance[k]);
-            k += 1;
-        }
-        if free.flow_speed {
-            let _ = writeln!(t, "flow_speed_m_s = {:e}", est.nuisance[k]);
-        }
-    }
-    if rms.is_empty() {
-        let _ = writeln!(t, "\n# no residuals: Θ̂ is no physical drag (a non-positive rudder area)");
+    });
+    let file = ResultFile {
+        track: cmd.track.display().to_string(),
+        scenario: s.name.clone(),
+        method: est.method.name(),
+        converged: est.converged(),
+        termination: est.end.word(),
+        samples: record.t.len(),
+        measured: record.measured.name(),
+        theta: [est.theta.x, est.theta.y],
+        covariance: est.covariance.map(|c| [[c[(0, 0)], c[(0, 1)]], [c[(1, 0)], c[(1, 1)]]]),
+        interval_95: est.half_width_95().map(|h| {
+            [[est.theta.x - h[0], est.theta.x + h[0]], [est.theta.y - h[1], est.theta.y + h[1]]]
+        }),
+        scenario_theta: [star.x, star.y],
+        nuisance,
+        residual_rms: rms.iter().copied().collect(),
+    };
+    let body = toml::to_string(&file)
+        .map_err(|e| Error::invalid(format!("the result could not be written as TOML: {e}")))?;
+    let head = if est.converged() {
+        "# drifter estimate: Θ = (β1, β2) of eq (7), 1/m; scenario_theta is the scenario's own (the truth, if the track was simulated from it)".to_string()
     } else {
-        let _ = writeln!(t, "\n[residual_rms]");
-        for (name, v) in rms {
-            let _ = writeln!(t, "{name} = {v:e}");
-        }
-    }
-    t
+        format!(
+            "# drifter estimate FAILED ({}): theta is where the method stopped, not an estimate of Θ",
+            est.end.word()
+        )
+    };
+    Ok(format!("{head}\n{body}"))
 }

@@ -327,7 +327,7 @@ impl SensorArgs {
     pub fn sensor(
         &self,
         s: &Scenario,
-    ) -> Result<(drifter::measurement::Sampled, drifter::identifiability::Measured)> {
+    ) -> Result<(drifter::measurement::Sampled, drifter::identify::Measured)> {
         sensor(s, self.noise_factor, self.rate_hz, &self.measured)
     }
 }
@@ -338,7 +338,7 @@ fn sensor(
     noise_factor: f64,
     rate_hz: Option<f64>,
     measured: &[String],
-) -> Result<(drifter::measurement::Sampled, drifter::identifiability::Measured)> {
+) -> Result<(drifter::measurement::Sampled, drifter::identify::Measured)> {
     let mut noise = match s.measurement {
         drifter::measurement::Measurement::Sampled(m) => m,
         drifter::measurement::Measurement::Exact => drifter::measurement::Sampled::gnss_imu(0),
@@ -357,8 +357,8 @@ fn sensor(
 }
 
 /// `--measured` as a set of measured quantities: position, velocity, heading, turn-rate.
-pub fn parse_measured(names: &[String]) -> Result<drifter::identifiability::Measured> {
-    let mut m = drifter::identifiability::Measured {
+pub fn parse_measured(names: &[String]) -> Result<drifter::identify::Measured> {
+    let mut m = drifter::identify::Measured {
         position: false,
         velocity: false,
         heading: false,

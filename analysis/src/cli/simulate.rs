@@ -102,7 +102,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
 /// `--measured`: a simulated track.
 fn measured(cmd: Cmd) -> Result<()> {
     use drifter_analysis::io::track::{track_frame, write_track, PositionForm};
-    use drifter_analysis::studies::estimation::{sensor_of, simulate_track, Sampling};
+    use drifter_analysis::tools::estimation::{sensor_of, simulate_track, Sampling};
     let s = cmd.scenario.load()?;
     refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
     tables::check_writable(&cmd.out)?;

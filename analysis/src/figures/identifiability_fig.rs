@@ -54,7 +54,7 @@ impl Rows {
         estimator: &str,
         value: &[Option<f64>],
     ) -> Vec<(f64, f64)> {
-        let all = drifter::identifiability::Measured::ALL.name();
+        let all = drifter::identify::Measured::ALL.name();
         (0..self.case.len())
             .filter(|&i| {
                 self.case[i] == case.name()
@@ -335,7 +335,7 @@ pub fn draw_ellipses(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let (cases, measured, times) =
         (e.strings("case")?, e.strings("measured")?, e.f64s_dense("time_s")?);
     let c = [e.f64s("crlb_11")?, e.f64s("crlb_12")?, e.f64s("crlb_22")?];
-    let all = drifter::identifiability::Measured::ALL.name();
+    let all = drifter::identify::Measured::ALL.name();
     let star = map.scenario.theta_star();
     // (points, solid, label) per ellipse of this case.
     let mut ellipses = Vec::new();

@@ -1,5 +1,5 @@
 //! Recorded tracks: the log of a drifter's GNSS receiver, IMU and rudder servos, read from CSV
-//! or Parquet and turned into the core's sampled record ([`drifter::mle::Record`]) in the flow's
+//! or Parquet and turned into the core's sampled record ([`drifter::identify::Record`]) in the flow's
 //! frame; and the same format written from a simulation.
 //!
 //! # Columns

@@ -311,7 +311,7 @@ fn criteria_section(s: &DesignStudy) -> (String, String) {
     for r in &s.criteria {
         let f = &r.evaluation.information;
         let sym = (f + f.transpose()) * 0.5;
-        let (lo, hi) = drifter::estimator::symmetric_eigenvalues(&sym);
+        let (lo, hi) = drifter::plane::symmetric_eigenvalues(&sym);
         rows.push(vec![
             flow_name(r.flow).to_string(),
             r.sensor.to_string(),
@@ -340,7 +340,7 @@ fn criteria_section(s: &DesignStudy) -> (String, String) {
     );
     // Per (flow, sensor): how much D and E raise √tr CRLB against A, and whether each
     // criterion's design is the best of the three on its own cost.
-    use drifter::design::Criterion;
+    use drifter::identify::design::Criterion;
     let (mut worst, mut pairs, mut own_best) = (1.0f64, 0, 0);
     // Pairs where another criterion's design has the lower √tr CRLB, and the lowest ratio.
     let (mut a_beaten, mut best_ratio) = (0, 1.0f64);
@@ -441,7 +441,7 @@ pub fn report(s: &DesignStudy) -> Result<String> {
     let (goal_table, goal_finding) = goal_section(s);
     let (criteria_table, criteria_finding) = criteria_section(s);
     let (segments, terms, max_frequency) = match families() {
-        [drifter::design::Family::Piecewise { segments }, drifter::design::Family::SumOfSinusoids { terms, max_frequency_rad_s }] => {
+        [drifter::identify::design::Family::Piecewise { segments }, drifter::identify::design::Family::SumOfSinusoids { terms, max_frequency_rad_s }] => {
             (segments, terms, max_frequency_rad_s)
         }
         _ => (0, 0, 0.0),

@@ -1,10 +1,8 @@
 //! Particular studies, each built on the study engine ([`crate::study`]) or the core's engines:
-//! the paper's summary, the reproduction, the estimator comparison, the engine checks, the limit
-//! under noise, estimation from a track and the experiment design.
+//! the paper's summary, the reproduction, the estimator comparison, the limit under noise and the
+//! experiment design.
 
 pub mod design;
-pub mod engines;
-pub mod estimation;
 pub mod estimators;
 pub mod identifiability;
 pub mod reproduction;

@@ -279,8 +279,7 @@ impl Study {
         }
         let text = toml::to_string(&value)
             .map_err(|e| Error::study(format!("member {m}"), e.to_string()))?;
-        let mut s = Scenario::from_toml_str(&text)
-            .map_err(|e| Error::study(format!("member {m}"), e.to_string()))?;
+        let mut s = Scenario::from_toml_str(&text).map_err(Error::of(format!("member {m}")))?;
         let moved = !pair.is_empty();
         if moved {
             let mut g = RudderPair::of(&s);
@@ -295,7 +294,7 @@ impl Study {
             s = r.apply(&s);
         }
         if moved || reference.is_some() {
-            s.validate().map_err(|e| Error::study(format!("member {m}"), e.to_string()))?;
+            s.validate().map_err(Error::of(format!("member {m}")))?;
         }
         Ok((s, grid))
     }

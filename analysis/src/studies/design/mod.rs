@@ -13,8 +13,8 @@ mod tables;
 
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
-use drifter::design::{evaluate_schedule, Criterion, Evaluation, Family};
-use drifter::identifiability::Measured;
+use drifter::identify::design::{evaluate_schedule, Criterion, Evaluation, Family};
+use drifter::identify::Measured;
 use drifter::input::InputConfig;
 use drifter::measurement::Sampled;
 use drifter::scenario::Scenario;

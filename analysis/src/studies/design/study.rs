@@ -4,12 +4,12 @@
 //! and the best adaptation law on the designed schedule; and the paper's law's noise-free map
 //! under it.
 
-use drifter::design::{evaluate, Criterion, Evaluation, Family};
-use drifter::ekf::{self, EkfTuning};
-use drifter::identifiability::{crlb, fisher, Measured};
+use drifter::identify::design::{evaluate, Criterion, Evaluation, Family};
+use drifter::identify::ekf::{self, EkfTuning};
+use drifter::identify::{crlb, fisher, Measured};
+use drifter::identify::{mle, simulate_record};
 use drifter::input::{Constant, InputConfig, Sinusoidal};
 use drifter::measurement::{Measurement, Sampled};
-use drifter::mle;
 use drifter::scenario::{Case, EstimatorConfig, Scenario};
 use drifter::sweep::{sweep, Engine, Grid, Sweep};
 use rayon::prelude::*;
@@ -187,13 +187,13 @@ fn paper_inputs() -> [(&'static str, InputConfig); 2] {
 }
 
 fn time_to_goal(s: &Scenario, sensor: &Sensor) -> Result<Option<f64>> {
-    let rec = fisher(s, &sensor.noise, sensor.measured, LONGEST_S)
-        .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+    let rec =
+        fisher(s, &sensor.noise, sensor.measured, LONGEST_S).map_err(Error::of(s.name.clone()))?;
     Ok(rec
         .t
         .iter()
         .zip(&rec.information)
-        .find(|(_, f)| drifter::identifiability::sqrt_trace_crlb(f).is_some_and(|b| b <= GOAL))
+        .find(|(_, f)| drifter::identify::sqrt_trace_crlb(f).is_some_and(|b| b <= GOAL))
         .map(|(t, _)| *t))
 }
 
@@ -274,7 +274,7 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
                 let time_to_goal_s = time_to_goal(&s, &sensor)?;
                 for h in HORIZONS_S {
                     let evaluation = evaluate(&s, &sensor.noise, sensor.measured, h)
-                        .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+                        .map_err(Error::of(s.name.clone()))?;
                     rows.push(Row {
                         flow,
                         sensor: sensor.name,
@@ -306,7 +306,7 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
             s.name = format!("design/{}-designed", flow_name(flow));
             s.input = schedule;
             let m = sweep(&s, &Grid::paper(101), Engine::Superposition, &|_| ())
-                .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+                .map_err(Error::of(s.name.clone()))?;
             Ok((flow, s, m))
         })
         .collect::<Result<_>>()?;
@@ -315,7 +315,7 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
         .map(|&flow| {
             let s = base(flow);
             let m = sweep(&s, &Grid::paper(101), Engine::Superposition, &|_| ())
-                .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+                .map_err(Error::of(s.name.clone()))?;
             Ok((flow, m.summary()))
         })
         .collect::<Result<_>>()?;
@@ -388,14 +388,14 @@ fn criteria(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<CriterionR
 /// fit does not converge.
 fn mle_by_prefixes(
     s: &Scenario,
-    record: &mle::Record,
+    record: &drifter::identify::Record,
     start: &drifter::plane::V2,
 ) -> Option<mle::Fit> {
     let mut from = *start;
     let mut last = None;
     for t_end in crate::studies::identifiability::monte_carlo::REPORT_TIMES_S {
         let prefix = crate::studies::identifiability::monte_carlo::prefix(record, t_end);
-        let fit = mle::fit(s, &prefix, &from).ok().filter(|f| f.converged)?;
+        let fit = mle::fit(s, &prefix, &from).ok().filter(|f| f.converged())?;
         from = fit.theta;
         last = Some(fit);
     }
@@ -415,16 +415,16 @@ pub const GOOD_FIT_RESIDUAL: f64 = 1.1;
 /// start serves every input.
 fn mle_multistart(
     s: &Scenario,
-    record: &mle::Record,
+    record: &drifter::identify::Record,
     start: &drifter::plane::V2,
     ekf_end: Option<drifter::plane::V2>,
 ) -> Option<drifter::plane::V2> {
     let mut fits: Vec<mle::Fit> = Vec::new();
     if let Some(e) = ekf_end {
-        fits.extend(mle::fit(s, record, &e).ok().filter(|f| f.converged));
+        fits.extend(mle::fit(s, record, &e).ok().filter(|f| f.converged()));
     }
     if !fits.iter().any(|f| f.residual_rms <= GOOD_FIT_RESIDUAL) {
-        fits.extend(mle::fit(s, record, start).ok().filter(|f| f.converged));
+        fits.extend(mle::fit(s, record, start).ok().filter(|f| f.converged()));
         fits.extend(mle_by_prefixes(s, record, start));
     }
     fits.into_iter().min_by(|a, b| a.residual_rms.total_cmp(&b.residual_rms)).map(|f| f.theta)
@@ -471,7 +471,7 @@ fn monte_carlo(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>>
             noise.rate_hz = sensor.noise.rate_hz;
             let (start, star) = (s.initial_estimate(), s.theta_star());
             let mut out = [None; 4];
-            if let Ok(record) = mle::simulate_record(&s, &noise, sensor.measured, 30.0) {
+            if let Ok(record) = simulate_record(&s, &noise, sensor.measured, 30.0) {
                 let ekf_end = ekf::run(&s, &record, &start, EkfTuning::rule(&s))
                     .ok()
                     .and_then(|t| t.theta.last().copied())
@@ -483,7 +483,7 @@ fn monte_carlo(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>>
                     // likelihood with a second minimum apart from a bound that cannot be met.
                     out[3] = mle::fit(&s, &record, &star)
                         .ok()
-                        .filter(|f| f.converged)
+                        .filter(|f| f.converged())
                         .map(|f| (f.theta - star).norm());
                 }
             }
@@ -491,8 +491,7 @@ fn monte_carlo(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>>
                 let mut ls = s.clone();
                 ls.estimator = law;
                 ls.measurement = Measurement::Sampled(noise);
-                (ls.integrator.rtol, ls.integrator.atol) =
-                    drifter::identifiability::ESTIMATION_TOLERANCES;
+                (ls.integrator.rtol, ls.integrator.atol) = drifter::identify::ESTIMATION_TOLERANCES;
                 out[2] = drifter::sweep::superposition_basis(&ls)
                     .ok()
                     .and_then(|b| errors_at(&b, &start, &star, &[30.0])[0]);

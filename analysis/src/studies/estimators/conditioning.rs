@@ -1,6 +1,6 @@
 //! How much information the regressor accumulates in each case (it does not depend on the law).
 
-use drifter::estimator::symmetric_eigenvalues;
+use drifter::plane::symmetric_eigenvalues;
 use drifter::plane::V2;
 use drifter::scenario::{Case, Scenario};
 use drifter::simulate::simulate;

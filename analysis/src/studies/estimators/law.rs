@@ -81,7 +81,7 @@ impl Law {
 
     /// The superposition basis of this law for `s` (whose estimator must be this law's).
     pub fn basis(&self, s: &Scenario) -> Result<Basis> {
-        let b = superposition_basis(s).map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+        let b = superposition_basis(s).map_err(Error::of(s.name.clone()))?;
         Ok(match self {
             Law::Native(_) => b,
             Law::PostProcessed(_) => b.finite_time_post_processed(POST_PROCESSOR_GATE),

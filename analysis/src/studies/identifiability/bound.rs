@@ -2,7 +2,7 @@
 //! rate needs, which measured quantities carry the information, and the least-informed
 //! direction of `Θ` beside the trench of Figs 3–6.
 
-use drifter::identifiability::{
+use drifter::identify::{
     accumulate, crlb, fisher_with_nuisance, integrate_sensitivities, DrifterPlant, FisherRecord,
     Measured, Nuisance, SensitivitySample,
 };
@@ -63,8 +63,8 @@ pub fn bound_of(f: &Matrix2<f64>) -> Option<(f64, f64, f64)> {
 /// `horizon_s`, without the `t = 0` sample.
 pub fn sensitivities(case: Case, rate_hz: f64, horizon_s: f64) -> Result<Vec<SensitivitySample>> {
     let s = Scenario::paper(case);
-    let plant = DrifterPlant::new(&s).map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
-    let (rtol, atol) = drifter::identifiability::ESTIMATION_TOLERANCES;
+    let plant = DrifterPlant::new(&s).map_err(Error::of(s.name.clone()))?;
+    let (rtol, atol) = drifter::identify::ESTIMATION_TOLERANCES;
     let samples = integrate_sensitivities(
         &plant,
         &plant.initial_state(),
@@ -73,7 +73,7 @@ pub fn sensitivities(case: Case, rate_hz: f64, horizon_s: f64) -> Result<Vec<Sen
         rtol,
         atol,
     )
-    .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+    .map_err(Error::of(s.name.clone()))?;
     Ok(samples.into_iter().skip(1).collect())
 }
 
@@ -92,7 +92,7 @@ pub fn information(
 ) -> std::result::Result<FisherRecord, &'static str> {
     match measured.checked_rows(noise) {
         Ok(rows) => Ok(accumulate(samples, &rows)),
-        Err(drifter::identifiability::IdentifiabilityError::ZeroNoise(_)) => {
+        Err(drifter::identify::IdentifyError::ZeroNoise(_)) => {
             Err("zero noise: the information is unbounded")
         }
         Err(_) => Err("nothing measured"),
@@ -254,7 +254,7 @@ pub fn directions(case: Case, samples: &[SensitivitySample]) -> Result<Direction
     let translational = Measured { heading: false, turn_rate: false, ..Measured::ALL };
     let (weak_translational, _) = weakest(translational)?;
     let s = Scenario::paper(case);
-    let basis = superposition_basis(&s).map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+    let basis = superposition_basis(&s).map_err(Error::of(s.name.clone()))?;
     let slow = basis.trench(HORIZON_S).slow;
     let angle = |v: &V2| v.dot(&slow).abs().min(1.0).acos().to_degrees();
     Ok(Directions {
@@ -325,7 +325,7 @@ pub fn nuisance_bounds(case: Case) -> Result<Vec<NuisanceBound>> {
         .into_iter()
         .map(|n| {
             let rec = fisher_with_nuisance(&s, &sensor(1.0, 10.0), Measured::ALL, HORIZON_S, n)
-                .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+                .map_err(Error::of(s.name.clone()))?;
             Ok((n, rec.information.last().and_then(bound_of)))
         })
         .collect()

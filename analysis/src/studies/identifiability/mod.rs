@@ -1,5 +1,5 @@
 //! The limit under noise: how much the sampled, noisy record says about `Θ` (the Cramér–Rao
-//! bound of `drifter::identifiability`), and how close the project's estimators come to it (a
+//! bound of `drifter::identify`), and how close the project's estimators come to it (a
 //! seeded Monte Carlo of the MLE, the EKF and every adaptation law). `drifter identifiability`
 //! runs it and writes `analysis/IDENTIFIABILITY.md` ([`crate::report::identifiability`]) and the
 //! tables its figures read.
@@ -11,7 +11,7 @@ pub mod regression;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use drifter::identifiability::Nuisance;
+use drifter::identify::Nuisance;
 use drifter::scenario::Case;
 use polars::prelude::{Column, DataFrame};
 use rayon::prelude::*;
@@ -282,7 +282,7 @@ pub fn results_frame(study: &Identifiability) -> Result<DataFrame> {
                 case: *case,
                 noise_factor: 1.0,
                 rate_hz: 10.0,
-                measured: drifter::identifiability::Measured::ALL.name(),
+                measured: drifter::identify::Measured::ALL.name(),
                 time_s: bound::HORIZON_S,
                 bound: *b,
                 outcome: if b.is_some() { "bounded" } else { "singular information" },
@@ -356,7 +356,7 @@ impl Cols {
         self.case.push(m.case.name().into());
         self.noise_factor.push(m.noise_factor);
         self.rate_hz.push(10.0);
-        self.measured.push(drifter::identifiability::Measured::ALL.name());
+        self.measured.push(drifter::identify::Measured::ALL.name());
         self.nuisance.push(Nuisance::NONE.name());
         self.time_s.push(m.time_s);
         self.estimator.push(m.estimator.clone());

@@ -10,15 +10,16 @@
 //! only the data up to its time); the EKF and the laws run once over the whole record. The laws keep the gains of the estimator comparison.
 //!
 //! The laws are integrated at the estimators' tolerances
-//! ([`drifter::identifiability::ESTIMATION_TOLERANCES`]) rather than the paper's 1e-10 / 1e-12:
+//! ([`drifter::identify::ESTIMATION_TOLERANCES`]) rather than the paper's 1e-10 / 1e-12:
 //! their errors under noise are 0.1–10, so the tighter tolerances change no digit of the tables
 //! and cost a quarter more right-hand sides. The post-processed law reads the basis of the law it
 //! post-processes instead of integrating it again.
 
-use drifter::ekf::{self, EkfTuning};
-use drifter::identifiability::{Measured, ESTIMATION_TOLERANCES};
+use drifter::identify::ekf::{self, EkfTuning};
+use drifter::identify::mle;
+use drifter::identify::{simulate_record, Record};
+use drifter::identify::{Measured, ESTIMATION_TOLERANCES};
 use drifter::measurement::{Measurement, Sampled};
-use drifter::mle::{self, Record};
 use drifter::plane::V2;
 use drifter::regression::Regression;
 use drifter::scenario::{Case, Scenario};
@@ -88,14 +89,14 @@ pub fn runs(case: Case, factor: f64, seed: u64) -> Result<Vec<Run>> {
     let fail = |e: String| Error::study(format!("{} seed {seed}", s.name), e);
     if factor > 0.0 {
         let record =
-            mle::simulate_record(&s, &n, Measured::ALL, 30.0).map_err(|e| fail(e.to_string()))?;
+            simulate_record(&s, &n, Measured::ALL, 30.0).map_err(|e| fail(e.to_string()))?;
         let mut covered = None;
         let mut from = start;
         let errors = REPORT_TIMES_S
             .iter()
             .map(|&t| {
                 let fit = mle::fit(&s, &prefix(&record, t), &from).ok()?;
-                if !fit.converged {
+                if !fit.converged() {
                     return None;
                 }
                 from = fit.theta;
@@ -219,13 +220,13 @@ pub fn rms(errors: &[Option<f64>]) -> Option<Rms> {
 /// ellipse covered `Θ*`, or `None` if the fit did not converge.
 pub fn nuisance_run(case: Case, seed: u64) -> Result<Option<(f64, bool)>> {
     let s = Scenario::paper(case);
-    let record = mle::simulate_record(&s, &noise(1.0, seed), Measured::ALL, 30.0)
-        .map_err(|e| Error::study(format!("{} seed {seed}", s.name), e.to_string()))?;
+    let record = simulate_record(&s, &noise(1.0, seed), Measured::ALL, 30.0)
+        .map_err(Error::of(format!("{} seed {seed}", s.name)))?;
     let free = super::bound::START_UNKNOWN;
     let Ok(fit) = mle::fit_with_nuisance(&s, &record, &s.initial_estimate(), free) else {
         return Ok(None);
     };
-    if !fit.converged {
+    if !fit.converged() {
         return Ok(None);
     }
     let e = fit.theta - s.theta_star();

@@ -3,11 +3,13 @@
 
 use nalgebra::{DMatrix, Matrix2, SVector};
 
+use super::error::IdentifyError;
 use super::plant::{DrifterPlant, Nuisance, WithInitialState};
+use super::record::Measured;
 use super::sensitivity::{
     integrate_sensitivities, integrate_sensitivities_from, ParametricSystem, SensitivitySample,
 };
-use super::{IdentifiabilityError, Measured, ESTIMATION_TOLERANCES};
+use super::ESTIMATION_TOLERANCES;
 use crate::measurement::Sampled;
 use crate::scenario::Scenario;
 
@@ -20,7 +22,7 @@ pub fn fisher_with_nuisance(
     measured: Measured,
     horizon_s: f64,
     nuisance: Nuisance,
-) -> Result<FisherRecord, IdentifiabilityError> {
+) -> Result<FisherRecord, IdentifyError> {
     let rows = measured.checked_rows(noise)?;
     let sys = WithInitialState::new(scenario, nuisance)?;
     let (rtol, atol) = ESTIMATION_TOLERANCES;
@@ -85,7 +87,7 @@ impl FisherRecord {
 /// The Cramér–Rao bound `F⁻¹`, or `None` if `F` is singular to working precision (its
 /// condition number above 10¹⁴): then some direction of `Θ` is not identifiable at all.
 pub fn crlb(f: &Matrix2<f64>) -> Option<Matrix2<f64>> {
-    let (lo, hi) = crate::estimator::symmetric_eigenvalues(f);
+    let (lo, hi) = crate::plane::symmetric_eigenvalues(f);
     if !(lo > 0.0 && hi.is_finite() && hi / lo < 1e14) {
         return None;
     }
@@ -104,7 +106,7 @@ pub fn fisher(
     noise: &Sampled,
     measured: Measured,
     horizon_s: f64,
-) -> Result<FisherRecord, IdentifiabilityError> {
+) -> Result<FisherRecord, IdentifyError> {
     let rows = measured.checked_rows(noise)?;
     let plant = DrifterPlant::new(scenario)?;
     let dt = noise.period_s();

@@ -5,7 +5,7 @@ use nalgebra::DMatrix;
 
 use super::sensitivity::ParametricSystem;
 use crate::input::RudderInput;
-use crate::model::PlantState;
+use crate::model::{row, PlantState};
 use crate::plane::V2;
 use crate::scenario::{Scenario, ScenarioError};
 
@@ -129,30 +129,13 @@ impl ParametricSystem for DrifterPlant<'_> {
         for i in 0..2 {
             let kin = self.drifter.rudder_kinematics(&s, &self.scenario.flow, i, phi[i]);
             let g = kin.regressor_column();
-            out[(2, i)] = g.x;
-            out[(3, i)] = g.y;
-            out[(5, i)] = p.added_mass_kg / p.added_inertia_kg_m2 * g.dot(&(k * kin.offset));
+            out[(row::VELOCITY_X, i)] = g.x;
+            out[(row::VELOCITY_Y, i)] = g.y;
+            out[(row::TURN_RATE, i)] =
+                p.added_mass_kg / p.added_inertia_kg_m2 * g.dot(&(k * kin.offset));
         }
         out
     }
-}
-
-/// The speed parameter of a flow: the parabolic profile's peak speed or the uniform speed, m/s.
-pub fn flow_speed(flow: &crate::flow::FlowConfig) -> f64 {
-    match flow {
-        crate::flow::FlowConfig::Parabolic(p) => p.peak_speed_m_s,
-        crate::flow::FlowConfig::Uniform(u) => u.speed_m_s,
-    }
-}
-
-/// `flow` with its speed parameter set to `speed`.
-pub fn with_flow_speed(flow: &crate::flow::FlowConfig, speed: f64) -> crate::flow::FlowConfig {
-    let mut f = *flow;
-    match &mut f {
-        crate::flow::FlowConfig::Parabolic(p) => p.peak_speed_m_s = speed,
-        crate::flow::FlowConfig::Uniform(u) => u.speed_m_s = speed,
-    }
-    f
 }
 
 /// Which parts of the initial state are unknown and estimated with `Θ` (nuisance parameters).
@@ -184,10 +167,10 @@ impl Nuisance {
     pub fn states(&self) -> Vec<usize> {
         let mut v = Vec::new();
         if self.initial_velocity {
-            v.extend([2, 3]);
+            v.extend([row::VELOCITY_X, row::VELOCITY_Y]);
         }
         if self.initial_heading {
-            v.push(4);
+            v.push(row::HEADING);
         }
         v
     }
@@ -265,20 +248,20 @@ impl ParametricSystem for WithInitialState<'_> {
         let mut out = DMatrix::zeros(6, p);
         out.view_mut((0, 0), (6, 2)).copy_from(&self.plant.d_theta(t, x));
         if self.flow_speed {
-            let speed = flow_speed(&self.plant.scenario.flow);
+            let speed = self.plant.scenario.flow.speed_m_s();
             let h = 1e-6 * speed.abs().max(1e-3);
             let (mut up, mut down) = ([0.0; 6], [0.0; 6]);
             self.plant.rhs_with_flow(
                 t,
                 x,
                 &mut up,
-                &with_flow_speed(&self.plant.scenario.flow, speed + h),
+                &self.plant.scenario.flow.with_speed(speed + h),
             );
             self.plant.rhs_with_flow(
                 t,
                 x,
                 &mut down,
-                &with_flow_speed(&self.plant.scenario.flow, speed - h),
+                &self.plant.scenario.flow.with_speed(speed - h),
             );
             for i in 0..6 {
                 out[(i, p - 1)] = (up[i] - down[i]) / (2.0 * h);

@@ -9,12 +9,13 @@
 //! first row's time is `t = 0`; its measured values are not used as the initial state (they are
 //! noisy), only its position places the track when the fixes are lat/lon without an origin.
 
-use drifter::ekf::{self, EkfTuning};
 use drifter::estimator::EstimatorConfig;
-use drifter::identifiability::{Measured, Nuisance};
+use drifter::identify::ekf::{self, EkfTuning};
+use drifter::identify::mle::{self, Termination};
+use drifter::identify::{model_output, simulate_record_at, Record};
+use drifter::identify::{Measured, Nuisance};
 use drifter::input::{InputConfig, RudderInput, Table};
 use drifter::measurement::{Measurement, Sampled};
-use drifter::mle::{self, Record};
 use drifter::plane::V2;
 use drifter::scenario::Scenario;
 use nalgebra::Matrix2;
@@ -27,7 +28,7 @@ use crate::io::track::Track;
 /// (see [`estimate`]).
 pub const PREFIX_S: f64 = 60.0;
 
-/// Relative tolerance of a long record's MLE stages (`drifter::mle::fit_with_tolerance`): on a
+/// Relative tolerance of a long record's MLE stages (`drifter::identify::mle::fit_with_tolerance`): on a
 /// one-hour, 10-Hz record Θ̂'s standard deviation is about 4e-5 of |Θ|, so a step of 1e-10 of
 /// it is 4e-6 σ. Records up to 2 PREFIX_S keep the crate's default.
 pub const LONG_TOL: f64 = 1e-10;
@@ -136,8 +137,8 @@ pub fn simulate_track(scenario: &Scenario, noise: &Sampled, sampling: Sampling) 
         }
         times.push(k as f64 * dt + sampling.jitter_s * (2.0 * shift - 1.0));
     }
-    let record = mle::simulate_record_at(scenario, noise, Measured::ALL, &times)
-        .map_err(|e| Error::study(scenario.name.clone(), e.to_string()))?;
+    let record = simulate_record_at(scenario, noise, Measured::ALL, &times)
+        .map_err(Error::of(scenario.name.clone()))?;
     // The t = 0 row: the initial state, measured with its own draw of the noise.
     let i = &scenario.initial;
     let mut first = drifter::measurement::Sampled { seed: noise.seed ^ 0x1, ..*noise }.noise();
@@ -254,15 +255,50 @@ pub struct Estimate {
     pub covariance: Option<Matrix2<f64>>,
     /// Estimated nuisance values ([`Nuisance::states`] order).
     pub nuisance: Vec<f64>,
-    /// Whether the method reports success, and its words.
-    pub converged: bool,
-    /// Why it stopped.
-    pub termination: String,
+    /// How the method ended.
+    pub end: End,
     /// `Θ̂(t_k)` for the EKF and the laws (empty for the MLE).
     pub theta_track: Vec<(f64, V2)>,
 }
 
+/// How an estimate ended, written to result files as a stable word ([`End::word`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum End {
+    /// The MLE's optimiser stopped, for this reason.
+    Fit(Termination),
+    /// A recursive estimator (the EKF, a law) consumed every sample; `finite` says whether its
+    /// last `Θ̂` is a number.
+    Filtered {
+        /// The last estimate is finite.
+        finite: bool,
+    },
+}
+
+impl End {
+    /// The word of result files: the fit's termination, `filtered` or `diverged`.
+    pub fn word(self) -> &'static str {
+        match self {
+            End::Fit(t) => t.word(),
+            End::Filtered { finite: true } => "filtered",
+            End::Filtered { finite: false } => "diverged",
+        }
+    }
+
+    /// True for a converged fit or a recursive estimate that stayed finite.
+    pub fn succeeded(self) -> bool {
+        match self {
+            End::Fit(t) => t.is_converged(),
+            End::Filtered { finite } => finite,
+        }
+    }
+}
+
 impl Estimate {
+    /// True if the method succeeded ([`End::succeeded`]).
+    pub fn converged(&self) -> bool {
+        self.end.succeeded()
+    }
+
     /// Half-widths of the 95 % interval of each parameter (1.96 σ).
     pub fn half_width_95(&self) -> Option<[f64; 2]> {
         self.covariance.map(|c| [1.96 * c[(0, 0)].sqrt(), 1.96 * c[(1, 1)].sqrt()])
@@ -277,9 +313,8 @@ pub fn estimate(
     method: Method,
     nuisance: Nuisance,
 ) -> Result<Estimate> {
-    let fail = |e: drifter::identifiability::IdentifiabilityError| {
-        Error::study(scenario.name.clone(), e.to_string())
-    };
+    let fail =
+        |e: drifter::identify::IdentifyError| Error::study(scenario.name.clone(), e.to_string());
     match method {
         Method::Mle => {
             // A long record is fitted in stages: its first PREFIX_S from `theta0`, then prefixes
@@ -298,7 +333,7 @@ pub fn estimate(
                 };
                 let f = mle::fit_with_tolerance(scenario, &head, &start, nuisance, LONG_TOL)
                     .map_err(fail)?;
-                if f.converged {
+                if f.converged() {
                     start = f.theta;
                 }
                 prefix *= 10.0;
@@ -314,8 +349,7 @@ pub fn estimate(
                 theta: f.theta,
                 covariance: f.covariance,
                 nuisance: f.nuisance,
-                converged: f.converged,
-                termination: f.termination,
+                end: End::Fit(f.termination),
                 theta_track: vec![],
             })
         }
@@ -330,8 +364,7 @@ pub fn estimate(
                 theta,
                 covariance: tr.covariance.last().copied(),
                 nuisance: vec![],
-                converged: theta.iter().all(|v| v.is_finite()),
-                termination: "filtered every sample".into(),
+                end: End::Filtered { finite: theta.iter().all(|v| v.is_finite()) },
                 theta_track: tr.t.iter().copied().zip(tr.theta.iter().copied()).collect(),
             })
         }
@@ -373,15 +406,14 @@ pub fn estimate(
                 });
             }
             let (theta, _) = drifter::simulate::replay(&s, theta0, &t, &seen)
-                .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+                .map_err(Error::of(s.name.clone()))?;
             let last = *theta.last().expect("at least the t = 0 sample");
             Ok(Estimate {
                 method,
                 theta: last,
                 covariance: None,
                 nuisance: vec![],
-                converged: last.iter().all(|v| v.is_finite()),
-                termination: "replayed every sample (a law gives no covariance)".into(),
+                end: End::Filtered { finite: last.iter().all(|v| v.is_finite()) },
                 theta_track: t.into_iter().zip(theta).skip(1).collect(),
             })
         }
@@ -413,10 +445,9 @@ pub fn residuals(
         }
     }
     if nuisance.flow_speed {
-        s.flow = drifter::identifiability::with_flow_speed(&s.flow, est.nuisance[free.len()]);
+        s.flow = s.flow.with_speed(est.nuisance[free.len()]);
     }
-    let model = mle::model_output(&s, &record.t)
-        .map_err(|e| Error::study(s.name.clone(), e.to_string()))?;
+    let model = model_output(&s, &record.t).map_err(Error::of(s.name.clone()))?;
     let m = record.measured;
     let mut out = Vec::new();
     let rms = |rows: &[usize]| {

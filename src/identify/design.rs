@@ -2,7 +2,7 @@
 //!
 //! The paper compares two hand-picked inputs, eqs (26) and (28). Here the input is a point of a
 //! parametrised [`Family`] and is scored by a [`Criterion`] of the Fisher information `F(T)` of
-//! [`crate::identifiability`] at the record length `T`:
+//! [`crate::identify`] at the record length `T`:
 //!
 //! | criterion | minimised cost | optimum |
 //! |---|---|---|
@@ -22,8 +22,8 @@ use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
 use crate::flow::FlowConfig;
-use crate::identifiability::{
-    accumulate, integrate_sensitivities, DrifterPlant, IdentifiabilityError, Measured,
+use crate::identify::{
+    accumulate, integrate_sensitivities, DrifterPlant, IdentifyError, Measured,
     ESTIMATION_TOLERANCES,
 };
 use crate::input::{InputConfig, Piecewise, SumOfSinusoids, DEFAULT_SLEW_S};
@@ -59,7 +59,7 @@ impl Criterion {
     /// bound exists, so the schedule identifies nothing).
     pub fn cost(self, f: &Matrix2<f64>) -> f64 {
         let sym = (f + f.transpose()) * 0.5;
-        let (lo, hi) = crate::estimator::symmetric_eigenvalues(&sym);
+        let (lo, hi) = crate::plane::symmetric_eigenvalues(&sym);
         if !(lo > 0.0 && hi.is_finite()) {
             return f64::INFINITY;
         }
@@ -192,9 +192,9 @@ pub fn evaluate(
     noise: &Sampled,
     measured: Measured,
     horizon_s: f64,
-) -> Result<Evaluation, IdentifiabilityError> {
+) -> Result<Evaluation, IdentifyError> {
     if !(horizon_s > 0.0 && horizon_s.is_finite()) {
-        return Err(IdentifiabilityError::RecordLength(horizon_s));
+        return Err(IdentifyError::RecordLength(horizon_s));
     }
     let rows = measured.checked_rows(noise)?;
     let plant = DrifterPlant::new(scenario)?;
@@ -221,7 +221,7 @@ pub fn evaluate(
     }
     Ok(Evaluation {
         information,
-        sqrt_trace_crlb: crate::identifiability::sqrt_trace_crlb(&information),
+        sqrt_trace_crlb: crate::identify::sqrt_trace_crlb(&information),
         leaves_river_at_s: leaves,
         max_lateral_m: max_lateral,
         path: samples.iter().map(|s| [s.x[0], s.x[1]]).collect(),
@@ -236,7 +236,7 @@ pub fn evaluate_schedule(
     noise: &Sampled,
     measured: Measured,
     horizon_s: f64,
-) -> Result<Evaluation, IdentifiabilityError> {
+) -> Result<Evaluation, IdentifyError> {
     let mut s = scenario.clone();
     s.input = family.schedule(p, s.rudder_limits_rad, horizon_s);
     evaluate(&s, noise, measured, horizon_s)

@@ -1,5 +1,10 @@
-//! How much the sampled, noisy measurement says about `Θ`: forward sensitivities of the plant,
-//! the Fisher information of the record and the Cramér–Rao bound.
+//! Identification: what a sampled, noisy record of the drifter says about `Θ`, and how to get it
+//! out. The paper estimates `Θ` with the adaptation laws of [`crate::estimator`], inside the
+//! closed loop of [`crate::simulate`]; this layer sits on the same model and the same
+//! integration adapter ([`crate::simulate::ode`]) and asks the statistician's questions: how well
+//! can any estimator do (the Cramér–Rao bound), which estimator reaches it (output-error maximum
+//! likelihood, an extended Kalman filter), and which rudder schedule makes the record most
+//! informative (experiment design). The model and the simulation know nothing of this layer.
 //!
 //! `Θ = (β_1, β_2)` stands for the rudder areas: by eq (7), `A_i = −2 m β_i / (c_d ρ)`. The
 //! areas enter eq (9) through `β_i` and eq (6) directly, so both accelerations are linear in
@@ -22,7 +27,7 @@
 //! of right-hand sides, no Jacobian of the `|sin α|` drag to write out).
 //!
 //! A measurement `z_k = H x(t_k) + v_k` at the instants `t_k = k/rate` (`H` picks the measured
-//! quantities, `v_k ~ N(0, R)`, `R` diagonal with the [`Sampled`] standard deviations) has the
+//! quantities, `v_k ~ N(0, R)`, `R` diagonal with the [`crate::measurement::Sampled`] standard deviations) has the
 //! Fisher information `F(t) = Σ_{t_k ≤ t} S_kᵀ Hᵀ R⁻¹ H S_k` about `Θ`, and every unbiased
 //! estimator's covariance is at least `F⁻¹` (the Cramér–Rao bound). `√tr F⁻¹` is the smallest
 //! RMS error in `Θ` any unbiased estimator can reach from the record.
@@ -34,27 +39,34 @@
 //!
 //! # Modules
 //!
-//! | module | role |
-//! |---|---|
-//! | [`sensitivity`] | the [`ParametricSystem`] trait and the integration of `(x, S)`, adaptive or fixed-step |
-//! | [`plant`] | the drifter as a [`ParametricSystem`] in `Θ`, and the nuisance parameters |
-//! | [`fisher`] | Fisher information, the Cramér–Rao bound, the bound with nuisance parameters |
+//! | module | role | equations |
+//! |---|---|---|
+//! | [`error`] | why a computation could not answer | – |
+//! | [`sensitivity`] | the [`ParametricSystem`] trait and the integration of `(x, S)`, adaptive or fixed-step | `Ṡ = f_x S + f_Θ` |
+//! | [`plant`] | the drifter as a [`ParametricSystem`] in `Θ`, and the nuisance parameters | (6), (7), (9) |
+//! | [`record`] | the measured quantities, the sampled record, records simulated at `Θ*` | sampled `z_k` |
+//! | [`fisher`] | Fisher information, the Cramér–Rao bound, the bound with nuisance parameters | `F = Σ Jᵀ R⁻¹ J` |
+//! | [`mle`] | batch output-error maximum likelihood, and how a fit ended ([`mle::Termination`]) | `min ½ Σ rᵀ R⁻¹ r` |
+//! | [`ekf`] | the extended Kalman filter on `(x, Θ)` | continuous–discrete EKF |
+//! | [`design`] | rudder schedules scored by D-, A- and E-criteria of `F(T)` | (26), (28) and beyond |
 //!
 //! Each module imports only the ones above it in this table.
 
+pub mod design;
+pub mod ekf;
+pub mod error;
 pub mod fisher;
+pub mod mle;
 pub mod plant;
+pub mod record;
 pub mod sensitivity;
 
-use thiserror::Error;
-
-use crate::measurement::Sampled;
-use crate::scenario::ScenarioError;
-
+pub use error::IdentifyError;
 pub use fisher::{
     accumulate, crlb, fisher, fisher_with_nuisance, schur_complement, sqrt_trace_crlb, FisherRecord,
 };
-pub use plant::{flow_speed, with_flow_speed, DrifterPlant, Nuisance, WithInitialState};
+pub use plant::{DrifterPlant, Nuisance, WithInitialState};
+pub use record::{model_output, simulate_record, simulate_record_at, Measured, Record};
 pub use sensitivity::{
     integrate_sensitivities, integrate_sensitivities_from, sensitivities_at,
     sensitivities_at_fixed_step, ParametricSystem, SensitivitySample, FIXED_STEP_S,
@@ -65,99 +77,8 @@ pub use sensitivity::{
 /// which the maps need for their convergence times: a bound or an estimate only needs its
 /// model output well below the measurement noise (10⁻⁸ of a metre against centimetres), and
 /// this makes one fit about ten times faster. Records themselves
-/// ([`crate::mle::simulate_record`]) use the scenario's, so that the truth is the accurate one.
+/// ([`simulate_record`]) use the scenario's, so that the truth is the accurate one.
 pub const ESTIMATION_TOLERANCES: (f64, f64) = (1e-8, 1e-10);
-
-/// Which measured quantities the record holds (a subset of the sampled measurement).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Measured {
-    /// Both position components.
-    pub position: bool,
-    /// Both velocity components.
-    pub velocity: bool,
-    /// The heading.
-    pub heading: bool,
-    /// The turn rate.
-    pub turn_rate: bool,
-}
-
-impl Measured {
-    /// Every quantity of [`Sampled`].
-    pub const ALL: Measured =
-        Measured { position: true, velocity: true, heading: true, turn_rate: true };
-
-    /// Rows of the plant state that are measured, each with its noise standard deviation.
-    pub fn rows(&self, noise: &Sampled) -> Vec<(usize, f64)> {
-        let mut rows = Vec::new();
-        if self.position {
-            rows.extend([(0, noise.position_sigma_m), (1, noise.position_sigma_m)]);
-        }
-        if self.velocity {
-            rows.extend([(2, noise.velocity_sigma_m_s), (3, noise.velocity_sigma_m_s)]);
-        }
-        if self.heading {
-            rows.push((4, noise.heading_sigma_rad));
-        }
-        if self.turn_rate {
-            rows.push((5, noise.angular_velocity_sigma_rad_s));
-        }
-        rows
-    }
-
-    /// [`Measured::rows`], refused if nothing is measured or a measured quantity has zero noise
-    /// (its information would be unbounded).
-    pub fn checked_rows(&self, noise: &Sampled) -> Result<Vec<(usize, f64)>, IdentifiabilityError> {
-        let rows = self.rows(noise);
-        if rows.is_empty() {
-            return Err(IdentifiabilityError::NothingMeasured);
-        }
-        if let Some(&(r, _)) = rows.iter().find(|(_, sigma)| *sigma <= 0.0) {
-            let name = ["position", "position", "velocity", "velocity", "heading", "turn rate"][r];
-            return Err(IdentifiabilityError::ZeroNoise(name));
-        }
-        Ok(rows)
-    }
-
-    /// A short name, e.g. `position+velocity`.
-    pub fn name(&self) -> String {
-        let parts: Vec<&str> = [
-            (self.position, "position"),
-            (self.velocity, "velocity"),
-            (self.heading, "heading"),
-            (self.turn_rate, "turn-rate"),
-        ]
-        .iter()
-        .filter(|(on, _)| *on)
-        .map(|(_, n)| *n)
-        .collect();
-        parts.join("+")
-    }
-}
-
-/// Why the information could not be computed.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum IdentifiabilityError {
-    /// The scenario is invalid.
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
-    /// A measured quantity has zero noise: its information is unbounded.
-    #[error("the measured {0} has zero noise, so the information about Θ is unbounded; give it a positive standard deviation")]
-    ZeroNoise(&'static str),
-    /// No quantity is measured.
-    #[error("no quantity is measured")]
-    NothingMeasured,
-    /// The record length is not a positive, finite number of seconds.
-    #[error("horizon: the record length must be positive and finite, got {0} s")]
-    RecordLength(f64),
-    /// The sensitivity integration failed.
-    #[error("sensitivity integration stopped at t = {time_s} s: {reason}")]
-    Integration {
-        /// When, s.
-        time_s: f64,
-        /// Why.
-        reason: String,
-    },
-}
 
 #[cfg(test)]
 mod tests {

@@ -3,7 +3,7 @@
 //!
 //! Between samples the mean follows the plant with `Θ̇ = 0`, and the covariance the state
 //! transition matrix `Φ = ∂a(t_{k+1})/∂a(t_k)`, whose plant rows are the forward sensitivities of
-//! [`crate::identifiability`] with respect to the state at `t_k` and to `Θ`:
+//! [`super::sensitivity`] with respect to the state at `t_k` and to `Θ`:
 //!
 //! ```text
 //! a⁻_{k+1} = a(t_{k+1}; a_k),      P⁻_{k+1} = Φ P_k Φᵀ + Q Δt
@@ -21,11 +21,12 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::identifiability::{
-    integrate_sensitivities_from, DrifterPlant, IdentifiabilityError, ParametricSystem,
-    ESTIMATION_TOLERANCES,
-};
-use crate::mle::Record;
+use super::error::IdentifyError;
+use super::plant::DrifterPlant;
+use super::record::Record;
+use super::sensitivity::{integrate_sensitivities_from, ParametricSystem};
+use super::ESTIMATION_TOLERANCES;
+use crate::model::row;
 use crate::plane::V2;
 use crate::scenario::Scenario;
 
@@ -41,8 +42,8 @@ pub struct EkfTuning {
 impl EkfTuning {
     /// The one rule of the module documentation, for `scenario`'s grid of initial estimates.
     pub fn rule(scenario: &Scenario) -> EkfTuning {
-        let g = crate::sweep::Grid::for_scenario(scenario, 2);
-        let half = 0.5 * (g.beta1.hi - g.beta1.lo).max(g.beta2.hi - g.beta2.lo);
+        let b = scenario.initial_estimate_bounds();
+        let half = 0.5 * (b.beta1[1] - b.beta1[0]).max(b.beta2[1] - b.beta2[0]);
         EkfTuning { theta_sigma: half, theta_walk: 1e-4 }
     }
 }
@@ -58,16 +59,34 @@ pub struct EkfTrack {
     pub covariance: Vec<nalgebra::Matrix2<f64>>,
 }
 
+/// Plant states of the augmented state.
+const PLANT: usize = row::COUNT;
+/// Rows of `β_1`, `β_2` in the augmented state `a = (x, Θ)`.
+const BETA1: usize = PLANT;
+const BETA2: usize = PLANT + 1;
+/// Size of the augmented state.
+const AUGMENTED: usize = PLANT + 2;
+
+/// The `Θ` block of the augmented covariance.
+fn theta_block(p: &DMatrix<f64>) -> nalgebra::Matrix2<f64> {
+    nalgebra::Matrix2::new(
+        p[(BETA1, BETA1)],
+        p[(BETA1, BETA2)],
+        p[(BETA2, BETA1)],
+        p[(BETA2, BETA2)],
+    )
+}
+
 /// The plant with the initial state and `Θ` as the eight parameters of the sensitivities, so
 /// that `S(t) = ∂x(t)/∂(x_k, Θ)` when `S(t_k) = [I | 0]`.
 struct StateAndTheta<'a>(DrifterPlant<'a>);
 
 impl ParametricSystem for StateAndTheta<'_> {
     fn states(&self) -> usize {
-        6
+        PLANT
     }
     fn parameters(&self) -> usize {
-        8
+        AUGMENTED
     }
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         self.0.rhs(t, x, dx);
@@ -76,8 +95,8 @@ impl ParametricSystem for StateAndTheta<'_> {
         self.0.d_state(t, x, out)
     }
     fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64> {
-        let mut out = DMatrix::zeros(6, 8);
-        out.view_mut((0, 6), (6, 2)).copy_from(&self.0.d_theta(t, x));
+        let mut out = DMatrix::zeros(PLANT, AUGMENTED);
+        out.view_mut((0, BETA1), (PLANT, 2)).copy_from(&self.0.d_theta(t, x));
         out
     }
 }
@@ -88,15 +107,16 @@ pub fn run(
     record: &Record,
     theta0: &V2,
     tuning: EkfTuning,
-) -> Result<EkfTrack, IdentifiabilityError> {
+) -> Result<EkfTrack, IdentifyError> {
     let rows = record.measured.checked_rows(&record.noise)?;
+    record.check()?;
     let plant0 = DrifterPlant::new(scenario)?;
-    let mut a = DVector::zeros(8);
-    a.as_mut_slice()[..6].copy_from_slice(&plant0.initial_state());
-    a[6] = theta0.x;
-    a[7] = theta0.y;
+    let mut a = DVector::zeros(AUGMENTED);
+    a.as_mut_slice()[..PLANT].copy_from_slice(&plant0.initial_state());
+    a[BETA1] = theta0.x;
+    a[BETA2] = theta0.y;
     let mut p = initial_covariance(tuning);
-    let h = DMatrix::from_fn(rows.len(), 8, |r, c| if rows[r].0 == c { 1.0 } else { 0.0 });
+    let h = DMatrix::from_fn(rows.len(), AUGMENTED, |r, c| if rows[r].0 == c { 1.0 } else { 0.0 });
     let r_noise = DMatrix::from_diagonal(&DVector::from_iterator(
         rows.len(),
         rows.iter().map(|(_, s)| s * s),
@@ -105,22 +125,19 @@ pub fn run(
     let mut t0 = 0.0;
     for (t1, z) in record.t.iter().zip(&record.z) {
         // Prediction: the plant from a_k with Θ̂_k, and its transition matrix.
-        let theta = V2::new(a[6], a[7]);
-        let sys =
-            StateAndTheta(plant0.with_theta(&theta).ok_or(IdentifiabilityError::Integration {
-                time_s: t0,
-                reason: format!(
-                    "Θ̂ = ({:.3}, {:.3}) gives a non-positive rudder area",
-                    theta.x, theta.y
-                ),
-            })?);
-        let mut s0 = DMatrix::zeros(6, 8);
-        s0.view_mut((0, 0), (6, 6)).fill_with_identity();
+        let theta = V2::new(a[BETA1], a[BETA2]);
+        let sys = StateAndTheta(
+            plant0
+                .with_theta(&theta)
+                .ok_or(IdentifyError::NotPhysical { theta: [theta.x, theta.y], time_s: t0 })?,
+        );
+        let mut s0 = DMatrix::zeros(PLANT, AUGMENTED);
+        s0.view_mut((0, 0), (PLANT, PLANT)).fill_with_identity();
         let dt = t1 - t0;
         let step = integrate_sensitivities_from(
             &sys,
             t0,
-            &a.as_slice()[..6],
+            &a.as_slice()[..PLANT],
             &s0,
             dt,
             *t1,
@@ -128,11 +145,11 @@ pub fn run(
             ESTIMATION_TOLERANCES.1,
         )?;
         let end = step.last().expect("a step records its end");
-        let mut phi = DMatrix::identity(8, 8);
-        phi.view_mut((0, 0), (6, 8)).copy_from(&end.s);
-        a.as_mut_slice()[..6].copy_from_slice(end.x.as_slice());
+        let mut phi = DMatrix::identity(AUGMENTED, AUGMENTED);
+        phi.view_mut((0, 0), (PLANT, AUGMENTED)).copy_from(&end.s);
+        a.as_mut_slice()[..PLANT].copy_from_slice(end.x.as_slice());
         p = &phi * &p * phi.transpose();
-        for k in 6..8 {
+        for k in BETA1..=BETA2 {
             p[(k, k)] += tuning.theta_walk.powi(2) * dt;
         }
         // Update with the measured rows.
@@ -140,18 +157,15 @@ pub fn run(
         let innovation = &zv - &h * &a;
         let s_cov = &h * &p * h.transpose() + &r_noise;
         let Some(s_inv) = s_cov.try_inverse() else {
-            return Err(IdentifiabilityError::Integration {
-                time_s: *t1,
-                reason: "singular innovation covariance".into(),
-            });
+            return Err(IdentifyError::SingularInnovation { time_s: *t1 });
         };
         let gain = &p * h.transpose() * s_inv;
         a += &gain * innovation;
-        let i_kh = DMatrix::identity(8, 8) - &gain * &h;
+        let i_kh = DMatrix::identity(AUGMENTED, AUGMENTED) - &gain * &h;
         p = &i_kh * &p * i_kh.transpose() + &gain * &r_noise * gain.transpose();
         track.t.push(*t1);
-        track.theta.push(V2::new(a[6], a[7]));
-        track.covariance.push(nalgebra::Matrix2::new(p[(6, 6)], p[(6, 7)], p[(7, 6)], p[(7, 7)]));
+        track.theta.push(V2::new(a[BETA1], a[BETA2]));
+        track.covariance.push(theta_block(&p));
         t0 = *t1;
     }
     Ok(track)
@@ -160,8 +174,8 @@ pub fn run(
 /// `P(0)`: the state known (a variance of 10⁻¹⁸ keeps `P` positive definite), `Θ` to
 /// [`EkfTuning::theta_sigma`].
 fn initial_covariance(tuning: EkfTuning) -> DMatrix<f64> {
-    let mut p = DMatrix::from_diagonal_element(8, 8, 1e-18);
-    p[(6, 6)] = tuning.theta_sigma.powi(2);
-    p[(7, 7)] = tuning.theta_sigma.powi(2);
+    let mut p = DMatrix::from_diagonal_element(AUGMENTED, AUGMENTED, 1e-18);
+    p[(BETA1, BETA1)] = tuning.theta_sigma.powi(2);
+    p[(BETA2, BETA2)] = tuning.theta_sigma.powi(2);
     p
 }

@@ -1,10 +1,17 @@
 //! Forward sensitivities: the [`ParametricSystem`] trait and the integration of the state with
-//! `S = ∂x/∂(parameters)`, by adaptive DOP853 with dense output or by fixed-step RK4.
+//! `S = ∂x/∂(parameters)`, by adaptive DOP853 with dense output or by fixed-step RK4, both
+//! through the crate's one `ode_solvers` adapter ([`crate::simulate::ode`]).
 
 use nalgebra::{DMatrix, DVector};
-use ode_solvers::{Dop853, OutputType, System};
+use ode_solvers::System;
 
-use super::IdentifiabilityError;
+use super::error::IdentifyError;
+use crate::scenario::Method;
+use crate::simulate::ode::{self, DenseRun};
+
+/// Most steps of one adaptive sensitivity integration: far more than a one-hour record at 10 Hz
+/// needs, a stop for a run that would not end.
+pub const MAX_STEPS: u32 = 1_000_000;
 
 /// A system `ẋ = f(t, x; Θ)` whose sensitivities can be integrated.
 pub trait ParametricSystem {
@@ -116,7 +123,7 @@ pub fn integrate_sensitivities<P: ParametricSystem>(
     t_end: f64,
     rtol: f64,
     atol: f64,
-) -> Result<Vec<SensitivitySample>, IdentifiabilityError> {
+) -> Result<Vec<SensitivitySample>, IdentifyError> {
     let s0 = DMatrix::zeros(sys.states(), sys.parameters());
     integrate_sensitivities_from(sys, 0.0, x0, &s0, dt, t_end, rtol, atol)
 }
@@ -133,52 +140,40 @@ pub fn integrate_sensitivities_from<P: ParametricSystem>(
     t_end: f64,
     rtol: f64,
     atol: f64,
-) -> Result<Vec<SensitivitySample>, IdentifiabilityError> {
+) -> Result<Vec<SensitivitySample>, IdentifyError> {
     let (n, p) = (sys.states(), sys.parameters());
     let mut z0 = DVector::zeros(n + n * p + 1);
     z0.as_mut_slice()[..n].copy_from_slice(x0);
     z0.as_mut_slice()[n..n + n * p].copy_from_slice(s0.as_slice());
     z0[n + n * p] = t0;
-    let x_end = t_end + 0.5 * dt;
-    let mut stepper = Dop853::from_param(
-        Augmented(sys),
-        t0,
-        x_end,
+    let run = DenseRun {
+        method: Method::Dop853,
+        start: t0,
+        stop: t_end,
         dt,
-        z0,
         rtol,
         atol,
-        0.9,
-        0.0,
-        0.333,
-        6.0, // safety, β, fac_min, fac_max: the crate's DOP853 defaults
-        x_end - t0,
-        0.0,
-        1_000_000,
-        u32::MAX,
-        OutputType::Dense,
-    );
-    let result = stepper.integrate();
-    let keep = stepper.x_out().partition_point(|&t| t <= t_end + 1e-9 * dt);
-    if let Err(e) = result {
-        return Err(IdentifiabilityError::Integration {
-            time_s: stepper.x_out().last().copied().unwrap_or(t0),
-            reason: e.to_string(),
-        });
-    }
-    let samples: Vec<SensitivitySample> = stepper.x_out()[..keep]
-        .iter()
-        .zip(&stepper.y_out()[..keep])
-        .map(|(&t, z)| SensitivitySample {
-            t,
-            x: DVector::from_column_slice(&z.as_slice()[..n]),
-            s: DMatrix::from_column_slice(n, p, &z.as_slice()[n..n + n * p]),
-        })
-        .collect();
+        h_max: t_end + 0.5 * dt - t0,
+        max_steps: MAX_STEPS,
+    };
+    let samples = ode::dense(Augmented(sys), z0, &run, |times, states, outcome| {
+        outcome.map_err(|e| IdentifyError::Integration { time_s: e.time_s, reason: e.reason })?;
+        Ok::<_, IdentifyError>(
+            times
+                .iter()
+                .zip(states)
+                .map(|(&t, z)| SensitivitySample {
+                    t,
+                    x: DVector::from_column_slice(&z.as_slice()[..n]),
+                    s: DMatrix::from_column_slice(n, p, &z.as_slice()[n..n + n * p]),
+                })
+                .collect::<Vec<_>>(),
+        )
+    })?;
     if let Some(bad) =
         samples.iter().find(|s| !(s.x.iter().chain(s.s.iter()).all(|v| v.is_finite())))
     {
-        return Err(IdentifiabilityError::Integration {
+        return Err(IdentifyError::Integration {
             time_s: bad.t,
             reason: "non-finite value".into(),
         });
@@ -197,13 +192,10 @@ pub fn sensitivities_at<P: ParametricSystem>(
     times: &[f64],
     rtol: f64,
     atol: f64,
-) -> Result<Vec<SensitivitySample>, IdentifiabilityError> {
+) -> Result<Vec<SensitivitySample>, IdentifyError> {
     let Some(&dt) = times.first() else { return Ok(Vec::new()) };
     if dt.is_nan() || dt <= 0.0 {
-        return Err(IdentifiabilityError::Integration {
-            time_s: dt,
-            reason: "record times must come after the start at t = 0".into(),
-        });
+        return Err(IdentifyError::SampleTimes { time_s: dt, previous_s: 0.0 });
     }
     let uniform = times
         .iter()
@@ -243,7 +235,7 @@ pub fn sensitivities_at_fixed_step<P: ParametricSystem>(
     x0: &[f64],
     s0: &DMatrix<f64>,
     times: &[f64],
-) -> Result<Vec<SensitivitySample>, IdentifiabilityError> {
+) -> Result<Vec<SensitivitySample>, IdentifyError> {
     let (n, p) = (sys.states(), sys.parameters());
     let mut z = DVector::zeros(n + n * p + 1);
     z.as_mut_slice()[..n].copy_from_slice(x0);
@@ -253,24 +245,17 @@ pub fn sensitivities_at_fixed_step<P: ParametricSystem>(
     for &t1 in times {
         let span = t1 - t0;
         if span.is_nan() || span <= 0.0 {
-            return Err(IdentifiabilityError::Integration {
-                time_s: t1,
-                reason: format!("sample times must increase from 0; {t1} s follows {t0} s"),
-            });
+            return Err(IdentifyError::SampleTimes { time_s: t1, previous_s: t0 });
         }
         let steps = (span / FIXED_STEP_S).ceil().max(1.0);
         let h = span / steps;
         z[n + n * p] = t0;
-        // `Rk4` takes ⌈(end − start)/h⌉ steps: half a step short of the end makes that exact.
-        let mut rk =
-            ode_solvers::Rk4::new(Augmented(sys), t0, z.clone(), t0 + (steps - 0.5) * h, h);
-        rk.integrate()
-            .map_err(|e| IdentifiabilityError::Integration { time_s: t0, reason: e.to_string() })?;
-        z = rk.y_out().last().expect("a step records its end").clone();
+        z = ode::rk4_steps(Augmented(sys), t0, z, steps, h)
+            .map_err(|e| IdentifyError::Integration { time_s: e.time_s, reason: e.reason })?;
         let x = DVector::from_column_slice(&z.as_slice()[..n]);
         let s = DMatrix::from_column_slice(n, p, &z.as_slice()[n..n + n * p]);
         if !(x.iter().chain(s.iter()).all(|v| v.is_finite())) {
-            return Err(IdentifiabilityError::Integration {
+            return Err(IdentifyError::Integration {
                 time_s: t1,
                 reason: "non-finite value".into(),
             });

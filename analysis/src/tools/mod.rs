@@ -1,0 +1,7 @@
+//! Computations on one scenario that the commands run and that are not studies (no grid of
+//! members, no report): estimation of `Θ` from a recorded or simulated track, and the checks of
+//! the two sweep engines against each other. They sit beside [`crate::studies`] and import only
+//! the layers below it.
+
+pub mod engines;
+pub mod estimation;
