@@ -3,6 +3,7 @@
 //! along one 30-s trajectory. All inputs are the library's
 //! own `paper` presets.
 
+use drifter::identify::EstimatorKind as Kind;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -79,10 +80,10 @@ fn estimators(c: &mut Criterion) {
         let s = Scenario::paper(case);
         let record = simulate_record(&s, &Sampled::gnss_imu(1), Measured::ALL, 30.0).unwrap();
         let start = s.initial_estimate();
-        g.bench_with_input(BenchmarkId::new("mle", case.name()), &s, |b, s| {
+        g.bench_with_input(BenchmarkId::new(Kind::Mle.name(), case.name()), &s, |b, s| {
             b.iter(|| fit(black_box(s), &record, &start).unwrap())
         });
-        g.bench_with_input(BenchmarkId::new("ekf", case.name()), &s, |b, s| {
+        g.bench_with_input(BenchmarkId::new(Kind::Ekf.name(), case.name()), &s, |b, s| {
             b.iter(|| ekf::run(black_box(s), &record, &start, EkfTuning::rule(s)).unwrap())
         });
     }

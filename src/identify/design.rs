@@ -23,8 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::flow::FlowConfig;
 use crate::identify::{
-    accumulate, integrate_sensitivities, DrifterPlant, IdentifyError, Measured,
-    ESTIMATION_TOLERANCES,
+    accumulate, plant_sensitivities, IdentifyError, Measured, ESTIMATION_TOLERANCES,
 };
 use crate::input::{InputConfig, Piecewise, SumOfSinusoids, DEFAULT_SLEW_S};
 use crate::measurement::Sampled;
@@ -197,17 +196,9 @@ pub fn evaluate(
         return Err(IdentifyError::RecordLength(horizon_s));
     }
     let rows = measured.checked_rows(noise)?;
-    let plant = DrifterPlant::new(scenario)?;
-    let (rtol, atol) = ESTIMATION_TOLERANCES;
-    let samples = integrate_sensitivities(
-        &plant,
-        &plant.initial_state(),
-        noise.period_s(),
-        horizon_s,
-        rtol,
-        atol,
-    )?;
-    let rec = accumulate(&samples[1.min(samples.len())..], &rows);
+    let samples =
+        plant_sensitivities(scenario, noise.period_s(), horizon_s, ESTIMATION_TOLERANCES)?;
+    let rec = accumulate(&samples, &rows);
     let information = rec.information.last().copied().unwrap_or_else(Matrix2::zeros);
     let (mut leaves, mut max_lateral) = (None, 0.0f64);
     if let FlowConfig::Parabolic(f) = &scenario.flow {

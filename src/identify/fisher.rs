@@ -4,14 +4,24 @@
 use nalgebra::{DMatrix, Matrix2, SVector};
 
 use super::error::IdentifyError;
-use super::plant::{DrifterPlant, Nuisance, WithInitialState};
+use super::plant::{plant_sensitivities, Nuisance, WithInitialState};
 use super::record::Measured;
-use super::sensitivity::{
-    integrate_sensitivities, integrate_sensitivities_from, ParametricSystem, SensitivitySample,
-};
+use super::sensitivity::{integrate_sensitivities_from, ParametricSystem, SensitivitySample};
 use super::ESTIMATION_TOLERANCES;
 use crate::measurement::Sampled;
+use crate::plane::V2;
 use crate::scenario::Scenario;
+
+/// χ² quantile with 2 degrees of freedom at 95 %, `−2 ln 0.05`: the 95 % confidence ellipse of
+/// a two-parameter estimate is `(Θ − Θ̂)ᵀ Σ⁻¹ (Θ − Θ̂) ≤ CHI2_2_95`.
+pub const CHI2_2_95: f64 = 5.991_464_547_107_979;
+
+/// Whether `theta` lies inside the 95 % ellipse of an estimate `estimate` with covariance
+/// `covariance` (`None` if the covariance cannot be inverted).
+pub fn in_ellipse_95(estimate: &V2, covariance: &Matrix2<f64>, theta: &V2) -> Option<bool> {
+    let e = estimate - theta;
+    covariance.try_inverse().map(|info| (e.transpose() * info * e)[(0, 0)] <= CHI2_2_95)
+}
 
 /// The information about `Θ` when the initial values of `nuisance` are unknown too: the Schur
 /// complement `F_ΘΘ − F_Θn F_nn⁻¹ F_nΘ` of the full information (its inverse is the `Θ` block of
@@ -108,12 +118,9 @@ pub fn fisher(
     horizon_s: f64,
 ) -> Result<FisherRecord, IdentifyError> {
     let rows = measured.checked_rows(noise)?;
-    let plant = DrifterPlant::new(scenario)?;
-    let dt = noise.period_s();
-    let (rtol, atol) = ESTIMATION_TOLERANCES;
     let samples =
-        integrate_sensitivities(&plant, &plant.initial_state(), dt, horizon_s, rtol, atol)?;
-    Ok(accumulate(&samples[1.min(samples.len())..], &rows))
+        plant_sensitivities(scenario, noise.period_s(), horizon_s, ESTIMATION_TOLERANCES)?;
+    Ok(accumulate(&samples, &rows))
 }
 
 /// `F(t_k) = Σ_{j ≤ k} S_jᵀ Hᵀ R⁻¹ H S_j` for the given rows `(state index, σ)`.

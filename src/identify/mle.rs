@@ -30,7 +30,6 @@ use super::fisher::{crlb, schur_complement};
 use super::plant::{Nuisance, WithInitialState};
 use super::record::Record;
 use super::sensitivity::sensitivities_at_fixed_step;
-use crate::model::row;
 use crate::plane::V2;
 use crate::scenario::Scenario;
 
@@ -187,26 +186,7 @@ fn with_parameters(
     nuisance: Nuisance,
 ) -> Option<Scenario> {
     let mut s = with_theta(scenario, &V2::new(params[0], params[1]))?;
-    let free = nuisance.states();
-    for (j, &r) in free.iter().enumerate() {
-        let v = params[2 + j];
-        if !v.is_finite() {
-            return None;
-        }
-        match r {
-            row::VELOCITY_X => s.initial.velocity_m_s[0] = v,
-            row::VELOCITY_Y => s.initial.velocity_m_s[1] = v,
-            row::HEADING => s.initial.heading_rad = v,
-            _ => unreachable!("only velocity and heading are nuisance initial values"),
-        }
-    }
-    if nuisance.flow_speed {
-        let v = params[2 + free.len()];
-        if !v.is_finite() {
-            return None;
-        }
-        s.flow = s.flow.with_speed(v);
-    }
+    nuisance.apply(&mut s, &params.as_slice()[2..])?;
     Some(s)
 }
 
@@ -314,19 +294,8 @@ pub fn fit_with_optimiser(
 ) -> Result<Fit, IdentifyError> {
     let rows = record.measured.checked_rows(&record.noise)?;
     record.check()?;
-    let free = nuisance.states();
-    let i = &scenario.initial;
     let mut params = vec![theta0.x, theta0.y];
-    for &r in &free {
-        params.push(match r {
-            row::VELOCITY_X => i.velocity_m_s[0],
-            row::VELOCITY_Y => i.velocity_m_s[1],
-            _ => i.heading_rad,
-        });
-    }
-    if nuisance.flow_speed {
-        params.push(scenario.flow.speed_m_s());
-    }
+    params.extend(nuisance.values_of(scenario));
     let mut problem = Problem {
         scenario,
         record,

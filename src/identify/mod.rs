@@ -63,14 +63,43 @@ pub mod sensitivity;
 
 pub use error::IdentifyError;
 pub use fisher::{
-    accumulate, crlb, fisher, fisher_with_nuisance, schur_complement, sqrt_trace_crlb, FisherRecord,
+    accumulate, crlb, fisher, fisher_with_nuisance, in_ellipse_95, schur_complement,
+    sqrt_trace_crlb, FisherRecord, CHI2_2_95,
 };
-pub use plant::{DrifterPlant, Nuisance, WithInitialState};
+pub use plant::{plant_sensitivities, DrifterPlant, Nuisance, WithInitialState};
 pub use record::{model_output, simulate_record, simulate_record_at, Measured, Record};
 pub use sensitivity::{
     integrate_sensitivities, integrate_sensitivities_from, sensitivities_at,
     sensitivities_at_fixed_step, ParametricSystem, SensitivitySample, FIXED_STEP_S,
 };
+
+/// The estimators of this layer, by the names that result files, tables and the command line
+/// use for them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum EstimatorKind {
+    /// Batch output-error maximum likelihood ([`mle`]).
+    Mle,
+    /// The extended Kalman filter on `(x, Θ)` ([`ekf`]).
+    Ekf,
+}
+
+impl EstimatorKind {
+    /// Every estimator of this layer.
+    pub const ALL: [EstimatorKind; 2] = [EstimatorKind::Mle, EstimatorKind::Ekf];
+
+    /// The name: `mle`, `ekf`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            EstimatorKind::Mle => "mle",
+            EstimatorKind::Ekf => "ekf",
+        }
+    }
+
+    /// The estimator of `name`, if any.
+    pub fn parse(name: &str) -> Option<EstimatorKind> {
+        EstimatorKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
 
 /// `(rtol, atol)` of the integrations behind the bound ([`fisher()`]) and the EKF's prediction
 /// (the MLE integrates with fixed steps, [`sensitivities_at_fixed_step`]). Looser than the scenario's own (10⁻¹⁰, 10⁻¹²),

@@ -3,7 +3,8 @@
 
 use nalgebra::DMatrix;
 
-use super::sensitivity::ParametricSystem;
+use super::error::IdentifyError;
+use super::sensitivity::{integrate_sensitivities, ParametricSystem, SensitivitySample};
 use crate::input::RudderInput;
 use crate::model::{row, PlantState};
 use crate::plane::V2;
@@ -138,6 +139,22 @@ impl ParametricSystem for DrifterPlant<'_> {
     }
 }
 
+/// `(x, S)` of `scenario`'s plant at its own `Θ*` every `dt` from `dt` to `horizon_s` (the known
+/// start at `t = 0` left out), integrated with `tolerances = (rtol, atol)`: the one integration
+/// behind a bound, a design's score and a simulated record.
+pub fn plant_sensitivities(
+    scenario: &Scenario,
+    dt: f64,
+    horizon_s: f64,
+    tolerances: (f64, f64),
+) -> Result<Vec<SensitivitySample>, IdentifyError> {
+    let plant = DrifterPlant::new(scenario)?;
+    let (rtol, atol) = tolerances;
+    let samples =
+        integrate_sensitivities(&plant, &plant.initial_state(), dt, horizon_s, rtol, atol)?;
+    Ok(samples.into_iter().skip(1).collect())
+}
+
 /// Which parts of the initial state are unknown and estimated with `Θ` (nuisance parameters).
 /// The paper's setting, and the default everywhere, is [`Nuisance::NONE`]: the drifter starts at
 /// rest with a known heading.
@@ -173,6 +190,45 @@ impl Nuisance {
             v.push(row::HEADING);
         }
         v
+    }
+
+    /// The scenario's own values of the nuisance parameters, in parameter order: the freed
+    /// initial values ([`Nuisance::states`]), then the flow speed.
+    pub fn values_of(&self, scenario: &Scenario) -> Vec<f64> {
+        let i = &scenario.initial;
+        let mut v: Vec<f64> = self
+            .states()
+            .into_iter()
+            .map(|r| match r {
+                row::VELOCITY_X => i.velocity_m_s[0],
+                row::VELOCITY_Y => i.velocity_m_s[1],
+                _ => i.heading_rad,
+            })
+            .collect();
+        if self.flow_speed {
+            v.push(scenario.flow.speed_m_s());
+        }
+        v
+    }
+
+    /// `scenario` with the nuisance parameters set to `values` (parameter order, as
+    /// [`Nuisance::values_of`] gives them); `None` if a value is not finite or missing.
+    pub fn apply(&self, scenario: &mut Scenario, values: &[f64]) -> Option<()> {
+        let free = self.states();
+        if values.len() != self.count() || !values.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        for (&r, &v) in free.iter().zip(values) {
+            match r {
+                row::VELOCITY_X => scenario.initial.velocity_m_s[0] = v,
+                row::VELOCITY_Y => scenario.initial.velocity_m_s[1] = v,
+                _ => scenario.initial.heading_rad = v,
+            }
+        }
+        if self.flow_speed {
+            scenario.flow = scenario.flow.with_speed(values[free.len()]);
+        }
+        Some(())
     }
 
     /// A short name, e.g. `initial-velocity+initial-heading` (`none` for [`Nuisance::NONE`]).

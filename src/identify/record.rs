@@ -8,10 +8,8 @@
 use nalgebra::DMatrix;
 
 use super::error::IdentifyError;
-use super::plant::DrifterPlant;
-use super::sensitivity::{
-    integrate_sensitivities, sensitivities_at, sensitivities_at_fixed_step, SensitivitySample,
-};
+use super::plant::{plant_sensitivities, DrifterPlant};
+use super::sensitivity::{sensitivities_at, sensitivities_at_fixed_step, SensitivitySample};
 use crate::measurement::Sampled;
 use crate::model::row;
 use crate::scenario::Scenario;
@@ -138,17 +136,9 @@ pub fn simulate_record(
     measured: Measured,
     horizon_s: f64,
 ) -> Result<Record, IdentifyError> {
-    let plant = DrifterPlant::new(scenario)?;
     let i = &scenario.integrator;
-    let samples = integrate_sensitivities(
-        &plant,
-        &plant.initial_state(),
-        noise.period_s(),
-        horizon_s,
-        i.rtol,
-        i.atol,
-    )?;
-    Ok(measure(samples.iter().skip(1).map(|s| (s.t, s)), noise, measured))
+    let samples = plant_sensitivities(scenario, noise.period_s(), horizon_s, (i.rtol, i.atol))?;
+    Ok(measure(samples.iter().map(|s| (s.t, s)), noise, measured))
 }
 
 /// A record of `scenario`'s plant at its own `Θ*` sampled at `times` (ascending, all after

@@ -91,44 +91,32 @@ where
             consume(times, states, outcome)
         }};
     }
+    // Each pair with the crate's own step-control defaults: safety, β, fac_min, fac_max.
+    macro_rules! with {
+        ($pair:ident, ($safety:expr, $beta:expr, $fac_min:expr, $fac_max:expr)) => {
+            finish!($pair::from_param(
+                system,
+                run.start,
+                x_end,
+                run.dt,
+                y0,
+                run.rtol,
+                run.atol,
+                $safety,
+                $beta,
+                $fac_min,
+                $fac_max,
+                run.h_max,
+                h_initial,
+                run.max_steps,
+                NO_STIFFNESS_TEST,
+                OutputType::Dense,
+            ))
+        };
+    }
     match run.method {
-        // safety, β, fac_min, fac_max: each pair's defaults in the crate.
-        Method::Dop853 => finish!(Dop853::from_param(
-            system,
-            run.start,
-            x_end,
-            run.dt,
-            y0,
-            run.rtol,
-            run.atol,
-            0.9,
-            0.0,
-            0.333,
-            6.0,
-            run.h_max,
-            h_initial,
-            run.max_steps,
-            NO_STIFFNESS_TEST,
-            OutputType::Dense,
-        )),
-        Method::Dopri5 => finish!(Dopri5::from_param(
-            system,
-            run.start,
-            x_end,
-            run.dt,
-            y0,
-            run.rtol,
-            run.atol,
-            0.9,
-            0.04,
-            0.2,
-            10.0,
-            run.h_max,
-            h_initial,
-            run.max_steps,
-            NO_STIFFNESS_TEST,
-            OutputType::Dense,
-        )),
+        Method::Dop853 => with!(Dop853, (0.9, 0.0, 0.333, 6.0)),
+        Method::Dopri5 => with!(Dopri5, (0.9, 0.04, 0.2, 10.0)),
     }
 }
 

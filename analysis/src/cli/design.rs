@@ -11,6 +11,8 @@ use drifter_analysis::io::tables;
 use drifter_analysis::studies::design::{design, Settings};
 use drifter_analysis::{Error, Result};
 use polars::prelude::{Column, DataFrame};
+use serde::Serialize;
+use std::collections::BTreeMap;
 
 use super::output::{one_line, refuse_overwriting_inputs, Progress, ScenarioArgs, SensorArgs};
 
@@ -80,42 +82,60 @@ pub struct Cmd {
     csv: Option<PathBuf>,
 }
 
-/// Criterion values of one evaluation, as TOML lines.
-fn values(e: &Evaluation) -> String {
-    let c = crlb(&e.information);
-    let f = &e.information;
-    let num = |x: Option<f64>| x.map_or("nan".to_string(), |v| format!("{v:e}"));
-    format!(
-        "sqrt_trace_crlb = {}\ncrlb_beta1 = {}\ncrlb_beta2 = {}\nlog_det_information = {}\nlambda_min_information = {}\nleaves_river = {}\nmax_lateral_m = {}\n",
-        num(e.sqrt_trace_crlb),
-        num(c.map(|c| c[(0, 0)].sqrt())),
-        num(c.map(|c| c[(1, 1)].sqrt())),
-        num(Some(-Criterion::D.cost(f)).filter(|v| v.is_finite())),
-        num(Some(-Criterion::E.cost(f)).filter(|v| v.is_finite())),
-        e.leaves_river_at_s.is_some(),
-        e.max_lateral_m,
-    )
+/// Criterion values of one evaluation (NaN where the information is singular).
+#[derive(Serialize)]
+struct Values {
+    sqrt_trace_crlb: f64,
+    crlb_beta1: f64,
+    crlb_beta2: f64,
+    log_det_information: f64,
+    lambda_min_information: f64,
+    leaves_river: bool,
+    max_lateral_m: f64,
 }
 
-/// Runs the command.
-pub fn exec(cmd: Cmd) -> Result<()> {
-    let mut s = cmd.scenario.load()?;
-    refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
-    if let Some(l) = &cmd.limits {
-        if l.len() != 2 {
-            return Err(Error::invalid(format!(
-                "--limits takes LO,HI (two numbers), got {}",
-                l.len()
-            )));
+impl Values {
+    fn of(e: &Evaluation) -> Values {
+        let c = crlb(&e.information);
+        let f = &e.information;
+        let finite = |v: f64| if v.is_finite() { v } else { f64::NAN };
+        Values {
+            sqrt_trace_crlb: e.sqrt_trace_crlb.unwrap_or(f64::NAN),
+            crlb_beta1: c.map_or(f64::NAN, |c| c[(0, 0)].sqrt()),
+            crlb_beta2: c.map_or(f64::NAN, |c| c[(1, 1)].sqrt()),
+            log_det_information: finite(-Criterion::D.cost(f)),
+            lambda_min_information: finite(-Criterion::E.cost(f)),
+            leaves_river: e.leaves_river_at_s.is_some(),
+            max_lateral_m: e.max_lateral_m,
         }
-        s.rudder_limits_rad = [l[0], l[1]];
-        // The scenario's own input need not fit the new limits; it is replaced anyway.
-        s.input = InputConfig::Constant(Constant {
-            angles_rad: vec![0.5 * (l[0] + l[1]); s.rudders.len()],
-        });
-        s.validate().map_err(|e| Error::invalid(format!("--limits: {e}")))?;
     }
-    let family = match cmd.family {
+}
+
+/// The design file: the schedule as a scenario's `[input]`, and how it was found.
+#[derive(Serialize)]
+struct DesignFile {
+    input: InputConfig,
+    design: DesignSection,
+}
+
+#[derive(Serialize)]
+struct DesignSection {
+    family: &'static str,
+    criterion: &'static str,
+    horizon_s: f64,
+    seed: u64,
+    starts: usize,
+    parameters: Vec<f64>,
+    #[serde(flatten)]
+    values: Values,
+    /// The paper's inputs (eqs (26), (28)) with the same sensor, where they fit the limits.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    paper_input: BTreeMap<&'static str, Values>,
+}
+
+/// The schedule family of the command line, each count and frequency checked by its flag.
+fn family_of(cmd: &Cmd) -> Result<Family> {
+    Ok(match cmd.family {
         FamilyArg::Piecewise if cmd.segments == 0 => {
             return Err(Error::invalid("--segments must be at least 1"));
         }
@@ -132,7 +152,126 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             }
             Family::SumOfSinusoids { terms: cmd.terms, max_frequency_rad_s: cmd.max_frequency }
         }
+    })
+}
+
+/// The paper's two inputs (eqs (26), (28)) scored with the same sensor, where they fit the limits.
+fn paper_inputs(
+    s: &drifter::scenario::Scenario,
+    noise: &drifter::measurement::Sampled,
+    measured: drifter::identify::Measured,
+    horizon_s: f64,
+) -> BTreeMap<&'static str, Values> {
+    let mut paper = BTreeMap::new();
+    for (name, input) in [
+        ("eq26", InputConfig::Constant(Constant::eq26())),
+        ("eq28", InputConfig::Sinusoidal(Sinusoidal::eq28())),
+    ] {
+        let mut ps = s.clone();
+        ps.input = input;
+        if ps.validate().is_ok() {
+            if let Ok(e) = evaluate(&ps, noise, measured, horizon_s) {
+                paper.insert(name, Values::of(&e));
+            }
+        }
+    }
+    paper
+}
+
+/// The designed schedule sampled at the sensor's rate over the horizon, as a CSV table that
+/// `drifter scenario --input-csv` reads back.
+fn write_schedule(
+    csv: &std::path::Path,
+    s: &drifter::scenario::Scenario,
+    input: &InputConfig,
+    horizon_s: f64,
+    rate_hz: f64,
+    label: String,
+) -> Result<()> {
+    let n = (horizon_s * rate_hz).round() as usize;
+    let t: Vec<f64> = (0..=n).map(|k| k as f64 / rate_hz).collect();
+    let phi = |i: usize| t.iter().map(|&x| input.angle(i, x)).collect::<Vec<_>>();
+    let mut frame = DataFrame::new_infer_height(vec![
+        Column::new("t_s".into(), t.clone()),
+        Column::new("phi1_rad".into(), phi(0)),
+        Column::new("phi2_rad".into(), phi(1)),
+    ])?;
+    let prov = tables::provenance(s, &[("schedule", label)]);
+    tables::write(csv, &tables::csv_with_provenance(&mut frame, &prov)?)
+}
+
+/// The design file's text: a comment header (scenario, sensor, search), then the schedule as a
+/// scenario's `[input]` and the design's `[design]` table, written by serde.
+fn design_text(
+    cmd: &Cmd,
+    s: &drifter::scenario::Scenario,
+    settings: &Settings,
+    d: &drifter_analysis::studies::design::Design,
+    paper: BTreeMap<&'static str, Values>,
+) -> Result<String> {
+    let file = DesignFile {
+        input: d.input.clone(),
+        design: DesignSection {
+            family: settings.family.name(),
+            criterion: settings.criterion.name(),
+            horizon_s: cmd.horizon,
+            seed: cmd.seed,
+            starts: cmd.starts,
+            parameters: d.p.clone(),
+            values: Values::of(&d.evaluation),
+            paper_input: paper,
+        },
     };
+    let body = toml::to_string(&file)
+        .map_err(|e| Error::invalid(format!("the design could not be written as TOML: {e}")))?;
+    // Comment lines hold one line each: a name with a line break would end the comment.
+    let one_line_name = s.name.replace(['\n', '\r'], " ");
+    Ok(format!(
+        "# drifter design: {} schedule, {}-optimal over {} s, for scenario `{one_line_name}`\n# sensor: {} at {} Hz (σ {} m, {} m/s, {} rad, {} rad/s); rudder limits [{}, {}] rad\n# {} starts from seed {}, {} criterion evaluations\n# Paste [input] into a scenario to use the schedule.\n\n{body}",
+        settings.family.name(),
+        settings.criterion.name().to_uppercase(),
+        cmd.horizon,
+        settings.measured.name(),
+        settings.noise.rate_hz,
+        settings.noise.position_sigma_m,
+        settings.noise.velocity_sigma_m_s,
+        settings.noise.heading_sigma_rad,
+        settings.noise.angular_velocity_sigma_rad_s,
+        s.rudder_limits_rad[0],
+        s.rudder_limits_rad[1],
+        cmd.starts,
+        cmd.seed,
+        d.evaluations,
+    ))
+}
+
+/// Runs the command.
+pub fn exec(cmd: Cmd) -> Result<()> {
+    let mut s = cmd.scenario.load()?;
+    refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
+    tables::check_writable(&cmd.out)?;
+    if let Some(csv) = &cmd.csv {
+        refuse_overwriting_inputs(csv, &cmd.scenario.scenario)?;
+        if csv == &cmd.out {
+            return Err(Error::invalid("--csv and --out name the same file"));
+        }
+        tables::check_writable(csv)?;
+    }
+    if let Some(l) = &cmd.limits {
+        if l.len() != 2 {
+            return Err(Error::invalid(format!(
+                "--limits takes LO,HI (two numbers), got {}",
+                l.len()
+            )));
+        }
+        s.rudder_limits_rad = [l[0], l[1]];
+        // The scenario's own input need not fit the new limits; it is replaced anyway.
+        s.input = InputConfig::Constant(Constant {
+            angles_rad: vec![0.5 * (l[0] + l[1]); s.rudders.len()],
+        });
+        s.validate().map_err(|e| Error::invalid(format!("--limits: {e}")))?;
+    }
+    let family = family_of(&cmd)?;
     let criterion = match cmd.criterion {
         CriterionArg::D => Criterion::D,
         CriterionArg::A => Criterion::A,
@@ -168,76 +307,23 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         bar.set(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1)
     })?;
     bar.finish();
-    // The paper's two inputs with the same sensor, where they fit the limits.
-    let mut paper = String::new();
-    for (name, input) in [
-        ("eq26", InputConfig::Constant(Constant::eq26())),
-        ("eq28", InputConfig::Sinusoidal(Sinusoidal::eq28())),
-    ] {
-        let mut ps = s.clone();
-        ps.input = input;
-        if ps.validate().is_ok() {
-            if let Ok(e) = evaluate(&ps, &noise, measured, cmd.horizon) {
-                paper.push_str(&format!("\n[design.paper_input.{name}]\n{}", values(&e)));
-            }
-        }
-    }
+    let paper = paper_inputs(&s, &noise, measured, cmd.horizon);
     if let Some(t) = d.evaluation.leaves_river_at_s {
         return Err(Error::invalid(format!(
             "no schedule the design tried keeps the drifter in the river (the best leaves it at t = {t:.2} s); nothing written. Shorten --horizon or narrow --limits"
         )));
     }
-    let input_toml = toml::to_string(&d.input).map_err(|e| Error::invalid(e.to_string()))?;
-    let text = format!(
-        "# drifter design: {} schedule, {}-optimal over {} s, for scenario `{}`\n# sensor: {} at {} Hz (σ {} m, {} m/s, {} rad, {} rad/s); rudder limits [{}, {}] rad\n# {} starts from seed {}, {} criterion evaluations\n# Paste [input] into a scenario to use the schedule.\n\n[input]\n{input_toml}\n[design]\nfamily = \"{}\"\ncriterion = \"{}\"\nhorizon_s = {}\nseed = {}\nstarts = {}\nparameters = {:?}\n{}{paper}",
-        family.name(),
-        criterion.name().to_uppercase(),
-        cmd.horizon,
-        s.name,
-        measured.name(),
-        noise.rate_hz,
-        noise.position_sigma_m,
-        noise.velocity_sigma_m_s,
-        noise.heading_sigma_rad,
-        noise.angular_velocity_sigma_rad_s,
-        s.rudder_limits_rad[0],
-        s.rudder_limits_rad[1],
-        cmd.starts,
-        cmd.seed,
-        d.evaluations,
-        family.name(),
-        criterion.name(),
-        cmd.horizon,
-        cmd.seed,
-        cmd.starts,
-        d.p,
-        values(&d.evaluation),
-    );
-    if let Some(csv) = &cmd.csv {
-        refuse_overwriting_inputs(csv, &cmd.scenario.scenario)?;
-        let n = (cmd.horizon * noise.rate_hz).round() as usize;
-        let t: Vec<f64> = (0..=n).map(|k| k as f64 / noise.rate_hz).collect();
-        let phi = |i: usize| t.iter().map(|&x| d.input.angle(i, x)).collect::<Vec<_>>();
-        let mut frame = DataFrame::new_infer_height(vec![
-            Column::new("t_s".into(), t.clone()),
-            Column::new("phi1_rad".into(), phi(0)),
-            Column::new("phi2_rad".into(), phi(1)),
-        ])?;
-        let prov = tables::provenance(
-            &s,
-            &[(
-                "schedule",
-                format!(
-                    "{} {}-optimal over {} s",
-                    family.name(),
-                    criterion.name().to_uppercase(),
-                    cmd.horizon
-                ),
-            )],
-        );
-        tables::write(csv, &tables::csv_with_provenance(&mut frame, &prov)?)?;
-    }
+    let text = design_text(&cmd, &s, &settings, &d, paper)?;
     tables::write(&cmd.out, text.as_bytes())?;
+    if let Some(csv) = &cmd.csv {
+        let label = format!(
+            "{} {}-optimal over {} s",
+            family.name(),
+            criterion.name().to_uppercase(),
+            cmd.horizon
+        );
+        write_schedule(csv, &s, &d.input, cmd.horizon, noise.rate_hz, label)?;
+    }
     one_line(&format!(
         "design: {} {}-optimal over {} s: √tr CRLB {} (cost {:.4e}); {} ({:.1} s, {} evaluations)",
         family.name(),

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
-use drifter::identify::Nuisance;
+use drifter::estimator::EstimatorConfig;
+use drifter::identify::{EstimatorKind, Nuisance};
 use drifter::plane::V2;
 use drifter_analysis::io::tables;
 use drifter_analysis::io::track::{read_track, HeadingConvention, TrackOptions};
@@ -27,7 +28,7 @@ pub struct Cmd {
     scenario: ScenarioArgs,
     /// Estimator: mle, ekf, law (the scenario's own adaptation law) or a law's name (see
     /// `drifter laws`; the scenario's gains if it names the same law, else the law's defaults).
-    #[arg(long, default_value = "mle")]
+    #[arg(long, default_value = "mle", value_parser = method_names())]
     method: String,
     /// Nuisance parameters estimated with Θ (MLE only), comma-separated: initial-velocity,
     /// initial-heading, flow-speed (the parabolic peak speed or the uniform speed).
@@ -57,6 +58,14 @@ pub struct Cmd {
     figure: Option<PathBuf>,
 }
 
+/// The values `--method` takes: the identification layer's estimators, `law`, and every law.
+fn method_names() -> clap::builder::PossibleValuesParser {
+    let mut names: Vec<&'static str> = EstimatorKind::ALL.iter().map(|k| k.name()).collect();
+    names.push("law");
+    names.extend(EstimatorConfig::all_defaults().iter().map(|e| e.name()));
+    clap::builder::PossibleValuesParser::new(names)
+}
+
 fn nuisance(names: &[String]) -> Result<Nuisance> {
     let mut n = Nuisance::NONE;
     for name in names {
@@ -72,6 +81,38 @@ fn nuisance(names: &[String]) -> Result<Nuisance> {
         }
     }
     Ok(n)
+}
+
+/// Where the track sits in the flow frame: the offset added to its positions, m. Lat/lon fixes
+/// are relocated about `--origin`, or placed with their first fix at the scenario's initial
+/// position.
+fn place(
+    cmd: &Cmd,
+    s: &drifter::scenario::Scenario,
+    track: &mut drifter_analysis::io::track::Track,
+) -> Result<[f64; 2]> {
+    Ok(match cmd.origin.as_deref() {
+        None => {
+            // Positions relative to the first fix (lat/lon) or absolute (metres).
+            if track.position.first().is_some_and(|_| track.lat_lon) {
+                s.initial.position_m
+            } else {
+                [0.0, 0.0]
+            }
+        }
+        Some([lat0, lon0]) => {
+            drifter_analysis::io::track::relocate(
+                track,
+                *lat0,
+                *lon0,
+                cmd.river_bearing_deg.to_radians(),
+            )?;
+            [0.0, 0.0]
+        }
+        Some(_) => {
+            return Err(Error::invalid("--origin takes a latitude and a longitude in degrees"))
+        }
+    })
 }
 
 /// Runs the command.
@@ -94,28 +135,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         max_gap_s: cmd.max_gap_s,
     };
     let mut track = read_track(&cmd.track, &options)?;
-    let offset = match cmd.origin.as_deref() {
-        None => {
-            // Positions relative to the first fix (lat/lon) or absolute (metres).
-            if track.position.first().is_some_and(|_| track.lat_lon) {
-                s.initial.position_m
-            } else {
-                [0.0, 0.0]
-            }
-        }
-        Some([lat0, lon0]) => {
-            drifter_analysis::io::track::relocate(
-                &mut track,
-                *lat0,
-                *lon0,
-                cmd.river_bearing_deg.to_radians(),
-            )?;
-            [0.0, 0.0]
-        }
-        Some(_) => {
-            return Err(Error::invalid("--origin takes a latitude and a longitude in degrees"))
-        }
-    };
+    let offset = place(&cmd, &s, &mut track)?;
     let theta0 = match cmd.theta0.as_deref() {
         None => s.initial_estimate(),
         Some([b1, b2]) if b1.is_finite() && b2.is_finite() => V2::new(*b1, *b2),

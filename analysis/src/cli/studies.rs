@@ -1,5 +1,6 @@
-//! The whole studies: `reproduce` and `estimators`.
+//! The whole studies: `reproduce`, `estimators`, `identifiability` and `design-study`.
 
+use drifter::identify::EstimatorKind as Kind;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -12,8 +13,44 @@ use drifter_analysis::studies::estimators::{self as est, conditioning};
 use drifter_analysis::studies::reproduction;
 use drifter_analysis::studies::reproduction::search_tables::read_search;
 use drifter_analysis::{paths, Result};
+use polars::prelude::DataFrame;
 
 use super::output::{check_grid, emit_table, grid_text, one_line, Progress};
+
+/// Where a study writes: the folder of the tables its figures read, its results table and its
+/// report.
+#[derive(Args)]
+pub struct StudyOutputs {
+    /// Folder for the tables the figures read.
+    #[arg(long)]
+    data: PathBuf,
+    /// Output CSV of the results table.
+    #[arg(long)]
+    csv: PathBuf,
+    /// Output Markdown report.
+    #[arg(long)]
+    report: PathBuf,
+}
+
+impl StudyOutputs {
+    /// The results table with its provenance to `--csv` and, the same bytes, to `name` in the
+    /// data folder (the copy the figures read).
+    fn results(&self, frame: &mut DataFrame, prov: &[String], name: &str) -> Result<()> {
+        let bytes = tables::csv_with_provenance(frame, prov)?;
+        tables::write(&self.csv, &bytes)?;
+        tables::write(&self.data.join(name), &bytes)
+    }
+
+    /// A further table in the data folder, with its provenance.
+    fn data_table(&self, name: &str, frame: &mut DataFrame, prov: &[String]) -> Result<()> {
+        tables::write(&self.data.join(name), &tables::csv_with_provenance(frame, prov)?)
+    }
+
+    /// The report.
+    fn report(&self, text: &str) -> Result<()> {
+        tables::write(&self.report, text.as_bytes())
+    }
+}
 
 /// The reproduction study: sensitivity scan, calibration, claims, trench; writes the report
 /// and the scan table.
@@ -80,15 +117,8 @@ pub struct Estimators {
     /// Points per axis of the noisy runs (the Monte Carlo over laws, noise levels and seeds).
     #[arg(long, default_value_t = 21)]
     noise_grid: usize,
-    /// Folder for the map and conditioning tables.
-    #[arg(long)]
-    data: PathBuf,
-    /// Output CSV of the results table.
-    #[arg(long)]
-    csv: PathBuf,
-    /// Output Markdown report.
-    #[arg(long)]
-    report: PathBuf,
+    #[command(flatten)]
+    out: StudyOutputs,
 }
 
 /// Runs `estimators`.
@@ -103,7 +133,7 @@ pub fn estimators(cmd: Estimators) -> Result<()> {
     for (law, case, s, sweep) in &study.maps {
         let mut frame = tables::sweep_frame(sweep)?;
         emit_table(
-            &cmd.data.join(paths::estimator_map_file(&law.name(), *case)),
+            &cmd.out.data.join(paths::estimator_map_file(&law.name(), *case)),
             &mut frame,
             s,
             &[
@@ -116,7 +146,7 @@ pub fn estimators(cmd: Estimators) -> Result<()> {
     for c in &study.conditioning {
         let mut frame = conditioning::conditioning_frame(c)?;
         emit_table(
-            &cmd.data.join(paths::conditioning_file(c.case)),
+            &cmd.out.data.join(paths::conditioning_file(c.case)),
             &mut frame,
             &Scenario::paper(c.case),
             &[("record", "accumulated information of the paper's law's regressor".into())],
@@ -135,15 +165,13 @@ pub fn estimators(cmd: Estimators) -> Result<()> {
             ),
         )],
     );
-    let bytes = tables::csv_with_provenance(&mut frame, &prov)?;
-    tables::write(&cmd.csv, &bytes)?;
-    tables::write(&cmd.data.join(paths::ESTIMATORS_SUMMARY_FILE), &bytes)?;
-    tables::write(&cmd.report, report::estimators::report(&study)?.as_bytes())?;
+    cmd.out.results(&mut frame, &prov, paths::ESTIMATORS_SUMMARY_FILE)?;
+    cmd.out.report(&report::estimators::report(&study)?)?;
     one_line(&format!(
         "estimator comparison: {} laws × 4 cases, {} table rows; report {} ({:.1} s)",
         study.laws.len(),
         study.rows.len(),
-        cmd.report.display(),
+        cmd.out.report.display(),
         start.elapsed().as_secs_f64()
     ));
     Ok(())
@@ -152,15 +180,8 @@ pub fn estimators(cmd: Estimators) -> Result<()> {
 /// The identifiability study (the limit under noise).
 #[derive(Args)]
 pub struct Identifiability {
-    /// Folder for the copy of the table the figures read.
-    #[arg(long)]
-    data: PathBuf,
-    /// Output CSV of the results table.
-    #[arg(long)]
-    csv: PathBuf,
-    /// Output Markdown report.
-    #[arg(long)]
-    report: PathBuf,
+    #[command(flatten)]
+    out: StudyOutputs,
 }
 
 /// Runs `identifiability`.
@@ -182,15 +203,10 @@ pub fn identifiability(cmd: Identifiability) -> Result<()> {
             ),
         )],
     );
-    let bytes = tables::csv_with_provenance(&mut frame, &prov)?;
-    tables::write(&cmd.csv, &bytes)?;
-    tables::write(&cmd.data.join(paths::IDENTIFIABILITY_FILE), &bytes)?;
+    cmd.out.results(&mut frame, &prov, paths::IDENTIFIABILITY_FILE)?;
     let mut ellipses = ident::ellipses_frame(&study)?;
-    tables::write(
-        &cmd.data.join(paths::IDENTIFIABILITY_ELLIPSES_FILE),
-        &tables::csv_with_provenance(&mut ellipses, &prov)?,
-    )?;
-    tables::write(&cmd.report, report::identifiability::report(&study)?.as_bytes())?;
+    cmd.out.data_table(paths::IDENTIFIABILITY_ELLIPSES_FILE, &mut ellipses, &prov)?;
+    cmd.out.report(&report::identifiability::report(&study)?)?;
     let summary: Vec<String> = Case::ALL
         .iter()
         .map(|&c| {
@@ -203,7 +219,10 @@ pub fn identifiability(cmd: Identifiability) -> Result<()> {
                 .monte_carlo
                 .iter()
                 .find(|m| {
-                    m.case == c && m.noise_factor == 1.0 && m.estimator == "mle" && m.time_s == 30.0
+                    m.case == c
+                        && m.noise_factor == 1.0
+                        && m.estimator == Kind::Mle.name()
+                        && m.time_s == 30.0
                 })
                 .and_then(|m| m.efficiency());
             format!(
@@ -217,7 +236,7 @@ pub fn identifiability(cmd: Identifiability) -> Result<()> {
     one_line(&format!(
         "identifiability at 30 s, default noise: {}; report {} ({:.1} s wall, of which the Monte Carlo of {} records {:.1} s)",
         summary.join("; "),
-        cmd.report.display(),
+        cmd.out.report.display(),
         start.elapsed().as_secs_f64(),
         ident::record_count(),
         study.monte_carlo_wall_s
@@ -228,15 +247,8 @@ pub fn identifiability(cmd: Identifiability) -> Result<()> {
 /// The experiment-design study (designed rudder schedules against the paper's inputs).
 #[derive(Args)]
 pub struct DesignStudy {
-    /// Folder for the tables the figures read.
-    #[arg(long)]
-    data: PathBuf,
-    /// Output CSV of the results table.
-    #[arg(long)]
-    csv: PathBuf,
-    /// Output Markdown report.
-    #[arg(long)]
-    report: PathBuf,
+    #[command(flatten)]
+    out: StudyOutputs,
 }
 
 /// Runs `design-study`.
@@ -261,26 +273,18 @@ pub fn design_study(cmd: DesignStudy) -> Result<()> {
         )],
     );
     let mut frame = ds::results_frame(&study)?;
-    let bytes = tables::csv_with_provenance(&mut frame, &prov)?;
-    tables::write(&cmd.csv, &bytes)?;
-    tables::write(&cmd.data.join(paths::DESIGN_FILE), &bytes)?;
+    cmd.out.results(&mut frame, &prov, paths::DESIGN_FILE)?;
     let mut sched = ds::schedules_frame(&study)?;
-    tables::write(
-        &cmd.data.join(paths::DESIGN_SCHEDULES_FILE),
-        &tables::csv_with_provenance(&mut sched, &prov)?,
-    )?;
+    cmd.out.data_table(paths::DESIGN_SCHEDULES_FILE, &mut sched, &prov)?;
     for (flow, s, m) in &study.maps {
         let mut f = tables::sweep_frame(m)?;
         let p = tables::provenance(
             s,
             &[("design", "the paper's law under the designed schedule".into())],
         );
-        tables::write(
-            &cmd.data.join(paths::design_map_file(ds::flow_name(*flow))),
-            &tables::csv_with_provenance(&mut f, &p)?,
-        )?;
+        cmd.out.data_table(&paths::design_map_file(ds::flow_name(*flow)), &mut f, &p)?;
     }
-    tables::write(&cmd.report, report::design::report(&study)?.as_bytes())?;
+    cmd.out.report(&report::design::report(&study)?)?;
     let full = ds::sensors()[0].name;
     let summary: Vec<String> = ds::FLOWS
         .iter()
@@ -298,7 +302,7 @@ pub fn design_study(cmd: DesignStudy) -> Result<()> {
     one_line(&format!(
         "design study: {}; report {} ({:.1} s wall: designs {:.1} s, Monte Carlo {:.1} s, maps {:.1} s)",
         summary.join("; "),
-        cmd.report.display(),
+        cmd.out.report.display(),
         start.elapsed().as_secs_f64(),
         study.wall_s[0],
         study.wall_s[1],

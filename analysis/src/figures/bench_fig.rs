@@ -23,16 +23,30 @@ fn function(bench: &str) -> &str {
     bench.split("::").nth(1).unwrap_or(bench)
 }
 
-/// Draws the two panels: instructions, and criterion medians with their 95 % intervals.
-pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
-    let path = data.join(&spec.inputs[0]);
-    let history = read_history(&path)?;
-    if history.is_empty() {
-        return Err(Error::data(&path, "the history has no rows to draw"));
-    }
+/// The y range of a panel: every ratio and 1, padded by 8 % (at least 0.004), not below 0.
+fn y_range(s: &[Series]) -> std::ops::Range<f64> {
+    let (lo, hi) = s
+        .iter()
+        .flat_map(|(_, p)| p.iter().flat_map(|(_, v)| *v))
+        .fold((1.0f64, 1.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let pad = 0.08 * (hi - lo).max(0.05);
+    (lo - pad).max(0.0)..hi + pad
+}
+
+/// The history as drawn: recordings in file order, the benchmark functions (one colour each),
+/// and each benchmark's instruction counts and criterion medians relative to its first.
+struct Prepared {
+    recordings: Vec<(String, String)>,
+    bench_count: usize,
+    functions: Vec<String>,
+    counts: Vec<Series>,
+    times: Vec<Series>,
+}
+
+fn prepare(history: &[HistoryRow]) -> Prepared {
     // Recordings in file order, one x position per distinct (commit, date).
     let mut recordings: Vec<(String, String)> = Vec::new();
-    for r in &history {
+    for r in history {
         let key = (r.commit.clone(), r.date.clone());
         if recordings.last() != Some(&key) {
             recordings.push(key);
@@ -45,21 +59,17 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     // instruction counts are grouped by benchmark and profile.
     let group = |key: &dyn Fn(&HistoryRow) -> String| {
         let mut g: BTreeMap<String, Vec<&HistoryRow>> = BTreeMap::new();
-        for r in &history {
+        for r in history {
             g.entry(key(r)).or_default().push(r);
         }
         g
     };
     let benches = group(&|r| r.bench.clone());
     let profiled = group(&|r| format!("{}::{}", r.bench, r.profile));
-    let functions: Vec<&str> = {
-        let mut f: Vec<&str> = benches.keys().map(|b| function(b)).collect();
+    let functions: Vec<String> = {
+        let mut f: Vec<String> = benches.keys().map(|b| function(b).to_string()).collect();
         f.dedup();
         f
-    };
-    let colour = |bench: &str| {
-        let k = functions.iter().position(|f| *f == function(bench)).unwrap_or(0);
-        Palette99::pick(k).to_rgba()
     };
     let ratios = |groups: &BTreeMap<String, Vec<&HistoryRow>>,
                   pick: &dyn Fn(&HistoryRow) -> Option<[f64; 3]>| {
@@ -76,15 +86,22 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     };
     let counts = ratios(&profiled, &|r| Some([r.instructions as f64; 3]));
     let times = ratios(&benches, &|r| r.criterion_ns);
-    let n = recordings.len() as f64;
-    let range = |s: &[Series]| {
-        let (lo, hi) = s
-            .iter()
-            .flat_map(|(_, p)| p.iter().flat_map(|(_, v)| *v))
-            .fold((1.0f64, 1.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
-        let pad = 0.08 * (hi - lo).max(0.05);
-        (lo - pad).max(0.0)..hi + pad
+    Prepared { recordings, bench_count: benches.len(), functions, counts, times }
+}
+
+/// Draws the two panels: instructions, and criterion medians with their 95 % intervals.
+pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
+    let path = data.join(&spec.inputs[0]);
+    let history = read_history(&path)?;
+    if history.is_empty() {
+        return Err(Error::data(&path, "the history has no rows to draw"));
+    }
+    let Prepared { recordings, bench_count, functions, counts, times } = prepare(&history);
+    let colour = |bench: &str| {
+        let k = functions.iter().position(|f| f == function(bench)).unwrap_or(0);
+        Palette99::pick(k).to_rgba()
     };
+    let n = recordings.len() as f64;
     let root = SVGBackend::new(out, (1200, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let (title, body) = root.split_vertically(40);
@@ -92,7 +109,7 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         .draw_text(
             &format!(
                 "Benchmark history · {} benchmarks over {} recordings (benches/history.csv)",
-                benches.len(),
+                bench_count,
                 recordings.len()
             ),
             &(FONT, 20).into_font().style(FontStyle::Bold).into_text_style(&title),
@@ -123,7 +140,7 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
             .margin(15)
             .x_label_area_size(55)
             .y_label_area_size(70)
-            .build_cartesian_2d(-0.5..(n - 0.5).max(0.5), range(series))
+            .build_cartesian_2d(-0.5..(n - 0.5).max(0.5), y_range(series))
             .map_err(plot_err)?;
         chart
             .configure_mesh()

@@ -9,6 +9,35 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::register_font;
 
+/// The one categorical palette of every figure (the ten colours of Tableau's `tab10`), in order:
+/// blue, orange, green, red, purple, brown, pink, grey, olive, cyan.
+pub const PALETTE: [RGBColor; 10] = [
+    RGBColor(0x1F, 0x77, 0xB4),
+    RGBColor(0xFF, 0x7F, 0x0E),
+    RGBColor(0x2C, 0xA0, 0x2C),
+    RGBColor(0xD6, 0x27, 0x28),
+    RGBColor(0x94, 0x67, 0xBD),
+    RGBColor(0x8C, 0x56, 0x4B),
+    RGBColor(0xE3, 0x77, 0xC2),
+    RGBColor(0x7F, 0x7F, 0x7F),
+    RGBColor(0xBC, 0xBD, 0x22),
+    RGBColor(0x17, 0xBE, 0xCF),
+];
+/// [`PALETTE`]'s blue.
+pub const BLUE: RGBColor = PALETTE[0];
+/// [`PALETTE`]'s orange.
+pub const ORANGE: RGBColor = PALETTE[1];
+/// [`PALETTE`]'s green.
+pub const GREEN: RGBColor = PALETTE[2];
+/// [`PALETTE`]'s red.
+pub const RED: RGBColor = PALETTE[3];
+/// [`PALETTE`]'s purple.
+pub const PURPLE: RGBColor = PALETTE[4];
+/// [`PALETTE`]'s olive.
+pub const OLIVE: RGBColor = PALETTE[8];
+/// [`PALETTE`]'s cyan.
+pub const CYAN: RGBColor = PALETTE[9];
+
 /// Font family used everywhere. Text is laid out with DejaVu Sans metrics, embedded in the
 /// binary, so the SVG bytes do not depend on the fonts a machine has installed.
 pub const FONT: &str = "sans-serif";

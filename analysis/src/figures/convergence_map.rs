@@ -77,6 +77,52 @@ pub fn draw_table(t: &Table, heading: &str, out: &Path, trench: bool) -> Result<
     draw_table_with(t, heading, out, trench, &|_, _| Ok(()))
 }
 
+/// The colour scale's top (a round number above the slowest convergence time) and the map's
+/// one-line statistics: the mean convergence time over converged points and their share.
+fn scale_and_stats(time: &[Option<f64>], n: usize) -> (f64, String) {
+    let converged: Vec<f64> = time.iter().flatten().copied().collect();
+    let vmax = nice_ceiling(converged.iter().copied().fold(0.0, f64::max));
+    let mean = if converged.is_empty() {
+        None
+    } else {
+        Some(converged.iter().sum::<f64>() / converged.len() as f64)
+    };
+    let fraction = converged.len() as f64 / n as f64;
+    let stats = match mean {
+        Some(m) => {
+            format!("mean {m:.2} s over converged points, {:.1} % converged", 100.0 * fraction)
+        }
+        None => "no point converged".into(),
+    };
+    (vmax, stats)
+}
+
+/// Each cell's fill in grid order (β₁ index `i`, β₂ index `j`, the sweep table's own columns),
+/// and whether it is hatched (did not converge).
+fn cell_fills(
+    t: &Table,
+    outcome: &[String],
+    time: &[Option<f64>],
+    (n1, n2): (usize, usize),
+    vmax: f64,
+) -> Result<(Vec<RGBColor>, Vec<bool>)> {
+    let n = outcome.len();
+    let i_col = t.f64s_dense("i")?;
+    let j_col = t.f64s_dense("j")?;
+    let mut fill = vec![NOT_CONVERGED_FILL; n1 * n2];
+    let mut hatched = vec![false; n1 * n2];
+    for k in 0..n {
+        let (i, j) = (i_col[k] as usize, j_col[k] as usize);
+        let idx = i * n2 + j;
+        match (outcome[k].as_str(), time[k]) {
+            ("converged", Some(tc)) => fill[idx] = viridis(tc / vmax),
+            ("failed", _) => fill[idx] = FAILED_FILL,
+            _ => hatched[idx] = true,
+        }
+    }
+    Ok((fill, hatched))
+}
+
 /// [`draw_table`] with `overlay` drawn over the cells (and Θ*), before the header legend.
 pub fn draw_table_with(
     t: &Table,
@@ -97,20 +143,7 @@ pub fn draw_table_with(
     let n2 = count_distinct(&b2);
     let h1 = if n1 > 1 { (hi1 - lo1) / (n1 - 1) as f64 } else { 0.01 };
     let h2 = if n2 > 1 { (hi2 - lo2) / (n2 - 1) as f64 } else { 0.01 };
-    let converged: Vec<f64> = time.iter().flatten().copied().collect();
-    let vmax = nice_ceiling(converged.iter().copied().fold(0.0, f64::max));
-    let mean = if converged.is_empty() {
-        None
-    } else {
-        Some(converged.iter().sum::<f64>() / converged.len() as f64)
-    };
-    let fraction = converged.len() as f64 / n as f64;
-    let stats = match mean {
-        Some(m) => {
-            format!("mean {m:.2} s over converged points, {:.1} % converged", 100.0 * fraction)
-        }
-        None => "no point converged".into(),
-    };
+    let (vmax, stats) = scale_and_stats(&time, n);
 
     let star = t.scenario.theta_star();
     let root = SVGBackend::new(out, (900, 720)).into_drawing_area();
@@ -141,20 +174,7 @@ pub fn draw_table_with(
         .y_labels(11)
         .draw()
         .map_err(plot_err)?;
-    // Cells in grid order: β1 index i, β2 index j (the sweep table's own i, j columns).
-    let i_col = t.f64s_dense("i")?;
-    let j_col = t.f64s_dense("j")?;
-    let mut fill = vec![NOT_CONVERGED_FILL; n1 * n2];
-    let mut hatched = vec![false; n1 * n2];
-    for k in 0..n {
-        let (i, j) = (i_col[k] as usize, j_col[k] as usize);
-        let idx = i * n2 + j;
-        match (outcome[k].as_str(), time[k]) {
-            ("converged", Some(tc)) => fill[idx] = viridis(tc / vmax),
-            ("failed", _) => fill[idx] = FAILED_FILL,
-            _ => hatched[idx] = true,
-        }
-    }
+    let (fill, hatched) = cell_fills(t, &outcome, &time, (n1, n2), vmax)?;
     draw_cells(
         &mut chart,
         (lo1 - h1 / 2.0, hi1 + h1 / 2.0),

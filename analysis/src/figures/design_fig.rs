@@ -11,11 +11,12 @@ use super::FigureSpec;
 use crate::error::{Error, Result};
 use crate::io::data::read_table;
 
+/// The first four colours of the figures' palette, cycled through by panel entry.
 const PALETTE: [RGBColor; 4] = [
-    RGBColor(0x1F, 0x77, 0xB4),
-    RGBColor(0xFF, 0x7F, 0x0E),
-    RGBColor(0x2C, 0xA0, 0x2C),
-    RGBColor(0xD6, 0x27, 0x28),
+    super::common::PALETTE[0],
+    super::common::PALETTE[1],
+    super::common::PALETTE[2],
+    super::common::PALETTE[3],
 ];
 
 /// `figures/design-bound.svg`: `√tr CRLB` at the designed record lengths, one panel per flow

@@ -34,10 +34,7 @@ pub struct EstimateFigure<'a> {
     pub reference: V2,
 }
 
-const BLUE: RGBColor = RGBColor(0x1F, 0x77, 0xB4);
-const ORANGE: RGBColor = RGBColor(0xFF, 0x7F, 0x0E);
-const GREEN: RGBColor = RGBColor(0x2C, 0xA0, 0x2C);
-const RED: RGBColor = RGBColor(0xD6, 0x27, 0x28);
+use super::common::{BLUE, CYAN, GREEN, OLIVE, ORANGE, RED};
 
 fn span(v: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
@@ -51,7 +48,7 @@ fn span(v: impl Iterator<Item = f64>) -> (f64, f64) {
 /// 95 % ellipse points of `c` about `centre` (χ²₂ = 5.99).
 fn ellipse(centre: V2, c: &Matrix2<f64>) -> Vec<(f64, f64)> {
     let eig = c.symmetric_eigen();
-    let k = 5.991_464_547_107_979f64.sqrt();
+    let k = drifter::identify::CHI2_2_95.sqrt();
     (0..=72)
         .map(|i| {
             let a = i as f64 * std::f64::consts::TAU / 72.0;
@@ -75,10 +72,23 @@ pub fn draw(f: &EstimateFigure, out: &Path) -> Result<()> {
     head.draw(&Text::new(f.title.clone(), (20, 12), (FONT, 18).into_font().style(FontStyle::Bold)))
         .map_err(plot_err)?;
     let panels = body.split_evenly((2, 2));
+    let t_end = f.t.last().copied().unwrap_or(1.0);
+    track_panel(f, &panels[0])?;
+    residual_panel(f, &panels[1], t_end)?;
+    theta_panel(f, &panels[2], t_end)?;
+    ellipse_panel(f, &panels[3])?;
+    root.present().map_err(plot_err)
+}
+
+/// A drawing area of the figure.
+type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+
+/// Panel (a): the logged fixes over the model's track.
+fn track_panel(f: &EstimateFigure, area: &Area) -> Result<()> {
     // (a) The track.
     let (x0, x1) = span(f.measured.iter().chain(f.model).map(|z| z[0]));
     let (y0, y1) = span(f.measured.iter().chain(f.model).map(|z| z[1]));
-    let mut c = ChartBuilder::on(&panels[0])
+    let mut c = ChartBuilder::on(area)
         .caption("track in the flow frame", (FONT, 15))
         .margin(12)
         .x_label_area_size(40)
@@ -101,9 +111,13 @@ pub fn draw(f: &EstimateFigure, out: &Path) -> Result<()> {
         .label("model at Θ̂")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], ORANGE.stroke_width(2)));
     draw_legend(&mut c, SeriesLabelPosition::UpperLeft)?;
+    Ok(())
+}
+
+/// Panel (b): the whitened residuals of every measured quantity.
+fn residual_panel(f: &EstimateFigure, area: &Area, t_end: f64) -> Result<()> {
     // (b) Whitened residuals.
-    let t_end = f.t.last().copied().unwrap_or(1.0);
-    let mut c = ChartBuilder::on(&panels[1])
+    let mut c = ChartBuilder::on(area)
         .caption("residuals, in units of each sensor's σ", (FONT, 15))
         .margin(12)
         .x_label_area_size(40)
@@ -118,8 +132,7 @@ pub fn draw(f: &EstimateFigure, out: &Path) -> Result<()> {
         .draw()
         .map_err(plot_err)?;
     let names = ["x", "y", "vx", "vy", "heading", "turn rate"];
-    let colours =
-        [BLUE, RGBColor(0x17, 0xBE, 0xCF), ORANGE, RGBColor(0xBC, 0xBD, 0x22), GREEN, RED];
+    let colours = [BLUE, CYAN, ORANGE, OLIVE, GREEN, RED];
     for &(r, sigma) in f.rows {
         let col = colours[r];
         c.draw_series(f.t.iter().zip(f.measured.iter().zip(f.model)).map(|(&t, (z, m))| {
@@ -130,8 +143,13 @@ pub fn draw(f: &EstimateFigure, out: &Path) -> Result<()> {
         .legend(move |(x, y)| Circle::new((x + 9, y), 3, col.filled()));
     }
     draw_legend(&mut c, SeriesLabelPosition::UpperRight)?;
+    Ok(())
+}
+
+/// Panel (c): `Θ̂(t)` of a filter, or the batch estimate, against the scenario's `Θ`.
+fn theta_panel(f: &EstimateFigure, area: &Area, t_end: f64) -> Result<()> {
     // (c) Θ̂(t).
-    let mut c = ChartBuilder::on(&panels[2])
+    let mut c = ChartBuilder::on(area)
         .caption(
             if f.theta_track.is_empty() {
                 "Θ̂: one batch estimate (MLE)"
@@ -181,11 +199,16 @@ pub fn draw(f: &EstimateFigure, out: &Path) -> Result<()> {
             .map_err(plot_err)?;
     }
     draw_legend(&mut c, SeriesLabelPosition::UpperRight)?;
+    Ok(())
+}
+
+/// Panel (d): the 95 % confidence ellipse of `Θ̂`.
+fn ellipse_panel(f: &EstimateFigure, area: &Area) -> Result<()> {
     // (d) The ellipse.
     let pts = f.covariance.map(|cov| ellipse(f.theta, &cov)).unwrap_or_default();
     let (b10, b11) = span(pts.iter().map(|p| p.0).chain([f.theta.x, f.reference.x]));
     let (b20, b21) = span(pts.iter().map(|p| p.1).chain([f.theta.y, f.reference.y]));
-    let mut c = ChartBuilder::on(&panels[3])
+    let mut c = ChartBuilder::on(area)
         .caption("95 % confidence ellipse", (FONT, 15))
         .margin(12)
         .x_label_area_size(40)
@@ -214,5 +237,5 @@ pub fn draw(f: &EstimateFigure, out: &Path) -> Result<()> {
         .label("scenario's Θ (truth if simulated)")
         .legend(|(x, y)| Circle::new((x + 9, y), 5, RED.filled()));
     draw_legend(&mut c, SeriesLabelPosition::UpperLeft)?;
-    root.present().map_err(plot_err)
+    Ok(())
 }

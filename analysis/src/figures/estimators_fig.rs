@@ -91,14 +91,62 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The columns of the results table that pick a summary row.
+struct Rows {
+    law: Vec<String>,
+    case: Vec<String>,
+    measurement: Vec<String>,
+    noise: Vec<Option<f64>>,
+    gain: Vec<f64>,
+}
+
+impl Rows {
+    /// The row of law `l` in case `c` at the main gain, noise-free or at the default noise.
+    fn find(&self, l: &str, c: Case, noisy: bool) -> Option<usize> {
+        (0..self.law.len()).find(|&k| {
+            self.law[k] == l
+                && self.case[k] == c.name()
+                && self.gain[k] == 1.0
+                && if noisy {
+                    self.measurement[k] == "sampled" && self.noise[k] == Some(DEFAULT_NOISE)
+                } else {
+                    self.measurement[k] == "exact"
+                }
+        })
+    }
+
+    /// `f` of every law's row (rows of the table) in every case (columns).
+    fn table(
+        &self,
+        laws: &[String],
+        noisy: bool,
+        f: &dyn Fn(usize) -> Option<f64>,
+    ) -> Result<Vec<Vec<Option<f64>>>> {
+        laws.iter()
+            .map(|l| {
+                Case::ALL
+                    .iter()
+                    .map(|&c| {
+                        self.find(l, c, noisy)
+                            .map(f)
+                            .ok_or_else(|| Error::invalid(format!("no row for {l}, {}", c.name())))
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
 /// `figures/estimators-summary.svg`.
 pub fn draw_summary(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let t = read_table(&data.join(&spec.inputs[0]))?;
-    let law = t.strings("law")?;
-    let case = t.strings("case")?;
-    let measurement = t.strings("measurement")?;
-    let noise = t.f64s("noise_factor")?;
-    let gain = t.f64s_dense("gain_factor")?;
+    let rows = Rows {
+        law: t.strings("law")?,
+        case: t.strings("case")?,
+        measurement: t.strings("measurement")?,
+        noise: t.f64s("noise_factor")?,
+        gain: t.f64s_dense("gain_factor")?,
+    };
     let conv = t.f64s_dense("converged_fraction")?;
     let mean = t.f64s("mean_time_s")?;
     let err = t.f64s_dense("median_final_error")?;
@@ -106,32 +154,8 @@ pub fn draw_summary(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let seeds = t.f64s_dense("seeds")?;
     let laws = law_names();
     let labels: Vec<String> = Law::all().iter().map(Law::label).collect();
-    let find = |l: &str, c: Case, noisy: bool| {
-        (0..law.len()).find(|&k| {
-            law[k] == l
-                && case[k] == c.name()
-                && gain[k] == 1.0
-                && if noisy {
-                    measurement[k] == "sampled" && noise[k] == Some(DEFAULT_NOISE)
-                } else {
-                    measurement[k] == "exact"
-                }
-        })
-    };
-    let table = |noisy: bool, f: &dyn Fn(usize) -> Option<f64>| -> Result<Vec<Vec<Option<f64>>>> {
-        laws.iter()
-            .map(|l| {
-                Case::ALL
-                    .iter()
-                    .map(|&c| {
-                        find(l, c, noisy)
-                            .map(f)
-                            .ok_or_else(|| Error::invalid(format!("no row for {l}, {}", c.name())))
-                    })
-                    .collect()
-            })
-            .collect()
-    };
+    let find = |l: &str, c: Case, noisy: bool| rows.find(l, c, noisy);
+    let table = |noisy: bool, f: &dyn Fn(usize) -> Option<f64>| rows.table(&laws, noisy, f);
     let noisy_k = find(&laws[0], Case::ParabolicConstant, true)
         .ok_or_else(|| Error::invalid("no noisy rows"))?;
     let exact_k = find(&laws[0], Case::ParabolicConstant, false)
@@ -243,8 +267,7 @@ pub fn draw_conditioning(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(
     let series = |v: &[f64]| -> Vec<(f64, f64)> {
         time.iter().zip(v).map(|(&t, &x)| (t, x.max(floor))).collect()
     };
-    let blue = RGBColor(0x1F, 0x77, 0xB4);
-    let orange = RGBColor(0xFF, 0x7F, 0x0E);
+    let (blue, orange) = (super::common::BLUE, super::common::ORANGE);
     chart
         .draw_series(LineSeries::new(series(&lmax), blue.stroke_width(2)))
         .map_err(plot_err)?
@@ -270,7 +293,7 @@ pub fn draw_conditioning(spec: &FigureSpec, data: &Path, out: &Path) -> Result<(
         .axis_desc_style((FONT, 15))
         .draw()
         .map_err(plot_err)?;
-    let green = RGBColor(0x2C, 0xA0, 0x2C);
+    let green = super::common::GREEN;
     chart
         .draw_series(LineSeries::new(
             time.iter().copied().zip(gate.iter().copied()),

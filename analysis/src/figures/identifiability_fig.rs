@@ -2,6 +2,8 @@
 //! bound against time per case and noise level, every estimator's RMS error against time
 //! beside it, and the efficiency (RMS error / bound) at 30 s per estimator.
 
+use drifter::identify::EstimatorKind as Kind;
+use drifter::identify::CHI2_2_95;
 use std::path::Path;
 
 use drifter::scenario::Case;
@@ -68,14 +70,7 @@ impl Rows {
     }
 }
 
-const PALETTE: [RGBColor; 6] = [
-    RGBColor(0x1F, 0x77, 0xB4),
-    RGBColor(0xFF, 0x7F, 0x0E),
-    RGBColor(0x2C, 0xA0, 0x2C),
-    RGBColor(0xD6, 0x27, 0x28),
-    RGBColor(0x94, 0x67, 0xBD),
-    RGBColor(0x8C, 0x56, 0x4B),
-];
+use super::common::PALETTE;
 
 /// A drawing area of an SVG figure.
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
@@ -211,7 +206,7 @@ pub fn draw_rms(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         let (blue, orange) = (PALETTE[0], PALETTE[1]);
         chart
             .draw_series(LineSeries::new(
-                rows.series(*case, 1.0, "ekf", &rows.rms),
+                rows.series(*case, 1.0, Kind::Ekf.name(), &rows.rms),
                 orange.stroke_width(2),
             ))
             .map_err(plot_err)?
@@ -219,7 +214,7 @@ pub fn draw_rms(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 18, y)], orange.stroke_width(2))
             });
-        let mle = rows.series(*case, 1.0, "mle", &rows.rms);
+        let mle = rows.series(*case, 1.0, Kind::Mle.name(), &rows.rms);
         chart
             .draw_series(mle.iter().map(|&p| Circle::new(p, 5, blue.filled())))
             .map_err(plot_err)?
@@ -313,10 +308,6 @@ pub fn draw_efficiency(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()>
     draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
     root.present().map_err(plot_err)
 }
-
-/// χ² quantile with 2 degrees of freedom at 95 %: the ellipse `Δᵀ C⁻¹ Δ = 5.99` holds 95 % of
-/// an efficient estimator's estimates.
-const CHI2_2_95: f64 = 5.991_464_547_107_979;
 
 /// One ellipse: its outline in `(β₁, β₂)`, solid (every quantity) or dashed, and its label.
 type Ellipse = (Vec<(f64, f64)>, bool, String);

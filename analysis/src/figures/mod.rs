@@ -133,6 +133,14 @@ pub fn registry() -> Vec<FigureSpec> {
             draw: convergence_map::draw_with_trench,
         });
     }
+    estimator_figures(&mut figs);
+    identification_figures(&mut figs);
+    pipeline_figures(&mut figs);
+    figs
+}
+
+/// The estimator comparison's figures.
+fn estimator_figures(figs: &mut Vec<FigureSpec>) {
     for law in crate::studies::estimators::law::law_names() {
         for case in Case::ALL {
             figs.push(FigureSpec {
@@ -166,6 +174,10 @@ pub fn registry() -> Vec<FigureSpec> {
             draw: estimators_fig::draw_conditioning,
         });
     }
+}
+
+/// The identifiability and experiment-design figures.
+fn identification_figures(figs: &mut Vec<FigureSpec>) {
     for (id, draw) in [
         ("bound", identifiability_fig::draw_bound as Draw),
         ("rms", identifiability_fig::draw_rms),
@@ -221,6 +233,10 @@ pub fn registry() -> Vec<FigureSpec> {
             draw: design_fig::draw_map,
         });
     }
+}
+
+/// The joint search's and the benchmark history's figures.
+fn pipeline_figures(figs: &mut Vec<FigureSpec>) {
     // The joint search's figures read its committed summary, copied by `repro-search export`.
     figs.push(FigureSpec {
         id: "repro-search-pareto".into(),
@@ -249,7 +265,6 @@ pub fn registry() -> Vec<FigureSpec> {
         case: None,
         draw: bench_fig::draw,
     });
-    figs
 }
 
 /// Draws figure `id` from `data_dir` into `out`.

@@ -15,8 +15,17 @@ use crate::studies::reproduction::search_tables::pareto_front;
 /// constant input's.
 const CLAIM2_LIMIT: f64 = 0.7;
 
-const RIGID: RGBColor = RGBColor(0x1F, 0x77, 0xB4);
-const PRINTED: RGBColor = RGBColor(0xFF, 0x7F, 0x0E);
+const RIGID: RGBColor = super::common::BLUE;
+const PRINTED: RGBColor = super::common::ORANGE;
+
+/// The axes' upper ends: 5 % (and a millisecond) beyond the largest finite residual, 10 %
+/// beyond the largest finite claim-2 ratio or the claim's limit.
+fn pareto_extent(pts: &[(f64, f64)]) -> (f64, f64) {
+    let finite = |v: f64| v.is_finite();
+    let xmax = pts.iter().map(|p| p.0).filter(|&x| finite(x)).fold(0.0, f64::max) * 1.05 + 1e-3;
+    let ymax = pts.iter().map(|p| p.1).filter(|&y| finite(y)).fold(CLAIM2_LIMIT, f64::max) * 1.1;
+    (xmax, ymax)
+}
 
 /// Residual against claim-2 ratio, one point per member within the tolerance, the front
 /// joined, the preset marked and claim 2's limit drawn.
@@ -36,13 +45,9 @@ pub fn draw_pareto(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         return Err(Error::data(&path, "no candidate member; nothing to draw"));
     }
     let fitting = members.iter().filter(|&&i| fits[i]).count();
-    let front: Vec<usize> = {
-        let sub: Vec<(f64, f64)> = members.iter().map(|&i| pts[i]).collect();
-        pareto_front(&sub).into_iter().map(|k| members[k]).collect()
-    };
-    let finite = |v: f64| v.is_finite();
-    let xmax = pts.iter().map(|p| p.0).filter(|&x| finite(x)).fold(0.0, f64::max) * 1.05 + 1e-3;
-    let ymax = pts.iter().map(|p| p.1).filter(|&y| finite(y)).fold(CLAIM2_LIMIT, f64::max) * 1.1;
+    let sub: Vec<(f64, f64)> = members.iter().map(|&i| pts[i]).collect();
+    let front: Vec<usize> = pareto_front(&sub).into_iter().map(|k| members[k]).collect();
+    let (xmax, ymax) = pareto_extent(&pts);
     let root = SVGBackend::new(out, (900, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let mut chart = ChartBuilder::on(&root)
@@ -82,7 +87,7 @@ pub fn draw_pareto(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
             members
                 .iter()
                 .filter(|&&i| conv[i] == name && fits[i] == fit)
-                .filter(|&&i| finite(pts[i].0) && finite(pts[i].1))
+                .filter(|&&i| pts[i].0.is_finite() && pts[i].1.is_finite())
                 .copied()
                 .collect::<Vec<usize>>()
         };
@@ -105,7 +110,7 @@ pub fn draw_pareto(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         .label("Pareto front")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
     if let Some(p) = (0..pts.len()).find(|&i| origin[i] == "paper preset") {
-        if finite(pts[p].0) && finite(pts[p].1) {
+        if pts[p].0.is_finite() && pts[p].1.is_finite() {
             chart
                 .draw_series([TriangleMarker::new(pts[p], 8, RED.filled())])
                 .map_err(plot_err)?

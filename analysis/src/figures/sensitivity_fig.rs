@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use drifter::scenario::{Case, Scenario};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::common::{case_title, plot_err, FONT};
@@ -12,12 +13,26 @@ use crate::error::Result;
 use crate::io::data::read_table;
 use crate::studies::summary::paper_mean_s;
 
-const PLACEMENT_COLOURS: [RGBColor; 4] = [
-    RGBColor(0x1F, 0x77, 0xB4),
-    RGBColor(0xFF, 0x7F, 0x0E),
-    RGBColor(0x2C, 0xA0, 0x2C),
-    RGBColor(0x94, 0x67, 0xBD),
-];
+const PLACEMENT_COLOURS: [RGBColor; 4] =
+    [super::common::BLUE, super::common::ORANGE, super::common::GREEN, super::common::PURPLE];
+
+/// Placement `k`'s marker at `(x, y)`: circle, triangle, cross and square in turn.
+fn marker(
+    area: &DrawingArea<SVGBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    k: usize,
+    (x, y): (f64, f64),
+    colour: RGBColor,
+) -> Result<()> {
+    match k % 4 {
+        0 => area.draw(&Circle::new((x, y), 3, colour.filled())),
+        1 => area.draw(&TriangleMarker::new((x, y), 5, colour.filled())),
+        2 => area.draw(&Cross::new((x, y), 4, colour.stroke_width(2))),
+        _ => area.draw(
+            &(EmptyElement::at((x, y)) + Rectangle::new([(-3, -3), (3, 3)], colour.filled())),
+        ),
+    }
+    .map_err(plot_err)
+}
 
 /// Draws the 2 × 4 panel (rows: mean, converged fraction; columns: cases).
 pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
@@ -111,26 +126,7 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
                     }
                     // A marker shape per placement, too.
                     for &(x, y) in &pts {
-                        match k % 4 {
-                            0 => {
-                                chart.plotting_area().draw(&Circle::new((x, y), 3, colour.filled()))
-                            }
-                            1 => chart.plotting_area().draw(&TriangleMarker::new(
-                                (x, y),
-                                5,
-                                colour.filled(),
-                            )),
-                            2 => chart.plotting_area().draw(&Cross::new(
-                                (x, y),
-                                4,
-                                colour.stroke_width(2),
-                            )),
-                            _ => chart.plotting_area().draw(
-                                &(EmptyElement::at((x, y))
-                                    + Rectangle::new([(-3, -3), (3, 3)], colour.filled())),
-                            ),
-                        }
-                        .map_err(plot_err)?;
+                        marker(chart.plotting_area(), k, (x, y), colour)?;
                     }
                 }
             }

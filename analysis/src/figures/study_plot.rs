@@ -21,12 +21,12 @@ pub const METRICS: [(&str, &str); 4] = [
 ];
 
 const COLOURS: [RGBColor; 6] = [
-    RGBColor(0x1F, 0x77, 0xB4),
-    RGBColor(0xFF, 0x7F, 0x0E),
-    RGBColor(0x2C, 0xA0, 0x2C),
-    RGBColor(0xD6, 0x27, 0x28),
-    RGBColor(0x94, 0x67, 0xBD),
-    RGBColor(0x8C, 0x56, 0x4B),
+    super::common::PALETTE[0],
+    super::common::PALETTE[1],
+    super::common::PALETTE[2],
+    super::common::PALETTE[3],
+    super::common::PALETTE[4],
+    super::common::PALETTE[5],
 ];
 
 /// Draws every metric against every axis column of `table` (a study table read back) into

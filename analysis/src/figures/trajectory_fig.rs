@@ -45,6 +45,46 @@ fn range(v: &[f64]) -> (f64, f64) {
     (a - pad, b + pad)
 }
 
+/// Panel (d): the estimates of `β₁`, `β₂` against their true values.
+fn estimates_panel(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    time: &[f64],
+    th: [&[f64]; 2],
+    star: &drifter::plane::V2,
+    tmax: f64,
+) -> Result<()> {
+    // (d) estimates against the true values.
+    let all: Vec<f64> = th[0].iter().chain(th[1]).copied().chain([star.x, star.y]).collect();
+    let mut c = build(area, "parameter estimates", (0.0, tmax), range(&all))?;
+    label(&mut c, "time (s)", "estimate (1/m)")?;
+    let red = super::common::RED;
+    for (series, truth, colour, name) in [(th[0], star.x, BLUE, "β₁"), (th[1], star.y, red, "β₂")]
+    {
+        c.draw_series(LineSeries::new(
+            time.iter().copied().zip(series.iter().copied()),
+            colour.stroke_width(2),
+        ))
+        .map_err(plot_err)?
+        .label(format!("estimate of {name}"))
+        .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], colour.stroke_width(2)));
+        c.draw_series(DashedLineSeries::new(
+            [(0.0, truth), (tmax, truth)],
+            6,
+            4,
+            colour.stroke_width(1),
+        ))
+        .map_err(plot_err)?
+        .label(format!("true {name} = {truth:.1}"))
+        .legend(move |(a, b)| {
+            EmptyElement::at((a, b))
+                + PathElement::new(vec![(0, 0), (8, 0)], colour.stroke_width(1))
+                + PathElement::new(vec![(12, 0), (20, 0)], colour.stroke_width(1))
+        });
+    }
+    draw_legend(&mut c, SeriesLabelPosition::UpperRight)?;
+    Ok(())
+}
+
 /// Draws the 2 × 2 panel for one case.
 pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     let case = spec.case.ok_or_else(|| Error::invalid("trajectory figure without a case"))?;
@@ -131,34 +171,6 @@ pub fn draw(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
     });
     draw_legend(&mut c, SeriesLabelPosition::LowerRight)?;
 
-    // (d) estimates against the true values.
-    let all: Vec<f64> = th1.iter().chain(&th2).copied().chain([star.x, star.y]).collect();
-    let mut c = build(&areas[3], "parameter estimates", (0.0, tmax), range(&all))?;
-    label(&mut c, "time (s)", "estimate (1/m)")?;
-    let red = RGBColor(0xD6, 0x27, 0x28);
-    for (series, truth, colour, name) in [(&th1, star.x, BLUE, "β₁"), (&th2, star.y, red, "β₂")]
-    {
-        c.draw_series(LineSeries::new(
-            time.iter().copied().zip(series.iter().copied()),
-            colour.stroke_width(2),
-        ))
-        .map_err(plot_err)?
-        .label(format!("estimate of {name}"))
-        .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], colour.stroke_width(2)));
-        c.draw_series(DashedLineSeries::new(
-            [(0.0, truth), (tmax, truth)],
-            6,
-            4,
-            colour.stroke_width(1),
-        ))
-        .map_err(plot_err)?
-        .label(format!("true {name} = {truth:.1}"))
-        .legend(move |(a, b)| {
-            EmptyElement::at((a, b))
-                + PathElement::new(vec![(0, 0), (8, 0)], colour.stroke_width(1))
-                + PathElement::new(vec![(12, 0), (20, 0)], colour.stroke_width(1))
-        });
-    }
-    draw_legend(&mut c, SeriesLabelPosition::UpperRight)?;
+    estimates_panel(&areas[3], &time, [&th1, &th2], &star, tmax)?;
     root.present().map_err(plot_err)
 }

@@ -1,6 +1,7 @@
 //! `analysis/DESIGN.md` from the experiment-design study: the template `templates/design.md`
 //! filled with tables and findings computed here.
 
+use drifter::identify::EstimatorKind as Kind;
 use drifter::scenario::Case;
 
 use super::template::fill;
@@ -195,7 +196,7 @@ fn mc_section(s: &DesignStudy) -> (String, String) {
                 x.flow == m.flow
                     && x.sensor == m.sensor
                     && x.input == m.input
-                    && x.estimator == "mle"
+                    && x.estimator == Kind::Mle.name()
             })?;
             let e_mle = est.rms.as_ref().zip(est.bound).map(|(r, b)| r.rms / b)?;
             Some(format!("{} with {}: {e_mle:.2} → {e:.2}", flow_name(m.flow), m.sensor))

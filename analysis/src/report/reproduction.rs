@@ -343,91 +343,12 @@ fn reproduced_list(statuses: &[String]) -> String {
 }
 
 /// Section 7: the joint search's summary.
-fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String {
-    let Some(sr) = search else {
-        return String::new();
-    };
-    let preset_row = sr.held_out.iter().find(|h| h.origin == search::Origin::Preset.label());
-    let within: Vec<_> = sr.within().collect();
-    let w = within.len();
+/// Section 7's Pareto front of the candidates (residual against claim 2) and the sensitivity of
+/// claim 2 to each choice.
+fn pareto_and_sensitivity(sr: &SearchRecord) -> String {
+    let mut out = String::new();
     let names: Vec<String> = dimensions().iter().map(|d| d.field.text()).collect();
     let col = |n: &str| names.iter().position(|x| x == n).expect("a dimension");
-    let today = study.calibration[0].1.as_ref().map_or(f64::NAN, |c| c.rms_residual_s);
-    let mut out = String::from("## 7. Joint search over every undisclosed choice\n\n");
-    out.push_str(&format!(
-        "`make repro-search` runs the study file `analysis/studies/repro-search.toml` through the study engine: {} configurations, the points of a Sobol design (Joe–Kuo direction numbers) over every choice of section 1 at once, each on the two parabolic-flow cases on a {SEARCH_GRID} × {SEARCH_GRID} grid (on that grid the preset's two means lie 0.036 s and 0.029 s from their 101-point values). Only the two reported means are fitted. The full table is not committed; the rows of every {CHECK_STRIDE}th configuration are (`results/repro-search/check-rows.csv`), and CI re-runs those configurations and compares their rows byte for byte (`make repro-search-check`).\n\n",
-        sr.members
-    ));
-    out.push_str(&space_table());
-    out.push_str(&format!(
-        "\n{} of the {} configurations keep every parabolic-flow estimate converging (claim 3). The {} whose two means lie within {CANDIDATE_TOLERANCE_S} s of the paper's on the search's maps were measured again on all four cases on {REPORT_GRID} × {REPORT_GRID} maps and judged on every claim there (`results/repro-search/held-out.csv`); {w} of them have both means within {FIT_TOLERANCE_S} s of the paper's: the fitting set.\n\n",
-        sr.feasible,
-        sr.members,
-        sr.candidates().count()
-    ));
-    // Refinement.
-    out.push_str(&format!(
-        "**Refinement.** Nelder–Mead over the six continuous choices, the discrete ones held, from the {} best configurations and from the `paper` preset, minimising the residual on 101 × 101 maps (the report's grid):\n\n",
-        sr.refined.len().saturating_sub(1)
-    ));
-    let rrows: Vec<Vec<String>> = sr
-        .refined
-        .iter()
-        .map(|r| {
-            vec![
-                r.origin.clone(),
-                fmt_residual(r.start_residual_s),
-                r.values.join(", "),
-                fmt_s(r.means_s[0]),
-                fmt_s(r.means_s[1]),
-                fmt_residual(r.residual_s),
-                r.evaluations.to_string(),
-                format!("{:.2}", r.claim2_ratio),
-                reproduced_list(&r.statuses),
-            ]
-        })
-        .collect();
-    out.push_str(&table(
-        &[
-            "start",
-            "start residual (s)",
-            &format!("best point ({})", names.join(", ")),
-            "PC mean (s)",
-            "PS mean (s)",
-            "residual (s)",
-            "evaluations",
-            "claim-2 ratio",
-            "claims reproduced there",
-        ],
-        &rrows,
-    ));
-    let best = sr
-        .refined
-        .iter()
-        .filter(|r| r.residual_s.is_finite())
-        .min_by(|a, b| a.residual_s.total_cmp(&b.residual_s));
-    if let Some(b) = best {
-        out.push_str(&format!(
-            "\nBest fit: residual {} s on 101 × 101 (from {}), against {} s for today's preset in section 3{}.\n\n",
-            fmt_residual(b.residual_s),
-            b.origin,
-            fmt_residual(today),
-            if b.residual_s <= today { "; the search fits at least as well" } else { "; the search does not fit as well" }
-        ));
-    }
-    // Held-out claims.
-    let nine: Vec<usize> = vec![1, 2, 3, 5, 6, 7, 8, 9, 10];
-    let eleven: Vec<usize> = vec![1, 2, 3, 5, 6, 7, 8, 9, 10, 11, 12];
-    let ratios: Vec<f64> =
-        within.iter().map(|h| h.claim2_ratio).filter(|r| r.is_finite()).collect();
-    let min_ratio = ratios.iter().copied().fold(f64::INFINITY, f64::min);
-    out.push_str(&format!(
-        "**Held-out claims.** Section 4's last column counts each claim among the {w} configurations within {FIT_TOLERANCE_S} s. The nine claims of the first round other than the fitted margin (claims 1–3, 5–10) all hold in {} of them; all eleven held-out claims (1–3, 5–12) in {}. Claim 2's ratio over the {w}: smallest {}, {} of them at or below the rule's 0.7.\n\n",
-        sr.satisfying_all(&nine),
-        sr.satisfying_all(&eleven),
-        if min_ratio.is_finite() { format!("{min_ratio:.2}") } else { "–".into() },
-        ratios.iter().filter(|&&r| r <= 0.7).count()
-    ));
     // Pareto front.
     let candidates: Vec<_> = sr.candidates().collect();
     let pts: Vec<(f64, f64)> = candidates.iter().map(|h| (h.residual_s, h.claim2_ratio)).collect();
@@ -496,6 +417,102 @@ fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String
     if let Some((n, ..)) = spans.first() {
         out.push_str(&format!("\nClaim 2 moves most with `{n}`.\n\n"));
     }
+    out
+}
+
+/// Section 7's refinement: Nelder–Mead from the best configurations and from the preset.
+/// `today` is the calibration's residual under the preset, s.
+fn refinement(sr: &SearchRecord, names: &[String], today: f64) -> String {
+    let mut out = String::new();
+    // Refinement.
+    out.push_str(&format!(
+        "**Refinement.** Nelder–Mead over the six continuous choices, the discrete ones held, from the {} best configurations and from the `paper` preset, minimising the residual on 101 × 101 maps (the report's grid):\n\n",
+        sr.refined.len().saturating_sub(1)
+    ));
+    let rrows: Vec<Vec<String>> = sr
+        .refined
+        .iter()
+        .map(|r| {
+            vec![
+                r.origin.clone(),
+                fmt_residual(r.start_residual_s),
+                r.values.join(", "),
+                fmt_s(r.means_s[0]),
+                fmt_s(r.means_s[1]),
+                fmt_residual(r.residual_s),
+                r.evaluations.to_string(),
+                format!("{:.2}", r.claim2_ratio),
+                reproduced_list(&r.statuses),
+            ]
+        })
+        .collect();
+    out.push_str(&table(
+        &[
+            "start",
+            "start residual (s)",
+            &format!("best point ({})", names.join(", ")),
+            "PC mean (s)",
+            "PS mean (s)",
+            "residual (s)",
+            "evaluations",
+            "claim-2 ratio",
+            "claims reproduced there",
+        ],
+        &rrows,
+    ));
+    let best = sr
+        .refined
+        .iter()
+        .filter(|r| r.residual_s.is_finite())
+        .min_by(|a, b| a.residual_s.total_cmp(&b.residual_s));
+    if let Some(b) = best {
+        out.push_str(&format!(
+            "\nBest fit: residual {} s on 101 × 101 (from {}), against {} s for today's preset in section 3{}.\n\n",
+            fmt_residual(b.residual_s),
+            b.origin,
+            fmt_residual(today),
+            if b.residual_s <= today { "; the search fits at least as well" } else { "; the search does not fit as well" }
+        ));
+    }
+    out
+}
+
+fn search_section(study: &Reproduction, search: Option<&SearchRecord>) -> String {
+    let Some(sr) = search else {
+        return String::new();
+    };
+    let preset_row = sr.held_out.iter().find(|h| h.origin == search::Origin::Preset.label());
+    let within: Vec<_> = sr.within().collect();
+    let w = within.len();
+    let names: Vec<String> = dimensions().iter().map(|d| d.field.text()).collect();
+    let today = study.calibration[0].1.as_ref().map_or(f64::NAN, |c| c.rms_residual_s);
+    let mut out = String::from("## 7. Joint search over every undisclosed choice\n\n");
+    out.push_str(&format!(
+        "`make repro-search` runs the study file `analysis/studies/repro-search.toml` through the study engine: {} configurations, the points of a Sobol design (Joe–Kuo direction numbers) over every choice of section 1 at once, each on the two parabolic-flow cases on a {SEARCH_GRID} × {SEARCH_GRID} grid (on that grid the preset's two means lie 0.036 s and 0.029 s from their 101-point values). Only the two reported means are fitted. The full table is not committed; the rows of every {CHECK_STRIDE}th configuration are (`results/repro-search/check-rows.csv`), and CI re-runs those configurations and compares their rows byte for byte (`make repro-search-check`).\n\n",
+        sr.members
+    ));
+    out.push_str(&space_table());
+    out.push_str(&format!(
+        "\n{} of the {} configurations keep every parabolic-flow estimate converging (claim 3). The {} whose two means lie within {CANDIDATE_TOLERANCE_S} s of the paper's on the search's maps were measured again on all four cases on {REPORT_GRID} × {REPORT_GRID} maps and judged on every claim there (`results/repro-search/held-out.csv`); {w} of them have both means within {FIT_TOLERANCE_S} s of the paper's: the fitting set.\n\n",
+        sr.feasible,
+        sr.members,
+        sr.candidates().count()
+    ));
+    out.push_str(&refinement(sr, &names, today));
+    // Held-out claims.
+    let nine: Vec<usize> = vec![1, 2, 3, 5, 6, 7, 8, 9, 10];
+    let eleven: Vec<usize> = vec![1, 2, 3, 5, 6, 7, 8, 9, 10, 11, 12];
+    let ratios: Vec<f64> =
+        within.iter().map(|h| h.claim2_ratio).filter(|r| r.is_finite()).collect();
+    let min_ratio = ratios.iter().copied().fold(f64::INFINITY, f64::min);
+    out.push_str(&format!(
+        "**Held-out claims.** Section 4's last column counts each claim among the {w} configurations within {FIT_TOLERANCE_S} s. The nine claims of the first round other than the fitted margin (claims 1–3, 5–10) all hold in {} of them; all eleven held-out claims (1–3, 5–12) in {}. Claim 2's ratio over the {w}: smallest {}, {} of them at or below the rule's 0.7.\n\n",
+        sr.satisfying_all(&nine),
+        sr.satisfying_all(&eleven),
+        if min_ratio.is_finite() { format!("{min_ratio:.2}") } else { "–".into() },
+        ratios.iter().filter(|&&r| r <= 0.7).count()
+    ));
+    out.push_str(&pareto_and_sensitivity(sr));
     // Proposal.
     let preset_residual = preset_row.map_or(f64::NAN, |p| p.residual_s);
     let all_hold = |st: &[String]| st.iter().all(|s| s == "reproduced");

@@ -13,7 +13,7 @@ use drifter::estimator::EstimatorConfig;
 use drifter::identify::ekf::{self, EkfTuning};
 use drifter::identify::mle::{self, Termination};
 use drifter::identify::{model_output, simulate_record_at, Record};
-use drifter::identify::{Measured, Nuisance};
+use drifter::identify::{EstimatorKind, Measured, Nuisance};
 use drifter::input::{InputConfig, RudderInput, Table};
 use drifter::measurement::{Measurement, Sampled};
 use drifter::plane::V2;
@@ -49,12 +49,12 @@ impl Method {
     /// `mle`, `ekf`, `law` (the scenario's own `[estimator]`), or a law's kebab-case name (the
     /// scenario's gains if it names the same law, else the law's documented defaults).
     pub fn parse(name: &str, scenario: &Scenario) -> Result<Method> {
-        match name {
-            "mle" => Ok(Method::Mle),
-            "ekf" => Ok(Method::Ekf),
-            "law" => Ok(Method::Law(scenario.estimator)),
-            n if n == scenario.estimator.name() => Ok(Method::Law(scenario.estimator)),
-            n => EstimatorConfig::by_name(n).map(Method::Law).ok_or_else(|| {
+        match (EstimatorKind::parse(name), name) {
+            (Some(EstimatorKind::Mle), _) => Ok(Method::Mle),
+            (Some(EstimatorKind::Ekf), _) => Ok(Method::Ekf),
+            (None, "law") => Ok(Method::Law(scenario.estimator)),
+            (None, n) if n == scenario.estimator.name() => Ok(Method::Law(scenario.estimator)),
+            (None, n) => EstimatorConfig::by_name(n).map(Method::Law).ok_or_else(|| {
                 let laws: Vec<_> =
                     EstimatorConfig::all_defaults().iter().map(|e| e.name()).collect();
                 Error::invalid(format!(
@@ -68,8 +68,8 @@ impl Method {
     /// The name, as `--method` takes it.
     pub fn name(&self) -> &'static str {
         match self {
-            Method::Mle => "mle",
-            Method::Ekf => "ekf",
+            Method::Mle => EstimatorKind::Mle.name(),
+            Method::Ekf => EstimatorKind::Ekf.name(),
             Method::Law(e) => e.name(),
         }
     }
@@ -325,12 +325,7 @@ pub fn estimate(
             let end = record.t.last().copied().unwrap_or(0.0);
             let mut prefix = PREFIX_S;
             while end > 2.0 * prefix {
-                let k = record.t.partition_point(|&t| t <= prefix);
-                let head = Record {
-                    t: record.t[..k].to_vec(),
-                    z: record.z[..k].to_vec(),
-                    ..record.clone()
-                };
+                let head = record.prefix(prefix);
                 let f = mle::fit_with_tolerance(scenario, &head, &start, nuisance, LONG_TOL)
                     .map_err(fail)?;
                 if f.converged() {
@@ -368,56 +363,67 @@ pub fn estimate(
                 theta_track: tr.t.iter().copied().zip(tr.theta.iter().copied()).collect(),
             })
         }
-        Method::Law(law) => {
-            if nuisance != Nuisance::NONE {
-                return Err(Error::invalid("--estimate: a law takes the initial state as known; nuisance parameters are an option of --method mle"));
-            }
-            let m = record.measured;
-            for (have, column) in [
-                (m.velocity, "vx_m_s/vy_m_s (or v_east_m_s/v_north_m_s)"),
-                (m.heading, "heading_rad (or heading_deg)"),
-                (m.turn_rate, "turn_rate_rad_s"),
-            ] {
-                if !have {
-                    return Err(Error::invalid(format!(
-                        "--method {}: the track has no column {column}; a law's regressor (eq (10)) needs velocity, heading and turn rate at every sample",
-                        law.name()
-                    )));
-                }
-            }
-            let mut s = scenario.clone();
-            s.estimator = law;
-            // The t = 0 sample is the scenario's initial state, known as for the MLE and EKF.
-            let i = &s.initial;
-            let mut t = vec![0.0];
-            let mut seen = vec![drifter::model::PlantState {
-                position: V2::new(i.position_m[0], i.position_m[1]),
-                velocity: V2::new(i.velocity_m_s[0], i.velocity_m_s[1]),
-                heading: i.heading_rad,
-                angular_velocity: i.angular_velocity_rad_s,
-            }];
-            for (tk, z) in record.t.iter().zip(&record.z) {
-                t.push(*tk);
-                seen.push(drifter::model::PlantState {
-                    position: V2::new(z[0], z[1]),
-                    velocity: V2::new(z[2], z[3]),
-                    heading: z[4],
-                    angular_velocity: z[5],
-                });
-            }
-            let (theta, _) = drifter::simulate::replay(&s, theta0, &t, &seen)
-                .map_err(Error::of(s.name.clone()))?;
-            let last = *theta.last().expect("at least the t = 0 sample");
-            Ok(Estimate {
-                method,
-                theta: last,
-                covariance: None,
-                nuisance: vec![],
-                end: End::Filtered { finite: last.iter().all(|v| v.is_finite()) },
-                theta_track: t.into_iter().zip(theta).skip(1).collect(),
-            })
+        Method::Law(law) => replay_law(scenario, record, theta0, law, nuisance, method),
+    }
+}
+
+/// A law of `drifter::estimator` replayed on the record's samples (`drifter::simulate::replay`),
+/// from the scenario's known initial state.
+fn replay_law(
+    scenario: &Scenario,
+    record: &Record,
+    theta0: &V2,
+    law: EstimatorConfig,
+    nuisance: Nuisance,
+    method: Method,
+) -> Result<Estimate> {
+    if nuisance != Nuisance::NONE {
+        return Err(Error::invalid("--estimate: a law takes the initial state as known; nuisance parameters are an option of --method mle"));
+    }
+    let m = record.measured;
+    for (have, column) in [
+        (m.velocity, "vx_m_s/vy_m_s (or v_east_m_s/v_north_m_s)"),
+        (m.heading, "heading_rad (or heading_deg)"),
+        (m.turn_rate, "turn_rate_rad_s"),
+    ] {
+        if !have {
+            return Err(Error::invalid(format!(
+                "--method {}: the track has no column {column}; a law's regressor (eq (10)) needs velocity, heading and turn rate at every sample",
+                law.name()
+            )));
         }
     }
+    let mut s = scenario.clone();
+    s.estimator = law;
+    // The t = 0 sample is the scenario's initial state, known as for the MLE and EKF.
+    let i = &s.initial;
+    let mut t = vec![0.0];
+    let mut seen = vec![drifter::model::PlantState {
+        position: V2::new(i.position_m[0], i.position_m[1]),
+        velocity: V2::new(i.velocity_m_s[0], i.velocity_m_s[1]),
+        heading: i.heading_rad,
+        angular_velocity: i.angular_velocity_rad_s,
+    }];
+    for (tk, z) in record.t.iter().zip(&record.z) {
+        t.push(*tk);
+        seen.push(drifter::model::PlantState {
+            position: V2::new(z[0], z[1]),
+            velocity: V2::new(z[2], z[3]),
+            heading: z[4],
+            angular_velocity: z[5],
+        });
+    }
+    let (theta, _) =
+        drifter::simulate::replay(&s, theta0, &t, &seen).map_err(Error::of(s.name.clone()))?;
+    let last = *theta.last().expect("at least the t = 0 sample");
+    Ok(Estimate {
+        method,
+        theta: last,
+        covariance: None,
+        nuisance: vec![],
+        end: End::Filtered { finite: last.iter().all(|v| v.is_finite()) },
+        theta_track: t.into_iter().zip(theta).skip(1).collect(),
+    })
 }
 
 /// The RMS of one measured quantity's residuals, with its name and unit (e.g. `position_m`).
@@ -437,15 +443,8 @@ pub fn residuals(
     nuisance: Nuisance,
 ) -> Result<Option<Fitted>> {
     let Some(mut s) = mle::with_theta(scenario, &est.theta) else { return Ok(None) };
-    let free = nuisance.states();
-    for (j, &r) in free.iter().enumerate() {
-        match r {
-            2 | 3 => s.initial.velocity_m_s[r - 2] = est.nuisance[j],
-            _ => s.initial.heading_rad = est.nuisance[j],
-        }
-    }
-    if nuisance.flow_speed {
-        s.flow = s.flow.with_speed(est.nuisance[free.len()]);
+    if nuisance.apply(&mut s, &est.nuisance).is_none() {
+        return Ok(None);
     }
     let model = model_output(&s, &record.t).map_err(Error::of(s.name.clone()))?;
     let m = record.measured;

@@ -1,6 +1,7 @@
 //! `analysis/IDENTIFIABILITY.md` from the identifiability study: the template
 //! `templates/identifiability.md` filled with tables and findings computed here.
 
+use drifter::identify::EstimatorKind as Kind;
 use drifter::measurement::Sampled;
 use drifter::scenario::{Case, Scenario};
 
@@ -265,7 +266,7 @@ fn mle_table(study: &Identifiability) -> String {
     let rows: Vec<Vec<String>> = Case::ALL
         .iter()
         .map(|&case| {
-            let m = mc(study, case, 1.0, "mle", 30.0);
+            let m = mc(study, case, 1.0, Kind::Mle.name(), 30.0);
             let ratio = match (m.and_then(|m| m.rms.as_ref()), m.and_then(|m| m.bound)) {
                 (Some(r), Some(b)) => format!(
                     "{:.3} [{:.3}, {:.3}]",
@@ -309,7 +310,7 @@ fn goal(study: &Identifiability) -> (String, String) {
             opt(bound, sci),
             if applies { "yes".into() } else { "no: the bound forbids it".into() },
             best_any.map_or("–".into(), |m| format!("{} ({})", m.estimator, eff(Some(m)))),
-            eff(mc(study, case, 1.0, "ekf", 30.0)),
+            eff(mc(study, case, 1.0, Kind::Ekf.name(), 30.0)),
             best_law.map_or("–".into(), |m| format!("{} ({})", m.estimator, eff(Some(m)))),
             if !applies {
                 "–".into()
@@ -367,8 +368,8 @@ fn levels_table(study: &Identifiability) -> String {
                 case.name().into(),
                 format!("{f}"),
                 opt(at_30(study, case, f).and_then(|b| b.bound.map(|b| b.0)), sci),
-                eff(mc(study, case, f, "mle", 30.0)),
-                eff(mc(study, case, f, "ekf", 30.0)),
+                eff(mc(study, case, f, Kind::Mle.name(), 30.0)),
+                eff(mc(study, case, f, Kind::Ekf.name(), 30.0)),
                 law_cell,
             ]);
         }
@@ -383,12 +384,12 @@ fn levels_table(study: &Identifiability) -> String {
         format!("{lo:.2}–{hi:.2}")
     };
     let mle: Vec<String> =
-        NOISE_LEVELS.iter().filter(|&&f| f > 0.0).map(|&f| range("mle", f)).collect();
+        NOISE_LEVELS.iter().filter(|&&f| f > 0.0).map(|&f| range(Kind::Mle.name(), f)).collect();
     let finding = format!(
         "The MLE's efficiency stays at {} over the noise levels 0.001, 0.01, 0.1 and 1 × (in that order): the problem is locally linear at every level. The EKF's is {} at 1 × but {} at 0.001 ×: the bias it picks up while its linearisation is poor, in the first seconds from the grid corner, does not shrink with the noise, while the bound does.",
         mle.join(", "),
-        range("ekf", 1.0),
-        range("ekf", 0.001)
+        range(Kind::Ekf.name(), 1.0),
+        range(Kind::Ekf.name(), 0.001)
     );
     format!(
         "{}\n{finding}\n",

@@ -6,6 +6,7 @@
 
 use drifter::identify::design::{evaluate, Criterion, Evaluation, Family};
 use drifter::identify::ekf::{self, EkfTuning};
+use drifter::identify::EstimatorKind as Kind;
 use drifter::identify::{crlb, fisher, Measured};
 use drifter::identify::{mle, simulate_record};
 use drifter::input::{Constant, InputConfig, Sinusoidal};
@@ -221,6 +222,35 @@ pub fn job_count() -> usize {
     designs + FLOWS.len() * sensors().len() * 3 * MC_SEEDS as usize
 }
 
+/// The paper's inputs (eqs (26), (28)) scored like the designs, per flow, sensor and horizon.
+fn paper_rows() -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    for flow in FLOWS {
+        for sensor in sensors() {
+            for (name, input) in paper_inputs() {
+                let mut s = base(flow);
+                s.input = input.clone();
+                let time_to_goal_s = time_to_goal(&s, &sensor)?;
+                for h in HORIZONS_S {
+                    let evaluation = evaluate(&s, &sensor.noise, sensor.measured, h)
+                        .map_err(Error::of(s.name.clone()))?;
+                    rows.push(Row {
+                        flow,
+                        sensor: sensor.name,
+                        input: name.to_string(),
+                        horizon_s: h,
+                        schedule: input.clone(),
+                        p: vec![],
+                        evaluation,
+                        time_to_goal_s,
+                    });
+                }
+            }
+        }
+    }
+    Ok(rows)
+}
+
 /// Runs the study; `progress()` once per finished job.
 pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
     let mut jobs = Vec::new();
@@ -265,30 +295,7 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
             Ok(row)
         })
         .collect::<Result<_>>()?;
-    let mut rows = Vec::new();
-    for flow in FLOWS {
-        for sensor in sensors() {
-            for (name, input) in paper_inputs() {
-                let mut s = base(flow);
-                s.input = input.clone();
-                let time_to_goal_s = time_to_goal(&s, &sensor)?;
-                for h in HORIZONS_S {
-                    let evaluation = evaluate(&s, &sensor.noise, sensor.measured, h)
-                        .map_err(Error::of(s.name.clone()))?;
-                    rows.push(Row {
-                        flow,
-                        sensor: sensor.name,
-                        input: name.to_string(),
-                        horizon_s: h,
-                        schedule: input.clone(),
-                        p: vec![],
-                        evaluation,
-                        time_to_goal_s,
-                    });
-                }
-            }
-        }
-    }
+    let mut rows = paper_rows()?;
     rows.extend(designed);
     let criteria = criteria(&rows, progress)?;
     let t_designs = clock.elapsed().as_secs_f64();
@@ -513,7 +520,8 @@ fn monte_carlo(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>>
                             == Some(r.input.as_str()))
             })
             .and_then(|r| r.evaluation.sqrt_trace_crlb);
-        for (j, est) in ["mle", "ekf", law.name(), ORACLE].iter().enumerate() {
+        for (j, est) in [Kind::Mle.name(), Kind::Ekf.name(), law.name(), ORACLE].iter().enumerate()
+        {
             if j == 2 && sensor.measured != Measured::ALL {
                 continue;
             }

@@ -3,8 +3,8 @@
 //! direction of `Θ` beside the trench of Figs 3–6.
 
 use drifter::identify::{
-    accumulate, crlb, fisher_with_nuisance, integrate_sensitivities, DrifterPlant, FisherRecord,
-    Measured, Nuisance, SensitivitySample,
+    accumulate, crlb, fisher_with_nuisance, plant_sensitivities, FisherRecord, Measured, Nuisance,
+    SensitivitySample,
 };
 use drifter::measurement::Sampled;
 use drifter::plane::V2;
@@ -63,18 +63,8 @@ pub fn bound_of(f: &Matrix2<f64>) -> Option<(f64, f64, f64)> {
 /// `horizon_s`, without the `t = 0` sample.
 pub fn sensitivities(case: Case, rate_hz: f64, horizon_s: f64) -> Result<Vec<SensitivitySample>> {
     let s = Scenario::paper(case);
-    let plant = DrifterPlant::new(&s).map_err(Error::of(s.name.clone()))?;
-    let (rtol, atol) = drifter::identify::ESTIMATION_TOLERANCES;
-    let samples = integrate_sensitivities(
-        &plant,
-        &plant.initial_state(),
-        1.0 / rate_hz,
-        horizon_s,
-        rtol,
-        atol,
-    )
-    .map_err(Error::of(s.name.clone()))?;
-    Ok(samples.into_iter().skip(1).collect())
+    let tolerances = drifter::identify::ESTIMATION_TOLERANCES;
+    plant_sensitivities(&s, 1.0 / rate_hz, horizon_s, tolerances).map_err(Error::of(s.name.clone()))
 }
 
 /// The default sensor at `factor` × its noise and `rate_hz`.

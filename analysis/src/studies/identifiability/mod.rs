@@ -8,6 +8,7 @@ pub mod bound;
 pub mod monte_carlo;
 pub mod regression;
 
+use drifter::identify::EstimatorKind as Kind;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -219,7 +220,7 @@ fn pool(
                 if of.is_empty() {
                     continue;
                 }
-                if name == "mle" && factor == 1.0 {
+                if name == Kind::Mle.name() && factor == 1.0 {
                     let c = of.iter().filter(|r| r.covered == Some(true)).count();
                     coverage.insert(case, (c, of.len()));
                 }
@@ -298,7 +299,7 @@ pub fn results_frame(study: &Identifiability) -> Result<DataFrame> {
             c.push_mc(&McRow {
                 case: *case,
                 noise_factor: 1.0,
-                estimator: "mle".into(),
+                estimator: Kind::Mle.name().into(),
                 time_s: bound::HORIZON_S,
                 seeds: NUISANCE_SEEDS as usize,
                 rms: rms.clone(),

@@ -17,7 +17,8 @@
 
 use drifter::identify::ekf::{self, EkfTuning};
 use drifter::identify::mle;
-use drifter::identify::{simulate_record, Record};
+use drifter::identify::EstimatorKind as Kind;
+use drifter::identify::{in_ellipse_95, simulate_record, Record};
 use drifter::identify::{Measured, ESTIMATION_TOLERANCES};
 use drifter::measurement::{Measurement, Sampled};
 use drifter::plane::V2;
@@ -36,12 +37,10 @@ pub const DEFAULT_SEEDS: u64 = 200;
 pub const OTHER_SEEDS: u64 = 10;
 /// Seeds of the MLE with the initial velocity and heading unknown (default noise, 30 s).
 pub const NUISANCE_SEEDS: u64 = 50;
-/// χ² quantile with 2 degrees of freedom at 95 %: −2 ln 0.05.
-pub const CHI2_2_95: f64 = 5.991_464_547_107_979;
 
 /// Every estimator of the Monte Carlo, by name: `mle`, `ekf`, then the laws.
 pub fn estimator_names() -> Vec<String> {
-    let mut names = vec!["mle".to_string(), "ekf".to_string()];
+    let mut names = vec![Kind::Mle.name().to_string(), Kind::Ekf.name().to_string()];
     names.extend(Law::all().iter().map(Law::name));
     names
 }
@@ -49,7 +48,7 @@ pub fn estimator_names() -> Vec<String> {
 /// Times at which an estimator's error is kept: every second for the recursive ones, the
 /// report times for the MLE (one fit each).
 pub fn times_of(estimator: &str) -> Vec<f64> {
-    if estimator == "mle" {
+    if estimator == Kind::Mle.name() {
         REPORT_TIMES_S.to_vec()
     } else {
         (1..=30).map(f64::from).collect()
@@ -73,10 +72,9 @@ pub fn noise(factor: f64, seed: u64) -> Sampled {
     Sampled::gnss_imu(seed).scaled(factor)
 }
 
-/// The samples of `record` up to `t_end` (s).
+/// The samples of `record` up to `t_end` (s), a nanosecond of rounding included.
 pub fn prefix(record: &Record, t_end: f64) -> Record {
-    let k = record.t.partition_point(|&t| t <= t_end + 1e-9);
-    Record { t: record.t[..k].to_vec(), z: record.z[..k].to_vec(), ..record.clone() }
+    record.prefix(t_end + 1e-9)
 }
 
 /// Runs every estimator on seed `seed` of `case` at `factor` × the default noise.
@@ -100,19 +98,15 @@ pub fn runs(case: Case, factor: f64, seed: u64) -> Result<Vec<Run>> {
                     return None;
                 }
                 from = fit.theta;
-                let e = fit.theta - star;
                 if t == 30.0 {
-                    covered = fit
-                        .covariance
-                        .and_then(|c| c.try_inverse())
-                        .map(|info| (e.transpose() * info * e)[(0, 0)] <= CHI2_2_95);
+                    covered = fit.covariance.and_then(|c| in_ellipse_95(&fit.theta, &c, &star));
                 }
-                Some(e.norm())
+                Some((fit.theta - star).norm())
             })
             .collect();
-        out.push(Run { estimator: "mle".into(), errors, covered });
+        out.push(Run { estimator: Kind::Mle.name().into(), errors, covered });
         let errors = match ekf::run(&s, &record, &start, EkfTuning::rule(&s)) {
-            Ok(track) => times_of("ekf")
+            Ok(track) => times_of(Kind::Ekf.name())
                 .iter()
                 .map(|&t| {
                     let k = track.t.partition_point(|&x| x <= t + 1e-9);
@@ -121,7 +115,7 @@ pub fn runs(case: Case, factor: f64, seed: u64) -> Result<Vec<Run>> {
                 .collect(),
             Err(_) => vec![None; 30],
         };
-        out.push(Run { estimator: "ekf".into(), errors, covered: None });
+        out.push(Run { estimator: Kind::Ekf.name().into(), errors, covered: None });
     }
     for (law, basis) in law_bases(case, Measurement::Sampled(n), Regression::default()) {
         let errors = match basis {
@@ -229,10 +223,8 @@ pub fn nuisance_run(case: Case, seed: u64) -> Result<Option<(f64, bool)>> {
     if !fit.converged() {
         return Ok(None);
     }
-    let e = fit.theta - s.theta_star();
-    let covered = fit
-        .covariance
-        .and_then(|c| c.try_inverse())
-        .is_some_and(|info| (e.transpose() * info * e)[(0, 0)] <= CHI2_2_95);
-    Ok(Some((e.norm(), covered)))
+    let star = s.theta_star();
+    let covered =
+        fit.covariance.and_then(|c| in_ellipse_95(&fit.theta, &c, &star)).unwrap_or(false);
+    Ok(Some(((fit.theta - star).norm(), covered)))
 }
