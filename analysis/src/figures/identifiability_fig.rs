@@ -7,6 +7,7 @@ use drifter::identify::CHI2_2_95;
 use std::path::Path;
 
 use drifter::scenario::Case;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -75,6 +76,32 @@ use super::common::PALETTE;
 /// A drawing area of an SVG figure.
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
+/// A case's panel of a quantity in `1/m` over the record length (0–30 s), logarithmic in `y`.
+fn log_time_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    case: Case,
+    y: std::ops::Range<f64>,
+    y_desc: &str,
+) -> Result<ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, LogCoord<f64>>>> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(case_title(case), (FONT, 16))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..30.0, y.log_scale())
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("record length t (s)")
+        .y_desc(y_desc)
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .label_style((FONT, 12))
+        .axis_desc_style((FONT, 13))
+        .draw()
+        .map_err(plot_err)?;
+    Ok(chart)
+}
+
 /// Title bar and a 2 × 2 grid of panels, one per case.
 fn four_panels<'a>(out: &'a Path, title: &str) -> Result<(Area<'a>, Vec<Area<'a>>)> {
     let root = SVGBackend::new(out, (1200, 900)).into_drawing_area();
@@ -110,22 +137,7 @@ pub fn draw_bound(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
         let all: Vec<(f64, f64)> =
             levels.iter().flat_map(|&f| rows.series(*case, f, "crlb", &rows.bound)).collect();
         let (lo, hi) = log_range(all.iter().map(|p| p.1));
-        let mut chart = ChartBuilder::on(area)
-            .caption(case_title(*case), (FONT, 16))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..30.0, (lo..hi).log_scale())
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("record length t (s)")
-            .y_desc("bound on ‖Θ̂ − Θ*‖ (1/m)")
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .label_style((FONT, 12))
-            .axis_desc_style((FONT, 13))
-            .draw()
-            .map_err(plot_err)?;
+        let mut chart = log_time_chart(area, *case, lo..hi, "bound on ‖Θ̂ − Θ*‖ (1/m)")?;
         for (k, &f) in levels.iter().enumerate().rev() {
             let c = PALETTE[k];
             chart
@@ -174,22 +186,7 @@ pub fn draw_rms(spec: &FigureSpec, data: &Path, out: &Path) -> Result<()> {
             .map(|p| p.1)
             .collect();
         let (lo, hi) = log_range(all.into_iter());
-        let mut chart = ChartBuilder::on(area)
-            .caption(case_title(*case), (FONT, 16))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..30.0, (lo..hi).log_scale())
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("record length t (s)")
-            .y_desc("RMS ‖Θ̂ − Θ*‖ (1/m)")
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .label_style((FONT, 12))
-            .axis_desc_style((FONT, 13))
-            .draw()
-            .map_err(plot_err)?;
+        let mut chart = log_time_chart(area, *case, lo..hi, "RMS ‖Θ̂ − Θ*‖ (1/m)")?;
         let grey = RGBColor(0x99, 0x99, 0x99);
         for (k, name) in names.iter().enumerate().skip(2) {
             let s = chart
