@@ -78,6 +78,16 @@ pub enum Error {
         /// How it ended.
         end: &'static str,
     },
+    /// An estimate that was written but fails its own consistency check: `verdict` is
+    /// `inconsistent` (a goodness-of-fit test failed, named in `reason`) or `ambiguous` (a second
+    /// minimum fits as well).
+    #[error("the estimate is {verdict}: {reason}; the result file says so, and its interval is not a confidence region of the truth")]
+    Untrusted {
+        /// `inconsistent` or `ambiguous`.
+        verdict: &'static str,
+        /// The failed test or the competing minimum.
+        reason: String,
+    },
     /// A bad command-line value or input; the message names it.
     #[error("{0}")]
     Invalid(String),
@@ -114,6 +124,17 @@ impl Error {
     pub fn of<E: Into<Error>>(origin: impl Into<String>) -> impl FnOnce(E) -> Error {
         let origin = origin.into();
         move |e| Error::Within { origin, source: Box::new(e.into()) }
+    }
+
+    /// The process exit code of this error: 3 for an inconsistent estimate, 4 for an ambiguous
+    /// one, 1 for everything else (2, an invalid command line, is clap's).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Untrusted { verdict: "inconsistent", .. } => 3,
+            Error::Untrusted { .. } => 4,
+            Error::Within { source, .. } | Error::In { source, .. } => source.exit_code(),
+            _ => 1,
+        }
     }
 
     /// This error, said of `path`.

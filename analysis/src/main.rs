@@ -3,7 +3,8 @@
 //! Every subcommand takes its scenario from `--case` (a `paper` preset) or `--scenario FILE.toml`
 //! and may override the sign convention with `--convention`. Errors end the program with the
 //! whole message on standard error (the file, field or flag it concerns, and its causes) and a
-//! non-zero exit code: 1 when a command fails, 2 when the command line is invalid.
+//! non-zero exit code: 1 when a command fails, 2 when the command line is invalid, 3 and 4 when
+//! `estimate` wrote an estimate it cannot vouch for (verdict `inconsistent`, `ambiguous`).
 
 mod cli;
 
@@ -39,7 +40,7 @@ fn main() -> ExitCode {
                 source = s.source();
             }
             eprintln!("drifter: {text}");
-            ExitCode::FAILURE
+            ExitCode::from(e.exit_code())
         }
     }
 }

@@ -202,3 +202,60 @@ fn a_closed_standard_output_is_not_a_failure() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+/// The drifter of the trustworthy-estimates issue: rudder areas 0.13 and 0.07 m², a parabolic
+/// flow of 0.55 m/s, the paper's sinusoidal input; the scenario holds the nominal areas.
+#[test]
+fn estimate_finds_the_true_minimum_globally_and_flags_the_wrong_one_with_exit_code_3() {
+    let scratch = tempfile::tempdir().unwrap();
+    let printed = drifter(&["scenario", "--case", "parabolic-sinusoidal", "--name", "aged"], &[]);
+    assert!(printed.status.success());
+    let nominal = String::from_utf8(printed.stdout).unwrap().replace("0.68", "0.55");
+    let truth = nominal.replacen("0.105", "0.13", 1).replacen("0.095", "0.07", 1);
+    assert_ne!(truth, nominal, "the printed scenario holds the paper's areas");
+    let (nominal_path, truth_path) = (tmp(&scratch, "nominal.toml"), tmp(&scratch, "truth.toml"));
+    std::fs::write(&nominal_path, nominal).unwrap();
+    std::fs::write(&truth_path, truth).unwrap();
+    let track = tmp(&scratch, "t.csv");
+    let sim = drifter(
+        &[
+            "simulate",
+            "--scenario",
+            truth_path.to_str().unwrap(),
+            "--measured",
+            "--out",
+            track.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    let run = |search: &str, out: &str| {
+        let out = tmp(&scratch, out);
+        let o = drifter(
+            &[
+                "estimate",
+                "--track",
+                track.to_str().unwrap(),
+                "--scenario",
+                nominal_path.to_str().unwrap(),
+                "--search",
+                search,
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            &[],
+        );
+        (o, std::fs::read_to_string(out).unwrap())
+    };
+    let (o, text) = run("global", "global.toml");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(text.contains("verdict = \"consistent\""), "{text}");
+    let v: toml::Value = toml::from_str(&text).unwrap();
+    let theta: Vec<f64> =
+        v["theta"].as_array().unwrap().iter().map(|x| x.as_float().unwrap()).collect();
+    assert!((theta[0] + 5.2).abs() < 0.1 && (theta[1] + 2.8).abs() < 0.05, "{theta:?}");
+    let (o, text) = run("local", "local.toml");
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(text.starts_with("# drifter estimate INCONSISTENT"), "{text}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("inconsistent"));
+}

@@ -42,7 +42,8 @@ fn round_trip_through_csv_covers_the_truth_in_92_5_to_97_5_percent_of_400_seeds(
             let back = read_track(&path, &OPTIONS).unwrap();
             let (m, record) = record_of(&s, &back, &noise, [0.0, 0.0]).unwrap();
             let est =
-                estimate(&m, &record, &s.initial_estimate(), Method::Mle, Nuisance::NONE).unwrap();
+                estimate(&m, &record, &s.initial_estimate(), Method::Mle, Nuisance::NONE, None)
+                    .unwrap();
             assert!(est.converged(), "seed {seed}: {}", est.end.word());
             let e = est.theta - s.theta_star();
             let info = est.covariance.unwrap().try_inverse().unwrap();
@@ -76,7 +77,7 @@ fn a_lat_lon_track_with_a_river_bearing_gives_the_estimate_of_the_metre_track() 
     }
     let fit = |t| {
         let (m, r) = record_of(&s, t, &noise, [0.0, 0.0]).unwrap();
-        estimate(&m, &r, &s.initial_estimate(), Method::Mle, Nuisance::NONE).unwrap().theta
+        estimate(&m, &r, &s.initial_estimate(), Method::Mle, Nuisance::NONE, None).unwrap().theta
     };
     let (ta, tb) = (fit(&a), fit(&b));
     let rel = (ta - tb).norm() / ta.norm();
@@ -166,9 +167,15 @@ fn a_law_replayed_on_a_quiet_track_ends_near_the_truth() {
     let noise = Sampled::gnss_imu(3).scaled(1e-3);
     let track = simulate_track(&s, &noise, sampling()).unwrap();
     let (m, record) = record_of(&s, &track, &noise, [0.0, 0.0]).unwrap();
-    let est =
-        estimate(&m, &record, &s.initial_estimate(), Method::Law(s.estimator), Nuisance::NONE)
-            .unwrap();
+    let est = estimate(
+        &m,
+        &record,
+        &s.initial_estimate(),
+        Method::Law(s.estimator),
+        Nuisance::NONE,
+        None,
+    )
+    .unwrap();
     let miss = (est.theta - s.theta_star()).norm();
     eprintln!("paper's law replayed at 1e-3 × noise: |Θ̂ − Θ*| = {miss:.2e}");
     assert!(miss < 0.05, "{miss}");
@@ -177,9 +184,15 @@ fn a_law_replayed_on_a_quiet_track_ends_near_the_truth() {
 
     let bare = drifter_analysis::io::track::Track { velocity: None, ..track };
     let (m, record) = record_of(&s, &bare, &noise, [0.0, 0.0]).unwrap();
-    let err =
-        estimate(&m, &record, &s.initial_estimate(), Method::Law(s.estimator), Nuisance::NONE)
-            .unwrap_err()
-            .to_string();
+    let err = estimate(
+        &m,
+        &record,
+        &s.initial_estimate(),
+        Method::Law(s.estimator),
+        Nuisance::NONE,
+        None,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("vx_m_s") && err.contains("normalized-gradient"), "{err}");
 }

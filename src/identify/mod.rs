@@ -47,6 +47,7 @@
 //! | [`record`] | the measured quantities, the sampled record, records simulated at `Θ*` | sampled `z_k` |
 //! | [`fisher`] | Fisher information, the Cramér–Rao bound, the bound with nuisance parameters | `F = Σ Jᵀ R⁻¹ J` |
 //! | [`mle`] | batch output-error maximum likelihood, and how a fit ended ([`mle::Termination`]) | `min ½ Σ rᵀ R⁻¹ r` |
+//! | [`verdict`] | the global search over the physical box, and the goodness-of-fit verdict | χ², Ljung–Box |
 //! | [`ekf`] | the extended Kalman filter on `(x, Θ)` | continuous–discrete EKF |
 //! | [`design`] | rudder schedules scored by D-, A- and E-criteria of `F(T)` | (26), (28) and beyond |
 //!
@@ -60,6 +61,7 @@ pub mod mle;
 pub mod plant;
 pub mod record;
 pub mod sensitivity;
+pub mod verdict;
 
 pub use error::IdentifyError;
 pub use fisher::{

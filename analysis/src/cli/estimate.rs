@@ -4,13 +4,16 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use clap::Args;
+use clap::{Args, ValueEnum};
 use drifter::estimator::EstimatorConfig;
+use drifter::identify::verdict::{Check, GlobalSearch, Verdict};
 use drifter::identify::{EstimatorKind, Nuisance};
 use drifter::plane::V2;
 use drifter_analysis::io::tables;
 use drifter_analysis::io::track::{read_track, HeadingConvention, TrackOptions};
-use drifter_analysis::tools::estimation::{estimate, record_of, residuals, sensor_of, Method};
+use drifter_analysis::tools::estimation::{
+    estimate, record_of, residuals, sensor_of, verdict_of, Method,
+};
 use drifter_analysis::{Error, Result};
 use serde::Serialize;
 
@@ -50,12 +53,26 @@ pub struct Cmd {
     /// Longest gap between rows accepted, s.
     #[arg(long, default_value_t = 1.0)]
     max_gap_s: f64,
+    /// Where the MLE starts: `global` maps the cost over the physical box (rudder areas from 0 to
+    /// 3 times the scenario's, a 24 × 24 grid) and fits from its lowest minima and from --theta0;
+    /// `local` fits from --theta0 alone.
+    #[arg(long, value_enum, default_value = "global")]
+    search: SearchArg,
     /// Output TOML.
     #[arg(long)]
     out: PathBuf,
     /// Also draw the estimate (track over the model, residuals, Θ̂(t), 95 % ellipse) as SVG.
     #[arg(long)]
     figure: Option<PathBuf>,
+}
+
+/// How the MLE looks for the minimum.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SearchArg {
+    /// The global search over the physical box, then Levenberg–Marquardt from its best cells.
+    Global,
+    /// Levenberg–Marquardt from --theta0 alone.
+    Local,
 }
 
 /// The values `--method` takes: the identification layer's estimators, `law`, and every law.
@@ -143,9 +160,12 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     };
     let noise = sensor_of(&s);
     let (model_scenario, record) = record_of(&s, &track, &noise, offset)?;
-    let est = estimate(&model_scenario, &record, &theta0, method, free)?;
+    let global = GlobalSearch::default();
+    let search = (cmd.search == SearchArg::Global).then_some(&global);
+    let est = estimate(&model_scenario, &record, &theta0, method, free, search)?;
     let (model, rms) = residuals(&model_scenario, &record, &est, free)?.unwrap_or_default();
-    let text = result_toml(&cmd, &est, &rms, &record, &s, free)?;
+    let check = verdict_of(&model_scenario, &record, &est, free);
+    let text = result_toml(&cmd, &est, &rms, &record, &s, free, check.as_ref())?;
     tables::write(&cmd.out, text.as_bytes())?;
     if let Some(path) = &cmd.figure {
         let rows = record.measured.rows(&record.noise);
@@ -195,7 +215,25 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     if !est.converged() {
         return Err(Error::NoEstimate { method: est.method.name(), end: est.end.word() });
     }
-    Ok(())
+    match check.as_ref().map(|c| c.verdict) {
+        Some(Verdict::Inconsistent) => {
+            let c = check.as_ref().expect("a verdict");
+            let reason: Vec<String> = c.failed().map(failure_text).collect();
+            Err(Error::Untrusted { verdict: "inconsistent", reason: reason.join(", ") })
+        }
+        Some(Verdict::Ambiguous) => Err(Error::Untrusted {
+            verdict: "ambiguous",
+            reason: est.second.map_or(String::new(), |(t, d)| {
+                format!("a second minimum at ({:.4}, {:.4}) fits within Δχ² = {d:.2}", t.x, t.y)
+            }),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// A failed test in words: quantity, test, statistic over its degrees of freedom, p-value.
+fn failure_text(t: &drifter::identify::verdict::Test) -> String {
+    format!("{} {} {:.1}/{} (p = {:.1e})", t.quantity, t.test, t.statistic, t.dof, t.p_value)
 }
 
 /// The result file, as serde writes it (a leading comment line says what Θ is, or that the
@@ -210,6 +248,17 @@ struct ResultFile {
     samples: usize,
     measured: String,
     theta: [f64; 2],
+    /// `consistent`, `inconsistent` or `ambiguous` (MLE only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    verdict: Option<&'static str>,
+    /// The goodness-of-fit tests that failed, as `quantity test statistic/dof (p)`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    failed_tests: Vec<String>,
+    /// The global search's second-best distinct minimum, and its Δχ² above the best.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    second_minimum: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    second_delta_chi2: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     covariance: Option<[[f64; 2]; 2]>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -240,6 +289,7 @@ fn result_toml(
     record: &drifter::identify::Record,
     s: &drifter::scenario::Scenario,
     free: Nuisance,
+    check: Option<&Check>,
 ) -> Result<String> {
     let star = s.theta_star();
     let nuisance = (!est.nuisance.is_empty()).then(|| {
@@ -263,6 +313,10 @@ fn result_toml(
         samples: record.t.len(),
         measured: record.measured.name(),
         theta: [est.theta.x, est.theta.y],
+        verdict: check.map(|c| c.verdict.word()),
+        failed_tests: check.map_or(vec![], |c| c.failed().map(failure_text).collect()),
+        second_minimum: est.second.map(|(t, _)| [t.x, t.y]),
+        second_delta_chi2: est.second.map(|(_, d)| d),
         covariance: est.covariance.map(|c| [[c[(0, 0)], c[(0, 1)]], [c[(1, 0)], c[(1, 1)]]]),
         interval_95: est.half_width_95().map(|h| {
             [[est.theta.x - h[0], est.theta.x + h[0]], [est.theta.y - h[1], est.theta.y + h[1]]]
@@ -273,7 +327,15 @@ fn result_toml(
     };
     let body = toml::to_string(&file)
         .map_err(|e| Error::invalid(format!("the result could not be written as TOML: {e}")))?;
-    let head = if est.converged() {
+    let verdict = check.map(|c| c.verdict);
+    let head = if est.converged()
+        && matches!(verdict, Some(Verdict::Inconsistent | Verdict::Ambiguous))
+    {
+        format!(
+            "# drifter estimate {}: the residuals or a second minimum say the interval is not a confidence region of the truth; Θ = (β1, β2) of eq (7), 1/m",
+            verdict.map_or("", |v| v.word()).to_uppercase()
+        )
+    } else if est.converged() {
         "# drifter estimate: Θ = (β1, β2) of eq (7), 1/m; scenario_theta is the scenario's own (the truth, if the track was simulated from it)".to_string()
     } else {
         format!(

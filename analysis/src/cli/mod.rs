@@ -26,7 +26,10 @@ use drifter_analysis::Result;
     version,
     about = "Steerable-drifter adaptive estimation: scenarios, simulations and convergence-map sweeps",
     after_help = "Exit codes: 0 success; 1 the command failed (the message names the file, field or \
-                  flag); 2 the command line itself is invalid."
+                  flag); 2 the command line itself is invalid; 3 `estimate` wrote an estimate whose \
+                  residuals fail the goodness-of-fit test (verdict `inconsistent`: its interval is \
+                  not a confidence region of the truth); 4 `estimate` found a second minimum that \
+                  fits as well (verdict `ambiguous`)."
 )]
 pub struct Cli {
     /// No one-line results and no progress bars (for scripts); errors are still printed.

@@ -12,6 +12,7 @@
 use drifter::estimator::EstimatorConfig;
 use drifter::identify::ekf::{self, EkfTuning};
 use drifter::identify::mle::{self, Termination};
+use drifter::identify::verdict::{self, Check, GlobalSearch};
 use drifter::identify::{model_output, simulate_record_at, Record};
 use drifter::identify::{EstimatorKind, Measured, Nuisance};
 use drifter::input::{InputConfig, RudderInput, Table};
@@ -259,6 +260,9 @@ pub struct Estimate {
     pub end: End,
     /// `Θ̂(t_k)` for the EKF and the laws (empty for the MLE).
     pub theta_track: Vec<(f64, V2)>,
+    /// The global search's second-best distinct minimum and its `Δχ² = 2 (V₂ − V₁)` (MLE with
+    /// the global search only).
+    pub second: Option<(V2, f64)>,
 }
 
 /// How an estimate ended, written to result files as a stable word ([`End::word`]).
@@ -312,6 +316,7 @@ pub fn estimate(
     theta0: &V2,
     method: Method,
     nuisance: Nuisance,
+    search: Option<&GlobalSearch>,
 ) -> Result<Estimate> {
     let fail =
         |e: drifter::identify::IdentifyError| Error::study(scenario.name.clone(), e.to_string());
@@ -321,8 +326,21 @@ pub fn estimate(
             // ten times longer, each from the last estimate, then the whole record. Each stage
             // starts within a few standard deviations of its optimum and takes a few
             // iterations, instead of about ten over the whole record.
-            let mut start = *theta0;
             let end = record.t.last().copied().unwrap_or(0.0);
+            // The global search maps the cost over the physical box of the record (or of its
+            // first PREFIX_S, for a long one) and starts from its best minimum.
+            let mut second = None;
+            let mut start = *theta0;
+            if let Some(g) = search {
+                let head =
+                    if end > 2.0 * PREFIX_S { record.prefix(PREFIX_S) } else { record.clone() };
+                // The start the caller gave is one of the global search's starts.
+                let mut from = scenario.clone();
+                from.initial_estimate = [theta0.x, theta0.y];
+                let found = verdict::fit_global(&from, &head, g, nuisance).map_err(fail)?;
+                second = found.second.as_ref().map(|m| m.fit.theta).zip(found.delta_chi2());
+                start = found.best.fit.theta;
+            }
             let mut prefix = PREFIX_S;
             while end > 2.0 * prefix {
                 let head = record.prefix(prefix);
@@ -346,6 +364,7 @@ pub fn estimate(
                 nuisance: f.nuisance,
                 end: End::Fit(f.termination),
                 theta_track: vec![],
+                second,
             })
         }
         Method::Ekf => {
@@ -361,6 +380,7 @@ pub fn estimate(
                 nuisance: vec![],
                 end: End::Filtered { finite: theta.iter().all(|v| v.is_finite()) },
                 theta_track: tr.t.iter().copied().zip(tr.theta.iter().copied()).collect(),
+                second: None,
             })
         }
         Method::Law(law) => replay_law(scenario, record, theta0, law, nuisance, method),
@@ -423,7 +443,26 @@ fn replay_law(
         nuisance: vec![],
         end: End::Filtered { finite: last.iter().all(|v| v.is_finite()) },
         theta_track: t.into_iter().zip(theta).skip(1).collect(),
+        second: None,
     })
+}
+
+/// The goodness-of-fit verdict of an MLE estimate ([`verdict::check`]) on its whitened residuals,
+/// with the nuisance values it estimated; `None` for the recursive estimators (their last `Θ̂`
+/// is not a fit of the record) or where `Θ̂` is no physical drag.
+pub fn verdict_of(
+    scenario: &Scenario,
+    record: &Record,
+    est: &Estimate,
+    nuisance: Nuisance,
+) -> Option<Check> {
+    if !matches!(est.end, End::Fit(_)) {
+        return None;
+    }
+    let mut s = scenario.clone();
+    nuisance.apply(&mut s, &est.nuisance)?;
+    let residuals = verdict::whitened_residuals(&s, record, &est.theta)?;
+    Some(verdict::check(record, &residuals, 2 + nuisance.count(), est.second.map(|s| s.1)))
 }
 
 /// The RMS of one measured quantity's residuals, with its name and unit (e.g. `position_m`).
