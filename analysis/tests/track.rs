@@ -11,7 +11,9 @@ use drifter::scenario::{Case, Scenario};
 use drifter_analysis::io::track::{
     read_track, relocate, track_frame, write_track, HeadingConvention, PositionForm, TrackOptions,
 };
-use drifter_analysis::tools::estimation::{estimate, record_of, simulate_track, Method, Sampling};
+use drifter_analysis::tools::estimation::{
+    estimate, record_of, simulate_track, Method, RudderInterpolation, Sampling,
+};
 use rayon::prelude::*;
 
 const OPTIONS: TrackOptions =
@@ -40,7 +42,9 @@ fn round_trip_through_csv_covers_the_truth_in_92_5_to_97_5_percent_of_400_seeds(
             let path = dir.path().join(format!("track-{seed}.csv"));
             write_track(&path, &mut track_frame(&track, PositionForm::Metres).unwrap()).unwrap();
             let back = read_track(&path, &OPTIONS).unwrap();
-            let (m, record) = record_of(&s, &back, &noise, [0.0, 0.0]).unwrap();
+            // The default reading of `drifter estimate`.
+            let (m, record) =
+                record_of(&s, &back, &noise, [0.0, 0.0], RudderInterpolation::Cubic).unwrap();
             let est =
                 estimate(&m, &record, &s.initial_estimate(), Method::Mle, Nuisance::NONE, None)
                     .unwrap();
@@ -76,7 +80,7 @@ fn a_lat_lon_track_with_a_river_bearing_gives_the_estimate_of_the_metre_track() 
         assert!((p[0] - q[0]).abs() < 1e-8 && (p[1] - q[1]).abs() < 1e-8, "{p:?} {q:?}");
     }
     let fit = |t| {
-        let (m, r) = record_of(&s, t, &noise, [0.0, 0.0]).unwrap();
+        let (m, r) = record_of(&s, t, &noise, [0.0, 0.0], RudderInterpolation::Linear).unwrap();
         estimate(&m, &r, &s.initial_estimate(), Method::Mle, Nuisance::NONE, None).unwrap().theta
     };
     let (ta, tb) = (fit(&a), fit(&b));
@@ -166,7 +170,8 @@ fn a_law_replayed_on_a_quiet_track_ends_near_the_truth() {
     let s = Scenario::paper(Case::ParabolicSinusoidal);
     let noise = Sampled::gnss_imu(3).scaled(1e-3);
     let track = simulate_track(&s, &noise, sampling()).unwrap();
-    let (m, record) = record_of(&s, &track, &noise, [0.0, 0.0]).unwrap();
+    let (m, record) =
+        record_of(&s, &track, &noise, [0.0, 0.0], RudderInterpolation::Linear).unwrap();
     let est = estimate(
         &m,
         &record,
@@ -183,7 +188,8 @@ fn a_law_replayed_on_a_quiet_track_ends_near_the_truth() {
     assert!(est.covariance.is_none());
 
     let bare = drifter_analysis::io::track::Track { velocity: None, ..track };
-    let (m, record) = record_of(&s, &bare, &noise, [0.0, 0.0]).unwrap();
+    let (m, record) =
+        record_of(&s, &bare, &noise, [0.0, 0.0], RudderInterpolation::Linear).unwrap();
     let err = estimate(
         &m,
         &record,
@@ -195,4 +201,39 @@ fn a_law_replayed_on_a_quiet_track_ends_near_the_truth() {
     .unwrap_err()
     .to_string();
     assert!(err.contains("vx_m_s") && err.contains("normalized-gradient"), "{err}");
+}
+
+/// A noise-free record of a sinusoidal schedule (eq (28)) logged at 10 Hz, weighted with the
+/// default σ: Θ̂ − Θ* is the bias the reading of the rudder angles between rows causes.
+fn interpolation_bias(case: Case, interpolation: RudderInterpolation) -> f64 {
+    let s = Scenario::paper(case);
+    let dir = tempfile::tempdir().unwrap();
+    let quiet = Sampled::gnss_imu(0).scaled(1e-6);
+    let track = simulate_track(&s, &quiet, sampling()).unwrap();
+    let path = dir.path().join("track.csv");
+    write_track(&path, &mut track_frame(&track, PositionForm::Metres).unwrap()).unwrap();
+    let back = read_track(&path, &OPTIONS).unwrap();
+    let noise = Sampled::gnss_imu(0);
+    let (m, record) = record_of(&s, &back, &noise, [0.0, 0.0], interpolation).unwrap();
+    let est =
+        estimate(&m, &record, &s.initial_estimate(), Method::Mle, Nuisance::NONE, None).unwrap();
+    let bound = drifter::identify::fisher(&s, &noise, drifter::identify::Measured::ALL, 30.0)
+        .unwrap()
+        .information
+        .last()
+        .and_then(drifter::identify::sqrt_trace_crlb)
+        .unwrap();
+    (est.theta - s.theta_star()).norm() / bound
+}
+
+#[test]
+fn cubic_rudder_angles_keep_the_bias_of_a_10_hz_sinusoidal_log_below_5_percent_of_the_bound() {
+    for case in [Case::ParabolicSinusoidal, Case::UniformSinusoidal] {
+        let linear = interpolation_bias(case, RudderInterpolation::Linear);
+        let cubic = interpolation_bias(case, RudderInterpolation::Cubic);
+        eprintln!("{}: bias / sqrt(tr CRLB) linear {linear:.4}, cubic {cubic:.5}", case.name());
+        // The linear reading's bias is what the cubic one removes; the test can fail.
+        assert!(linear > 0.2, "{}: linear {linear}", case.name());
+        assert!(cubic <= 0.05, "{}: cubic {cubic}", case.name());
+    }
 }

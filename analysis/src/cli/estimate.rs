@@ -12,7 +12,7 @@ use drifter::plane::V2;
 use drifter_analysis::io::tables;
 use drifter_analysis::io::track::{read_track, HeadingConvention, TrackOptions};
 use drifter_analysis::tools::estimation::{
-    estimate, record_of, residuals, sensor_of, verdict_of, Method,
+    estimate, record_of, residuals, sensor_of, verdict_of, Method, RudderInterpolation,
 };
 use drifter_analysis::{Error, Result};
 use serde::Serialize;
@@ -58,6 +58,11 @@ pub struct Cmd {
     /// `local` fits from --theta0 alone.
     #[arg(long, value_enum, default_value = "global")]
     search: SearchArg,
+    /// How the logged rudder angles are read between rows: `cubic` (a natural spline, for smooth
+    /// schedules such as eq (28)), `linear`, or `hold` (for commands held between rows, such as
+    /// piecewise-constant schedules; a spline would overshoot their steps).
+    #[arg(long, value_enum, default_value = "cubic")]
+    rudder_interpolation: RudderInterpolation,
     /// Output TOML.
     #[arg(long)]
     out: PathBuf,
@@ -159,7 +164,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         Some(_) => return Err(Error::invalid("--theta0 takes two finite numbers, e.g. -4.5,-3.5")),
     };
     let noise = sensor_of(&s);
-    let (model_scenario, record) = record_of(&s, &track, &noise, offset)?;
+    let (model_scenario, record) = record_of(&s, &track, &noise, offset, cmd.rudder_interpolation)?;
     let global = GlobalSearch::default();
     let search = (cmd.search == SearchArg::Global).then_some(&global);
     let est = estimate(&model_scenario, &record, &theta0, method, free, search)?;
