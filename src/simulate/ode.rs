@@ -1,6 +1,6 @@
 //! The one adapter around `ode_solvers` that every integration of the crate goes through: the
 //! closed loop of the maps and simulations ([`super::integrate`]), the plant with its forward
-//! sensitivities ([`crate::identify::sensitivity`]), and through them every estimator.
+//! sensitivities of the identification layer built on top of it, and through them every estimator.
 //!
 //! It names `from_param`'s sixteen positional arguments once, and it holds the end-point guard:
 //! `ode_solvers` 0.6.2 adds an extra dense sample when the next sample time falls within rounding
