@@ -316,3 +316,44 @@ fn a_killed_run_never_leaves_a_partial_target_or_stale_temporaries() {
         .collect();
     assert!(left.is_empty(), "temporary files left: {left:?}");
 }
+
+/// No spelling of an input as `--out` or `--figure` replaces it: `./t.csv`, its absolute path, a
+/// symlink and a hard link to it are refused before any work, and both files stay as they were.
+#[test]
+fn estimate_refuses_every_spelling_of_an_input_as_an_output() {
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
+    let track = dir.join("t.csv");
+    let sim = Command::new(env!("CARGO_BIN_EXE_drifter"))
+        .args(["simulate", "--case", "parabolic-constant", "--measured", "--horizon", "10"])
+        .arg("--out")
+        .arg(&track)
+        .output()
+        .unwrap();
+    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    let before = std::fs::read(&track).unwrap();
+    std::os::unix::fs::symlink(&track, dir.join("link.csv")).unwrap();
+    std::fs::hard_link(&track, dir.join("hard.csv")).unwrap();
+    let absolute = track.canonicalize().unwrap();
+    for (flag, spelling) in [
+        ("--out", "./t.csv".into()),
+        ("--out", absolute.to_str().unwrap().to_string()),
+        ("--out", "link.csv".into()),
+        ("--out", "hard.csv".into()),
+        ("--figure", "./t.csv".into()),
+        ("--figure", "link.csv".into()),
+    ] {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_drifter"));
+        c.current_dir(dir).args(["estimate", "--case", "parabolic-constant", "--track", "t.csv"]);
+        if flag == "--out" {
+            c.args(["--out", &spelling]);
+        } else {
+            c.args(["--out", "r.toml", "--figure", &spelling]);
+        }
+        let o = c.output().unwrap();
+        assert!(!o.status.success(), "{flag} {spelling} was accepted");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("also an input"), "{flag} {spelling}");
+        assert_eq!(std::fs::read(&track).unwrap(), before, "{flag} {spelling} changed the track");
+        assert!(!dir.join("r.toml").exists(), "{flag} {spelling} wrote a result");
+    }
+}

@@ -252,7 +252,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     tables::check_writable(&cmd.out)?;
     if let Some(csv) = &cmd.csv {
         refuse_overwriting_inputs(csv, &cmd.scenario.scenario)?;
-        if csv == &cmd.out {
+        if super::output::same_file(csv, &cmd.out) {
             return Err(Error::invalid("--csv and --out name the same file"));
         }
         tables::check_writable(csv)?;

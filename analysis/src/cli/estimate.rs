@@ -17,7 +17,7 @@ use drifter_analysis::tools::estimation::{
 use drifter_analysis::{Error, Result};
 use serde::Serialize;
 
-use super::output::{one_line, refuse_overwriting_inputs, ScenarioArgs};
+use super::output::{one_line, refuse_overwriting_inputs, same_file, ScenarioArgs};
 
 /// Estimate Θ (the two rudders' drag parameters β1, β2 of eq (7)) with its covariance and 95 %
 /// interval from a recorded track (CSV or Parquet; columns in the README) by maximum likelihood
@@ -141,11 +141,23 @@ fn place(
 pub fn exec(cmd: Cmd) -> Result<()> {
     let start = Instant::now();
     let s = cmd.scenario.load()?;
-    refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
-    if cmd.out == cmd.track {
-        return Err(Error::invalid("--out would overwrite the --track file"));
-    }
+    let inputs: Vec<&PathBuf> =
+        cmd.scenario.scenario.iter().chain(std::iter::once(&cmd.track)).collect();
+    refuse_overwriting_inputs(&cmd.out, inputs.iter().copied())?;
     tables::check_writable(&cmd.out)?;
+    if let Some(figure) = &cmd.figure {
+        refuse_overwriting_inputs(figure, inputs.iter().copied())?;
+        if same_file(figure, &cmd.out) {
+            return Err(Error::invalid("--figure and --out name the same file"));
+        }
+        tables::check_writable(figure)?;
+    }
+    if !cmd.river_bearing_deg.is_finite() {
+        return Err(Error::invalid(format!(
+            "--river-bearing-deg must be a finite number of degrees, got {}",
+            cmd.river_bearing_deg
+        )));
+    }
     let free = nuisance(&cmd.estimate)?;
     let method = Method::parse(&cmd.method, &s)?;
     if !(cmd.max_gap_s.is_finite() && cmd.max_gap_s > 0.0) {

@@ -388,9 +388,8 @@ pub fn refuse_overwriting_inputs<'a>(
     if out.as_os_str() == "-" {
         return Ok(());
     }
-    let Ok(o) = out.canonicalize() else { return Ok(()) };
     for i in inputs {
-        if i.canonicalize().is_ok_and(|c| c == o) {
+        if same_file(out, i) {
             return Err(Error::invalid(format!(
                 "the output {} is also an input; choose another output path",
                 out.display()
@@ -398,4 +397,24 @@ pub fn refuse_overwriting_inputs<'a>(
         }
     }
     Ok(())
+}
+
+/// Whether `a` and `b` name the same file, however spelled: the same inode when both exist
+/// (symlinks and hard links included), else the same canonical folder and file name.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+        return ma.dev() == mb.dev() && ma.ino() == mb.ino();
+    }
+    let resolved = |p: &Path| -> Option<PathBuf> {
+        if let Ok(c) = p.canonicalize() {
+            return Some(c);
+        }
+        let parent = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.canonicalize().ok()?,
+            _ => std::env::current_dir().ok()?,
+        };
+        Some(parent.join(p.file_name()?))
+    };
+    matches!((resolved(a), resolved(b)), (Some(x), Some(y)) if x == y)
 }
