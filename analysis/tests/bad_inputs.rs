@@ -357,3 +357,28 @@ fn estimate_refuses_every_spelling_of_an_input_as_an_output() {
         assert!(!dir.join("r.toml").exists(), "{flag} {spelling} wrote a result");
     }
 }
+
+/// Tables, result files and figures are created as a plain file would be, with 0666 less the
+/// umask (colleagues on a shared cluster keep read access), and no temporary file stays behind.
+#[test]
+fn outputs_honour_the_umask_and_leave_no_temporary_behind() {
+    use std::os::unix::fs::PermissionsExt;
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
+    let bin = env!("CARGO_BIN_EXE_drifter");
+    let script = format!(
+        "umask 022 && {bin} sweep --case parabolic-constant --grid 3 --out table.csv && {bin} map --case parabolic-constant --grid 3 --out map.svg"
+    );
+    let o = Command::new("sh").current_dir(dir).args(["-c", &script]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for name in ["table.csv", "map.svg"] {
+        let mode = std::fs::metadata(dir.join(name)).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o644, "{name}: mode {mode:o}");
+    }
+    let left: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "temporaries left: {left:?}");
+}

@@ -186,25 +186,25 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     tables::write(&cmd.out, text.as_bytes())?;
     if let Some(path) = &cmd.figure {
         let rows = record.measured.rows(&record.noise);
-        drifter_analysis::figures::estimate_fig::draw(
-            &drifter_analysis::figures::estimate_fig::EstimateFigure {
-                title: format!(
-                    "{} estimate from {} · {}",
-                    est.method.name(),
-                    cmd.track.display(),
-                    s.name
-                ),
-                t: &record.t,
-                measured: &record.z,
-                model: &model,
-                rows: &rows,
-                theta_track: &est.theta_track,
-                theta: est.theta,
-                covariance: est.covariance,
-                reference: s.theta_star(),
-            },
-            path,
-        )?;
+        let figure = drifter_analysis::figures::estimate_fig::EstimateFigure {
+            title: format!(
+                "{} estimate from {} · {}",
+                est.method.name(),
+                cmd.track.display(),
+                s.name
+            ),
+            t: &record.t,
+            measured: &record.z,
+            model: &model,
+            rows: &rows,
+            theta_track: &est.theta_track,
+            theta: est.theta,
+            covariance: est.covariance,
+            reference: s.theta_star(),
+        };
+        tables::draw_atomically(path, |tmp| {
+            drifter_analysis::figures::estimate_fig::draw(&figure, tmp)
+        })?;
     }
     let none = if matches!(est.method, Method::Law(_)) {
         "no interval (a law gives no covariance)"

@@ -84,7 +84,8 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         provenance: provenance.iter().map(|(k, v)| (k.to_string(), v.clone())).collect(),
     };
     figures::register_fonts();
-    figures::draw_map_table(&table, &figures::scenario_title(&s), &cmd.out, false)?;
+    let title = figures::scenario_title(&s);
+    tables::draw_atomically(&cmd.out, |tmp| figures::draw_map_table(&table, &title, tmp, false))?;
     let sm = result.summary();
     one_line(&format!(
         "{}: {} of {} points converged ({:.1} %), mean {}, median {}; Θ* = ({:.3}, {:.3}) {} the map; {} in {:.1} s",

@@ -287,5 +287,5 @@ pub fn draw(id: &str, data_dir: &Path, out: &Path) -> Result<()> {
         std::fs::create_dir_all(dir)
             .map_err(|source| Error::Write { path: dir.to_path_buf(), source })?;
     }
-    (spec.draw)(&spec, data_dir, out)
+    crate::io::tables::draw_atomically(out, |tmp| (spec.draw)(&spec, data_dir, tmp))
 }
