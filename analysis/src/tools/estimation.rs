@@ -15,7 +15,7 @@ use drifter::identify::mle::{self, Termination};
 use drifter::identify::verdict::{self, Check, GlobalSearch};
 use drifter::identify::{model_output, simulate_record_at, Record};
 use drifter::identify::{EstimatorKind, Measured, Nuisance};
-use drifter::input::{InputConfig, RudderInput, Table};
+use drifter::input::{InputConfig, RudderInput};
 use drifter::measurement::{Measurement, Sampled};
 use drifter::plane::V2;
 use drifter::scenario::Scenario;
@@ -24,6 +24,8 @@ use rand_core::{Rng, SeedableRng};
 
 use crate::error::{Error, Result};
 use crate::io::track::Track;
+use crate::tools::rudders::rudder_table;
+pub use crate::tools::rudders::RudderInterpolation;
 
 /// Length of the first stage of a long record's MLE fit, s; each later stage is ten times longer
 /// (see [`estimate`]).
@@ -176,103 +178,6 @@ pub fn simulate_track(scenario: &Scenario, noise: &Sampled, sampling: Sampling) 
         lat_lon: false,
         fixes: None,
     })
-}
-
-/// How the rudder angles are read between a track's rows. The model must feel the input the
-/// drifter felt: a smooth schedule logged every `h` and read linearly errs by about `φ̈ h²/8`,
-/// which biases Θ̂ (by about half the Cramér–Rao bound for eq (28) at 10 Hz); a cubic spline
-/// errs by `O(h⁴)`. Commands that were held between rows (piecewise-constant schedules) are
-/// exact only with `Hold`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum RudderInterpolation {
-    /// Each row's angles held until the next row.
-    Hold,
-    /// Straight lines between rows.
-    Linear,
-    /// A natural cubic spline through the rows (for smooth schedules; overshoots at steps).
-    Cubic,
-}
-
-/// Points per row interval at which the cubic spline is tabulated (linear between them): the
-/// tabulation adds `φ̈ (h/16)²/8`, 1/256 of the linear reading's error.
-const SPLINE_POINTS: usize = 16;
-
-/// The track's rudder angles as a table the model reads linearly, for `interpolation`; angles
-/// are clamped to `limits` (a spline may overshoot a step).
-fn rudder_table(track: &Track, interpolation: RudderInterpolation, limits: [f64; 2]) -> Table {
-    let t = &track.t;
-    match interpolation {
-        RudderInterpolation::Linear => Table { t_s: t.clone(), angles_rad: track.rudders.to_vec() },
-        RudderInterpolation::Hold => {
-            let mut t_s = Vec::with_capacity(2 * t.len());
-            for k in 0..t.len() {
-                t_s.push(t[k]);
-                if k + 1 < t.len() {
-                    t_s.push(t[k + 1] - 1e-9 * (t[k + 1] - t[k]));
-                }
-            }
-            let angles_rad =
-                track.rudders.iter().map(|a| (0..t_s.len()).map(|j| a[j / 2]).collect()).collect();
-            Table { t_s, angles_rad }
-        }
-        RudderInterpolation::Cubic => {
-            let mut t_s = Vec::with_capacity(SPLINE_POINTS * t.len());
-            for k in 0..t.len() - 1 {
-                for j in 0..SPLINE_POINTS {
-                    t_s.push(t[k] + (t[k + 1] - t[k]) * j as f64 / SPLINE_POINTS as f64);
-                }
-            }
-            t_s.push(t[t.len() - 1]);
-            let angles_rad = track
-                .rudders
-                .iter()
-                .map(|a| {
-                    let m = natural_spline_second_derivatives(t, a);
-                    let mut k = 0;
-                    t_s.iter()
-                        .map(|&x| {
-                            while k + 2 < t.len() && x > t[k + 1] {
-                                k += 1;
-                            }
-                            spline_at(t, a, &m, k, x).clamp(limits[0], limits[1])
-                        })
-                        .collect()
-                })
-                .collect();
-            Table { t_s, angles_rad }
-        }
-    }
-}
-
-/// Second derivatives `M_k` of the natural cubic spline through `(t_k, y_k)` (`M_0 = M_n = 0`),
-/// by the tridiagonal (Thomas) solve.
-fn natural_spline_second_derivatives(t: &[f64], y: &[f64]) -> Vec<f64> {
-    let n = t.len();
-    let mut m = vec![0.0; n];
-    if n < 3 {
-        return m;
-    }
-    let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    let (mut c, mut d) = (vec![0.0; n], vec![0.0; n]);
-    for i in 1..n - 1 {
-        let a = h[i - 1];
-        let b = 2.0 * (h[i - 1] + h[i]);
-        let r = 6.0 * ((y[i + 1] - y[i]) / h[i] - (y[i] - y[i - 1]) / h[i - 1]);
-        let den = b - a * c[i - 1];
-        c[i] = h[i] / den;
-        d[i] = (r - a * d[i - 1]) / den;
-    }
-    for i in (1..n - 1).rev() {
-        m[i] = d[i] - c[i] * m[i + 1];
-    }
-    m
-}
-
-/// The natural cubic spline of [`natural_spline_second_derivatives`] at `x` in interval `k`.
-fn spline_at(t: &[f64], y: &[f64], m: &[f64], k: usize, x: f64) -> f64 {
-    let h = t[k + 1] - t[k];
-    let (a, b) = ((t[k + 1] - x) / h, (x - t[k]) / h);
-    a * y[k] + b * y[k + 1] + ((a * a * a - a) * m[k] + (b * b * b - b) * m[k + 1]) * h * h / 6.0
 }
 
 /// The scenario with the track's rudder angles as its input (read between rows as
