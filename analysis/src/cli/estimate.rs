@@ -137,10 +137,9 @@ fn place(
     })
 }
 
-/// Runs the command.
-pub fn exec(cmd: Cmd) -> Result<()> {
-    let start = Instant::now();
-    let s = cmd.scenario.load()?;
+/// Every output checked before any work: none is an input or names another output however
+/// spelled, each can be written, and the river bearing is a number.
+fn check_paths(cmd: &Cmd) -> Result<()> {
     let inputs: Vec<&PathBuf> =
         cmd.scenario.scenario.iter().chain(std::iter::once(&cmd.track)).collect();
     refuse_overwriting_inputs(&cmd.out, inputs.iter().copied())?;
@@ -158,6 +157,14 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             cmd.river_bearing_deg
         )));
     }
+    Ok(())
+}
+
+/// Runs the command.
+pub fn exec(cmd: Cmd) -> Result<()> {
+    let start = Instant::now();
+    let s = cmd.scenario.load()?;
+    check_paths(&cmd)?;
     let free = nuisance(&cmd.estimate)?;
     let method = Method::parse(&cmd.method, &s)?;
     if !(cmd.max_gap_s.is_finite() && cmd.max_gap_s > 0.0) {
