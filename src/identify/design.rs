@@ -200,13 +200,17 @@ pub fn evaluate(
         plant_sensitivities(scenario, noise.period_s(), horizon_s, ESTIMATION_TOLERANCES)?;
     let rec = accumulate(&samples, &rows);
     let information = rec.information.last().copied().unwrap_or_else(Matrix2::zeros);
+    // The path from the known start at t = 0 on (the information has no sample there).
+    let p0 = scenario.initial.position_m;
+    let path: Vec<(f64, [f64; 2])> =
+        std::iter::once((0.0, p0)).chain(samples.iter().map(|s| (s.t, [s.x[0], s.x[1]]))).collect();
     let (mut leaves, mut max_lateral) = (None, 0.0f64);
     if let FlowConfig::Parabolic(f) = &scenario.flow {
-        for s in &samples {
-            let d = (s.x[0] - f.centreline_x_m).abs();
+        for &(t, p) in &path {
+            let d = (p[0] - f.centreline_x_m).abs();
             max_lateral = max_lateral.max(d);
             if leaves.is_none() && d > 0.5 * f.width_m {
-                leaves = Some(s.t);
+                leaves = Some(t);
             }
         }
     }
@@ -215,7 +219,7 @@ pub fn evaluate(
         sqrt_trace_crlb: crate::identify::sqrt_trace_crlb(&information),
         leaves_river_at_s: leaves,
         max_lateral_m: max_lateral,
-        path: samples.iter().map(|s| [s.x[0], s.x[1]]).collect(),
+        path: path.into_iter().map(|(_, p)| p).collect(),
     })
 }
 
