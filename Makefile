@@ -1,6 +1,7 @@
 # drifter: build, test, benchmark and regenerate the paper's results.
 #
 #   make test           core library and analysis crate tests (what CI runs)
+#   make install        an optimised drifter on the PATH (cargo install --path analysis --locked)
 #   make figures        regenerate every figure and table of the paper (101 x 101 grids)
 #   make figures-quick  the same at 21 x 21 into results/quick/ (for review; not committed)
 #   make bench          criterion benchmarks
@@ -59,7 +60,7 @@ TRAJECTORIES := $(CASES:%=$(DATA)/trajectory-%.csv)
 # core's one list of laws) through a generated fragment; make builds it first and restarts.
 # Goals that draw nothing (test, lint, bench) do not need it.
 LAWS_MK ?= target/laws.mk
-ifneq ($(filter-out test lint bench bench-instructions bench-check bench-record ci all build,$(or $(MAKECMDGOALS),all)),)
+ifneq ($(filter-out test lint install bench bench-instructions bench-check bench-record ci all build,$(or $(MAKECMDGOALS),all)),)
 -include $(LAWS_MK)
 endif
 ESTIMATOR_MAPS := $(foreach l,$(LAWS),$(foreach c,$(CASES),estimators-$(l)-$(c)))
@@ -86,7 +87,7 @@ FIGURES := $(FIG)/fig2-flow-profile.svg \
 	$(ESTIMATOR_FIGURES) \
 	$(FIG)/bench-history.svg
 
-.PHONY: all test figures figures-quick bench bench-instructions bench-check bench-record lint ci check-engines build reproduction \
+.PHONY: install all test figures figures-quick bench bench-instructions bench-check bench-record lint ci check-engines build reproduction \
 	repro-search repro-search-slurm repro-search-check \
 	estimators identifiability design slurm-check studies study-files
 
@@ -94,6 +95,11 @@ all: test
 
 test:
 	$(CARGO) test --workspace
+
+# An optimised `drifter` in cargo's bin folder (~/.cargo/bin), so that the README's commands run
+# as written; the pipeline itself keeps using the test-profile build under target/.
+install:
+	$(CARGO) install --path analysis --locked
 
 lint:
 	$(CARGO) fmt --all -- --check
