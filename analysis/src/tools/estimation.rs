@@ -335,12 +335,17 @@ pub fn estimate(
             let mut second = None;
             let mut start = *theta0;
             if let Some(g) = search {
-                let head =
-                    if end > 2.0 * PREFIX_S { record.prefix(PREFIX_S) } else { record.clone() };
+                let long_head;
+                let head = if end > 2.0 * PREFIX_S {
+                    long_head = record.prefix(PREFIX_S);
+                    &long_head
+                } else {
+                    record
+                };
                 // The start the caller gave is one of the global search's starts.
                 let mut from = scenario.clone();
                 from.initial_estimate = [theta0.x, theta0.y];
-                let found = verdict::fit_global(&from, &head, g, nuisance).map_err(fail)?;
+                let found = verdict::fit_global(&from, head, g, nuisance).map_err(fail)?;
                 second = found.second.as_ref().map(|m| m.fit.theta).zip(found.delta_chi2());
                 start = found.best.fit.theta;
             }
