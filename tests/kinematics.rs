@@ -9,12 +9,17 @@ use proptest::prelude::*;
 
 /// Sampling step of the finite differences, s.
 const DT: f64 = 1e-3;
-/// Fourth-order central differences err by about DT⁴ ‖q⁽⁵⁾‖ / 30 on smooth stretches (seen up to
-/// 2e-6 m/s). The drag's |sin α| has a kink where a rudder is edge-on to the flow, and a stencil
-/// across it errs by O(DT² × the jump in the third derivative), which has no useful bound (seen:
-/// 2.2e-5 m/s at 0.9 m/s relative speed); such stencils are skipped. The printed form's miss,
-/// 2|ω|‖r‖, is of order 0.1–1 m/s for these states.
-const FD_TOLERANCE: f64 = 2e-5;
+/// A fourth-order central difference errs by about h⁴ ‖q⁽⁵⁾‖ / 30, and ‖q⁽⁵⁾‖ has no useful bound
+/// over the generated states (fast spins in a fast flow: a fixed 2e-5 m/s tolerance failed at
+/// 2.5e-5 m/s). So each stencil's error is estimated from the same difference at step 2h, which
+/// errs 16 times as much: |fd_h − fd_2h| ≈ 15 |fd_h − q̇|, and the check allows |fd_h − fd_2h|
+/// (a fifteen-fold margin) plus FD_FLOOR for the integrator's error amplified by 1/DT.
+/// The drag's |sin α| has a kink where a rudder is edge-on to the flow; a stencil across it has
+/// no such error estimate and is skipped. The printed form's miss, 2|ω|‖r‖, is of order
+/// 0.1–1 m/s for these states, far above both.
+const FD_FLOOR: f64 = 1e-6;
+/// Half-width of the wider stencil, in samples.
+const REACH: usize = 4;
 
 proptest! {
     #![proptest_config(config())]
@@ -22,7 +27,7 @@ proptest! {
     /// d/dt (p + R(θ) r_i), by fourth-order central differences on a simulated trajectory, equals
     /// v_{i,c} = ṗ + ω S R(θ) r_i of the rigid-body form; the printed form misses it by
     /// exactly 2 |ω| ‖r_i‖ (it reverses the rotational term). Checked wherever the trajectory is
-    /// smooth over the stencil (see FD_TOLERANCE).
+    /// smooth over the stencil, to the stencil's own error estimate (see FD_FLOOR).
     #[test]
     fn rigid_body_convention_matches_finite_difference_of_rudder_position(
         s in arb_uniform_scenario(0.5, DT),
@@ -41,29 +46,36 @@ proptest! {
         };
         let smooth: Vec<bool> = (0..x.len())
             .map(|k| {
-                k >= 2 && k + 2 < x.len() && (0..s.rudders.len()).all(|i| {
-                    let signs: Vec<bool> = (k - 2..=k + 2).map(|j| sin_alpha(j, i) > 0.0).collect();
+                k >= REACH && k + REACH < x.len() && (0..s.rudders.len()).all(|i| {
+                    let signs: Vec<bool> =
+                        (k - REACH..=k + REACH).map(|j| sin_alpha(j, i) > 0.0).collect();
                     signs.iter().all(|&b| b == signs[0])
                 })
             })
             .collect();
-        let stencils = x.len() - 4;
-        let kinked = (2..x.len() - 2).filter(|&k| !smooth[k]).count();
+        let stencils = x.len() - 2 * REACH;
+        let kinked = (REACH..x.len() - REACH).filter(|&k| !smooth[k]).count();
         prop_assert!(kinked * 2 < stencils, "{kinked} of {stencils} stencils straddle a kink");
         for rudder in &s.rudders {
             let r = rudder.centre();
             let q = |k: usize| x[k].plant.position + rotation(x[k].plant.heading) * r;
-            for k in (2..x.len() - 2).filter(|&k| smooth[k]) {
-                let h = 0.25 * (x[k + 2].t - x[k - 2].t);
-                let fd = (q(k - 2) - 8.0 * q(k - 1) + 8.0 * q(k + 1) - q(k + 2)) / (12.0 * h);
+            // Fourth-order central difference of q at sample k with a step of `m` samples.
+            let fd_at = |k: usize, m: usize| {
+                let h = 0.25 * (x[k + 2 * m].t - x[k - 2 * m].t);
+                (q(k - 2 * m) - 8.0 * q(k - m) + 8.0 * q(k + m) - q(k + 2 * m)) / (12.0 * h)
+            };
+            for k in (REACH..x.len() - REACH).filter(|&k| smooth[k]) {
+                let fd = fd_at(k, 1);
+                let tolerance = FD_FLOOR + (fd - fd_at(k, 2)).norm();
                 let p = &x[k].plant;
                 let offset = rotation(p.heading) * r;
                 let rigid = p.velocity + p.angular_velocity * (S_RIGID_BODY * offset);
                 let printed = p.velocity + p.angular_velocity * (Convention::AsPrinted.matrix() * offset);
-                prop_assert!((fd - rigid).norm() < FD_TOLERANCE,
-                    "rigid-body form off by {} at t = {}", (fd - rigid).norm(), x[k].t);
+                prop_assert!((fd - rigid).norm() < tolerance,
+                    "rigid-body form off by {} (allowed {tolerance}) at t = {}",
+                    (fd - rigid).norm(), x[k].t);
                 let gap = 2.0 * p.angular_velocity.abs() * r.norm();
-                prop_assert!(((fd - printed).norm() - gap).abs() < FD_TOLERANCE,
+                prop_assert!(((fd - printed).norm() - gap).abs() < tolerance,
                     "printed form should miss by 2|ω|‖r‖ = {gap}, missed by {}", (fd - printed).norm());
             }
         }
