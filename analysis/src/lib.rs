@@ -15,7 +15,7 @@
 //! | reports and figures | [`report`], [`figures`] |
 //! | particular studies, and single-scenario tools beside them | [`studies`], [`tools`] |
 //! | the study engine | [`study`] |
-//! | files, names and computations on data | [`io`], [`paths`], [`spectra`], [`bench_check`], [`error`] |
+//! | files, names and computations on data | [`io`], [`paths`], [`seeds`], [`spectra`], [`bench_check`], [`error`] |
 //! | the core | the `drifter` crate |
 
 pub mod bench_check;
@@ -24,6 +24,7 @@ pub mod figures;
 pub mod io;
 pub mod paths;
 pub mod report;
+pub mod seeds;
 pub mod spectra;
 pub mod studies;
 pub mod study;

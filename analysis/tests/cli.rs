@@ -259,3 +259,58 @@ fn estimate_finds_the_true_minimum_globally_and_flags_the_wrong_one_with_exit_co
     assert!(text.starts_with("# drifter estimate INCONSISTENT"), "{text}");
     assert!(String::from_utf8_lossy(&o.stderr).contains("inconsistent"));
 }
+
+/// A 10-Hz log of the paper's sinusoidal schedule (eq (28)): read linearly between rows it
+/// biases Θ̂ by about 0.6 √tr P, and `estimate` says so with the row interval that would not;
+/// read by the default cubic spline it does not warn; with `--input scenario` the model feels
+/// the programmed schedule and the logged angles agree with it.
+#[test]
+fn estimate_warns_of_a_biasing_rudder_reading_and_reads_the_scenario_input_on_request() {
+    let scratch = tempfile::tempdir().unwrap();
+    let track = tmp(&scratch, "t.csv");
+    let sim = drifter(
+        &[
+            "simulate",
+            "--case",
+            "parabolic-sinusoidal",
+            "--measured",
+            "--out",
+            track.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    let run = |extra: &[&str], out: &str| {
+        let out = tmp(&scratch, out);
+        let mut args = vec![
+            "estimate",
+            "--track",
+            track.to_str().unwrap(),
+            "--case",
+            "parabolic-sinusoidal",
+            "--search",
+            "local",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = drifter(&args, &[]);
+        assert!(o.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&o.stderr));
+        let v: toml::Value = toml::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+        (String::from_utf8_lossy(&o.stderr).into_owned(), v)
+    };
+    let (err, v) = run(&["--rudder-interpolation", "linear"], "linear.toml");
+    let ratio = v["rudder_reading_bias_ratio"].as_float().unwrap();
+    assert!(ratio > 0.3, "{ratio}");
+    assert!(
+        err.contains("warning: reading the rudder angles") && err.contains("or finer"),
+        "{err}"
+    );
+    assert!(v["warnings"].as_array().is_some_and(|w| w.len() == 1), "{v}");
+    let (err, v) = run(&[], "cubic.toml");
+    assert!(v["rudder_reading_bias_ratio"].as_float().unwrap() < 0.1, "{v}");
+    assert!(!err.contains("warning"), "{err}");
+    let (err, v) = run(&["--input", "scenario"], "scenario.toml");
+    assert_eq!(v["rudder_input"].as_str(), Some("scenario"));
+    assert!(v.get("rudder_reading_bias").is_none() && !err.contains("warning"), "{err}");
+}

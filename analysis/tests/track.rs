@@ -12,7 +12,8 @@ use drifter_analysis::io::track::{
     read_track, relocate, track_frame, write_track, HeadingConvention, PositionForm, TrackOptions,
 };
 use drifter_analysis::tools::estimation::{
-    estimate, record_of, simulate_track, Method, RudderInterpolation, Sampling,
+    estimate, reading_error, record_of, simulate_track, Method, RudderInterpolation, RudderSource,
+    Sampling, READING_TOLERANCE,
 };
 use rayon::prelude::*;
 
@@ -43,8 +44,14 @@ fn round_trip_through_csv_covers_the_truth_in_92_5_to_97_5_percent_of_400_seeds(
             write_track(&path, &mut track_frame(&track, PositionForm::Metres).unwrap()).unwrap();
             let back = read_track(&path, &OPTIONS).unwrap();
             // The default reading of `drifter estimate`.
-            let (m, record) =
-                record_of(&s, &back, &noise, [0.0, 0.0], RudderInterpolation::Cubic).unwrap();
+            let (m, record) = record_of(
+                &s,
+                &back,
+                &noise,
+                [0.0, 0.0],
+                RudderSource::Track(RudderInterpolation::Cubic),
+            )
+            .unwrap();
             let est =
                 estimate(&m, &record, &s.initial_estimate(), Method::Mle, Nuisance::NONE, None)
                     .unwrap();
@@ -80,7 +87,9 @@ fn a_lat_lon_track_with_a_river_bearing_gives_the_estimate_of_the_metre_track() 
         assert!((p[0] - q[0]).abs() < 1e-8 && (p[1] - q[1]).abs() < 1e-8, "{p:?} {q:?}");
     }
     let fit = |t| {
-        let (m, r) = record_of(&s, t, &noise, [0.0, 0.0], RudderInterpolation::Linear).unwrap();
+        let (m, r) =
+            record_of(&s, t, &noise, [0.0, 0.0], RudderSource::Track(RudderInterpolation::Linear))
+                .unwrap();
         estimate(&m, &r, &s.initial_estimate(), Method::Mle, Nuisance::NONE, None).unwrap().theta
     };
     let (ta, tb) = (fit(&a), fit(&b));
@@ -171,7 +180,8 @@ fn a_law_replayed_on_a_quiet_track_ends_near_the_truth() {
     let noise = Sampled::gnss_imu(3).scaled(1e-3);
     let track = simulate_track(&s, &noise, sampling()).unwrap();
     let (m, record) =
-        record_of(&s, &track, &noise, [0.0, 0.0], RudderInterpolation::Linear).unwrap();
+        record_of(&s, &track, &noise, [0.0, 0.0], RudderSource::Track(RudderInterpolation::Linear))
+            .unwrap();
     let est = estimate(
         &m,
         &record,
@@ -189,7 +199,8 @@ fn a_law_replayed_on_a_quiet_track_ends_near_the_truth() {
 
     let bare = drifter_analysis::io::track::Track { velocity: None, ..track };
     let (m, record) =
-        record_of(&s, &bare, &noise, [0.0, 0.0], RudderInterpolation::Linear).unwrap();
+        record_of(&s, &bare, &noise, [0.0, 0.0], RudderSource::Track(RudderInterpolation::Linear))
+            .unwrap();
     let err = estimate(
         &m,
         &record,
@@ -214,7 +225,8 @@ fn interpolation_bias(case: Case, interpolation: RudderInterpolation) -> f64 {
     write_track(&path, &mut track_frame(&track, PositionForm::Metres).unwrap()).unwrap();
     let back = read_track(&path, &OPTIONS).unwrap();
     let noise = Sampled::gnss_imu(0);
-    let (m, record) = record_of(&s, &back, &noise, [0.0, 0.0], interpolation).unwrap();
+    let (m, record) =
+        record_of(&s, &back, &noise, [0.0, 0.0], RudderSource::Track(interpolation)).unwrap();
     let est =
         estimate(&m, &record, &s.initial_estimate(), Method::Mle, Nuisance::NONE, None).unwrap();
     let bound = drifter::identify::fisher(&s, &noise, drifter::identify::Measured::ALL, 30.0)
@@ -236,4 +248,58 @@ fn cubic_rudder_angles_keep_the_bias_of_a_10_hz_sinusoidal_log_below_5_percent_o
         assert!(linear > 0.2, "{}: linear {linear}", case.name());
         assert!(cubic <= 0.05, "{}: cubic {cubic}", case.name());
     }
+}
+
+/// The Richardson estimate of the reading's bias (`reading_error`) against the bias itself, on
+/// noise-free sinusoidal logs (eq (28), 30 s) at `rate_hz`: (estimated, actual) bias over
+/// √tr P and the cosine between the two bias vectors.
+fn reading_error_against_truth(
+    rate_hz: f64,
+    interpolation: RudderInterpolation,
+) -> (f64, f64, f64) {
+    let s = Scenario::paper(Case::ParabolicSinusoidal);
+    let dir = tempfile::tempdir().unwrap();
+    let mut quiet = Sampled::gnss_imu(0).scaled(1e-6);
+    quiet.rate_hz = rate_hz;
+    let track = simulate_track(&s, &quiet, sampling()).unwrap();
+    let path = dir.path().join("track.csv");
+    write_track(&path, &mut track_frame(&track, PositionForm::Metres).unwrap()).unwrap();
+    let back = read_track(&path, &OPTIONS).unwrap();
+    let mut noise = Sampled::gnss_imu(0);
+    noise.rate_hz = rate_hz;
+    let (m, record) =
+        record_of(&s, &back, &noise, [0.0, 0.0], RudderSource::Track(interpolation)).unwrap();
+    let est =
+        estimate(&m, &record, &s.initial_estimate(), Method::Mle, Nuisance::NONE, None).unwrap();
+    let r = reading_error(&m, &back, &record, &est, interpolation, Nuisance::NONE).unwrap();
+    let sigma = est.covariance.unwrap().trace().sqrt();
+    let actual = est.theta - s.theta_star();
+    (r.ratio, actual.norm() / sigma, r.bias.dot(&actual) / (r.bias.norm() * actual.norm()))
+}
+
+#[test]
+fn reading_error_finds_the_bias_of_coarse_or_linear_logs_and_clears_a_fine_cubic_one() {
+    for (rate, interpolation) in [
+        (10.0, RudderInterpolation::Linear),
+        (2.0, RudderInterpolation::Cubic),
+        (5.0, RudderInterpolation::Cubic),
+        (10.0, RudderInterpolation::Cubic),
+    ] {
+        let (estimated, actual, cosine) = reading_error_against_truth(rate, interpolation);
+        eprintln!("{rate} Hz {interpolation:?}: estimated {estimated:.4}, actual {actual:.4} of √tr P, cos {cosine:.3}");
+        if actual > READING_TOLERANCE {
+            // Found, in the right direction: within a factor of two below, three above (before
+            // the reading's error is asymptotic in h the estimate errs on the side of a warning).
+            assert!(
+                (0.5..3.0).contains(&(estimated / actual)),
+                "{rate} Hz: {estimated} vs {actual}"
+            );
+            assert!(cosine > 0.9, "{rate} Hz: cos {cosine}");
+        } else {
+            assert!(estimated < READING_TOLERANCE, "{rate} Hz: {estimated} vs {actual}");
+        }
+    }
+    // The cases above span both sides of the tolerance, so the test can fail either way.
+    assert!(reading_error_against_truth(10.0, RudderInterpolation::Linear).1 > READING_TOLERANCE);
+    assert!(reading_error_against_truth(10.0, RudderInterpolation::Cubic).1 < READING_TOLERANCE);
 }

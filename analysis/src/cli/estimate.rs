@@ -12,8 +12,10 @@ use drifter::plane::V2;
 use drifter_analysis::io::tables;
 use drifter_analysis::io::track::{read_track, HeadingConvention, TrackOptions};
 use drifter_analysis::tools::estimation::{
-    estimate, record_of, residuals, sensor_of, verdict_of, Method, RudderInterpolation,
+    estimate, reading_error, record_of, residuals, sensor_of, verdict_of, Method, ReadingError,
+    RudderInterpolation, RudderSource, READING_TOLERANCE,
 };
+use drifter_analysis::tools::rudders::scenario_mismatch;
 use drifter_analysis::{Error, Result};
 use serde::Serialize;
 
@@ -63,6 +65,11 @@ pub struct Cmd {
     /// piecewise-constant schedules; a spline would overshoot their steps).
     #[arg(long, value_enum, default_value = "cubic")]
     rudder_interpolation: RudderInterpolation,
+    /// Where the model's rudder angles come from: `track` (the logged phi1_rad, phi2_rad, read
+    /// as --rudder-interpolation says) or `scenario` (the scenario's own [input], for a log of a
+    /// known program; the logged angles are then only compared with it).
+    #[arg(long, value_enum, default_value = "track")]
+    input: InputArg,
     /// Output TOML.
     #[arg(long)]
     out: PathBuf,
@@ -70,6 +77,19 @@ pub struct Cmd {
     #[arg(long)]
     figure: Option<PathBuf>,
 }
+
+/// Where the model's rudder angles come from.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum InputArg {
+    /// The track's logged angles.
+    Track,
+    /// The scenario's `[input]`.
+    Scenario,
+}
+
+/// A logged angle further than this from the scenario's `[input]` (with `--input scenario`) is
+/// worth a warning: about the resolution of a hobby servo's position feedback.
+const MISMATCH_WARNING_RAD: f64 = 0.01;
 
 /// How the MLE looks for the minimum.
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -183,13 +203,18 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         Some(_) => return Err(Error::invalid("--theta0 takes two finite numbers, e.g. -4.5,-3.5")),
     };
     let noise = sensor_of(&s);
-    let (model_scenario, record) = record_of(&s, &track, &noise, offset, cmd.rudder_interpolation)?;
+    let source = match cmd.input {
+        InputArg::Track => RudderSource::Track(cmd.rudder_interpolation),
+        InputArg::Scenario => RudderSource::Scenario,
+    };
+    let (model_scenario, record) = record_of(&s, &track, &noise, offset, source)?;
     let global = GlobalSearch::default();
     let search = (cmd.search == SearchArg::Global).then_some(&global);
     let est = estimate(&model_scenario, &record, &theta0, method, free, search)?;
     let (model, rms) = residuals(&model_scenario, &record, &est, free)?.unwrap_or_default();
     let check = verdict_of(&model_scenario, &record, &est, free);
-    let text = result_toml(&cmd, &est, &rms, &record, &s, free, check.as_ref())?;
+    let warnings = input_warnings(&cmd, &model_scenario, &track, &record, &est, free);
+    let text = result_toml(&cmd, &est, &rms, &record, &s, free, check.as_ref(), &warnings)?;
     tables::write(&cmd.out, text.as_bytes())?;
     if let Some(path) = &cmd.figure {
         let rows = record.measured.rows(&record.noise);
@@ -236,6 +261,9 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         cmd.out.display(),
         start.elapsed().as_secs_f64()
     ));
+    for w in &warnings.text {
+        eprintln!("warning: {w}");
+    }
     if !est.converged() {
         return Err(Error::NoEstimate { method: est.method.name(), end: est.end.word() });
     }
@@ -253,6 +281,64 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         }),
         _ => Ok(()),
     }
+}
+
+/// What the command warns of about the model's rudder angles, and the reading's estimated bias.
+#[derive(Default)]
+struct InputWarnings {
+    reading: Option<ReadingError>,
+    text: Vec<String>,
+}
+
+/// The warnings about the rudder angles: with the track's angles, the bias their reading
+/// between rows gives Θ̂ ([`reading_error`]) if it is above [`READING_TOLERANCE`] of `√tr P`,
+/// with the row interval that would make it negligible; with the scenario's, a logged angle far
+/// from it.
+fn input_warnings(
+    cmd: &Cmd,
+    model_scenario: &drifter::scenario::Scenario,
+    track: &drifter_analysis::io::track::Track,
+    record: &drifter::identify::Record,
+    est: &drifter_analysis::tools::estimation::Estimate,
+    free: Nuisance,
+) -> InputWarnings {
+    let mut w = InputWarnings::default();
+    match cmd.input {
+        InputArg::Scenario => {
+            let (d, row, rudder) = scenario_mismatch(track, &model_scenario.input);
+            if d > MISMATCH_WARNING_RAD {
+                w.text.push(format!(
+                    "row {row}, column `phi{rudder}_rad`: the logged angle is {d:.3} rad from the scenario's [input]; the model uses the scenario's (--input scenario)"
+                ));
+            }
+        }
+        InputArg::Track => {
+            w.reading =
+                reading_error(model_scenario, track, record, est, cmd.rudder_interpolation, free);
+            if let Some(r) = w.reading.filter(|r| r.ratio > READING_TOLERANCE) {
+                w.text.push(format!(
+                    "reading the rudder angles between rows ({}, every {:.3} s) biases Θ̂ by about ({:.2e}, {:.2e}), {:.2} of √tr P; a log every {:.3} s or finer would make it negligible{}",
+                    interpolation_word(cmd.rudder_interpolation),
+                    r.interval_s,
+                    r.bias.x,
+                    r.bias.y,
+                    r.ratio,
+                    r.needed_interval_s.unwrap_or(r.interval_s),
+                    if cmd.rudder_interpolation == RudderInterpolation::Linear {
+                        ", as would --rudder-interpolation cubic for a smooth schedule"
+                    } else {
+                        ""
+                    }
+                ));
+            }
+        }
+    }
+    w
+}
+
+/// The interpolation's value as `--rudder-interpolation` spells it.
+fn interpolation_word(i: RudderInterpolation) -> String {
+    i.to_possible_value().map_or_else(String::new, |v| v.get_name().to_string())
 }
 
 /// A failed test in words: quantity, test, statistic over its degrees of freedom, p-value.
@@ -293,6 +379,16 @@ struct ResultFile {
     nuisance: Option<NuisanceValues>,
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     residual_rms: BTreeMap<&'static str, f64>,
+    /// `track` or `scenario`: where the model's rudder angles came from.
+    rudder_input: &'static str,
+    /// The estimated bias of Θ̂ from reading the angles between rows, and its size over
+    /// `√tr P` (MLE with the track's angles).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rudder_reading_bias: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rudder_reading_bias_ratio: Option<f64>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    warnings: Vec<String>,
 }
 
 /// The estimated nuisance values.
@@ -314,6 +410,7 @@ fn result_toml(
     s: &drifter::scenario::Scenario,
     free: Nuisance,
     check: Option<&Check>,
+    warnings: &InputWarnings,
 ) -> Result<String> {
     let star = s.theta_star();
     let nuisance = (!est.nuisance.is_empty()).then(|| {
@@ -348,6 +445,13 @@ fn result_toml(
         scenario_theta: [star.x, star.y],
         nuisance,
         residual_rms: rms.iter().copied().collect(),
+        rudder_input: match cmd.input {
+            InputArg::Track => "track",
+            InputArg::Scenario => "scenario",
+        },
+        rudder_reading_bias: warnings.reading.map(|r| [r.bias.x, r.bias.y]),
+        rudder_reading_bias_ratio: warnings.reading.map(|r| r.ratio),
+        warnings: warnings.text.clone(),
     };
     let body = toml::to_string(&file)
         .map_err(|e| Error::invalid(format!("the result could not be written as TOML: {e}")))?;

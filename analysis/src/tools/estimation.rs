@@ -24,8 +24,8 @@ use rand_core::{Rng, SeedableRng};
 
 use crate::error::{Error, Result};
 use crate::io::track::Track;
-use crate::tools::rudders::rudder_table;
-pub use crate::tools::rudders::RudderInterpolation;
+use crate::tools::rudders::{every_other_row, rudder_table};
+pub use crate::tools::rudders::{RudderInterpolation, RudderSource};
 
 /// Length of the first stage of a long record's MLE fit, s; each later stage is ten times longer
 /// (see [`estimate`]).
@@ -180,8 +180,9 @@ pub fn simulate_track(scenario: &Scenario, noise: &Sampled, sampling: Sampling) 
     })
 }
 
-/// The scenario with the track's rudder angles as its input (read between rows as
-/// `interpolation` says), and the record of the rows after the first, ready for the estimators.
+/// The scenario with the rudder angles `rudders` says as its input (the track's, read between
+/// rows as its interpolation says, or the scenario's own), and the record of the rows after the
+/// first, ready for the estimators.
 /// `offset` is added to every position (to place a track whose positions are relative to its
 /// first fix).
 pub fn record_of(
@@ -189,7 +190,7 @@ pub fn record_of(
     track: &Track,
     noise: &Sampled,
     offset: [f64; 2],
-    interpolation: RudderInterpolation,
+    rudders: RudderSource,
 ) -> Result<(Scenario, Record)> {
     if track.t.len() < 3 {
         return Err(Error::invalid(format!(
@@ -214,7 +215,9 @@ pub fn record_of(
             )));
         }
     }
-    s.input = InputConfig::Table(rudder_table(track, interpolation, [lo, hi]));
+    if let RudderSource::Track(interpolation) = rudders {
+        s.input = InputConfig::Table(rudder_table(track, interpolation, [lo, hi]));
+    }
     s.measurement = Measurement::Sampled(*noise);
     s.validate().map_err(|e| Error::invalid(format!("the track's rudder angles: {e}")))?;
     let settle = settling_time_s(&s.filter);
@@ -453,6 +456,64 @@ fn replay_law(
         theta_track: t.into_iter().zip(theta).skip(1).collect(),
         second: None,
     })
+}
+
+/// An estimate's bias from reading the rudder angles between rows is negligible below this
+/// fraction of `√tr P`: the RMS error `√(tr P + ‖bias‖²)` is then within 0.5 % of `√tr P`.
+pub const READING_TOLERANCE: f64 = 0.1;
+
+/// The estimated effect on `Θ̂` of reading a track's rudder angles between rows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReadingError {
+    /// Estimated bias of `Θ̂`, 1/m.
+    pub bias: V2,
+    /// `‖bias‖ / √tr P`.
+    pub ratio: f64,
+    /// The track's median row interval, s.
+    pub interval_s: f64,
+    /// The row interval at which the bias would be [`READING_TOLERANCE`] of `√tr P`, s, if
+    /// the bias is above it.
+    pub needed_interval_s: Option<f64>,
+}
+
+/// The bias of an MLE estimate from reading the track's angles between rows, by Richardson
+/// extrapolation: the reading errs by `O(hᵖ)` in the row interval `h`
+/// ([`RudderInterpolation::order`]), and so, to first order, does `Θ̂`. The record is fitted
+/// again from `Θ̂` with the angles of every other row (interval `2h`), and
+/// `bias ≈ (Θ̂₂ₕ − Θ̂ₕ) / (2ᵖ − 1)`; the noise is the same in both fits and cancels.
+/// `None` where it does not apply: held angles, an estimate that is not an MLE with a
+/// covariance, a track of fewer than five rows, or a second fit that does not converge.
+pub fn reading_error(
+    model_scenario: &Scenario,
+    track: &Track,
+    record: &Record,
+    est: &Estimate,
+    interpolation: RudderInterpolation,
+    nuisance: Nuisance,
+) -> Option<ReadingError> {
+    let p = interpolation.order()?;
+    let cov = est.covariance.filter(|_| est.method == Method::Mle && est.converged())?;
+    if track.t.len() < 5 {
+        return None;
+    }
+    let mut coarse = model_scenario.clone();
+    coarse.input = InputConfig::Table(rudder_table(
+        &every_other_row(track),
+        interpolation,
+        model_scenario.rudder_limits_rad,
+    ));
+    let f = mle::fit_with_nuisance(&coarse, record, &est.theta, nuisance).ok()?;
+    if !f.converged() {
+        return None;
+    }
+    let bias = (f.theta - est.theta) / (2f64.powi(p) - 1.0);
+    let ratio = bias.norm() / cov.trace().sqrt();
+    let mut gaps: Vec<f64> = track.t.windows(2).map(|w| w[1] - w[0]).collect();
+    gaps.sort_by(f64::total_cmp);
+    let interval_s = gaps[gaps.len() / 2];
+    let needed_interval_s = (ratio > READING_TOLERANCE)
+        .then(|| interval_s * (READING_TOLERANCE / ratio).powf(1.0 / f64::from(p)));
+    Some(ReadingError { bias, ratio, interval_s, needed_interval_s })
 }
 
 /// The goodness-of-fit verdict of an MLE estimate ([`verdict::check`]) on its whitened residuals,

@@ -1,7 +1,7 @@
 //! A track's rudder angles between its rows: held, linear or a natural cubic spline, as the
 //! table of rudder angles the model of an estimate reads.
 
-use drifter::input::Table;
+use drifter::input::{RudderInput, Table};
 
 use crate::io::track::Track;
 
@@ -18,6 +18,65 @@ pub enum RudderInterpolation {
     Linear,
     /// A natural cubic spline through the rows (for smooth schedules; overshoots at steps).
     Cubic,
+}
+
+/// Where the model of an estimate takes its rudder angles from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RudderSource {
+    /// The track's logged angles, read between rows as the interpolation says.
+    Track(RudderInterpolation),
+    /// The scenario's own `[input]`, for a log of a known program: the model then feels exactly
+    /// the programmed schedule, and the logged angles are only compared with it
+    /// ([`scenario_mismatch`]).
+    Scenario,
+}
+
+impl RudderInterpolation {
+    /// The order `p` of the reading's error in the row interval `h` for a smooth schedule
+    /// (`O(hᵖ)`), or `None` for `Hold`, which is exact for held commands and not meant for
+    /// smooth ones.
+    pub fn order(self) -> Option<i32> {
+        match self {
+            RudderInterpolation::Hold => None,
+            RudderInterpolation::Linear => Some(2),
+            RudderInterpolation::Cubic => Some(4),
+        }
+    }
+}
+
+/// Largest difference between the track's logged angles and the scenario's `[input]` at the
+/// track's rows: `(difference in rad, row (1-based, as the file counts data rows), rudder
+/// (1 or 2))`.
+pub fn scenario_mismatch(track: &Track, input: &impl RudderInput) -> (f64, usize, usize) {
+    let mut worst = (0.0, 1, 1);
+    for (i, angles) in track.rudders.iter().enumerate() {
+        for (k, (&t, &a)) in track.t.iter().zip(angles).enumerate() {
+            let d = (a - input.angle(i, t)).abs();
+            if d > worst.0 {
+                worst = (d, k + 1, i + 1);
+            }
+        }
+    }
+    worst
+}
+
+/// The track with every other row (its first and last kept): the same log at twice the
+/// interval, for the reading's error estimate.
+pub fn every_other_row(track: &Track) -> Track {
+    let n = track.t.len();
+    let keep: Vec<usize> = (0..n).filter(|&k| k % 2 == 0 || k + 1 == n).collect();
+    let pick = |v: &[f64]| keep.iter().map(|&k| v[k]).collect::<Vec<_>>();
+    Track {
+        t: pick(&track.t),
+        rudders: [pick(&track.rudders[0]), pick(&track.rudders[1])],
+        position: keep.iter().map(|&k| track.position[k]).collect(),
+        velocity: None,
+        heading: None,
+        turn_rate: None,
+        fixes: None,
+        t_first: track.t_first,
+        lat_lon: track.lat_lon,
+    }
 }
 
 /// Points per row interval at which the cubic spline is tabulated (linear between them): the

@@ -85,6 +85,44 @@ fn eff(m: Option<&McRow>) -> String {
     m.and_then(McRow::efficiency).map_or("–".into(), |e| format!("{e:.2}"))
 }
 
+/// The efficiency and its 95 % interval (the RMS error's interval over the bound).
+fn eff_interval(m: &McRow) -> Option<(f64, f64, f64)> {
+    let (r, b) = (m.rms.as_ref()?, m.bound?);
+    (b > 0.0).then(|| (r.rms / b, r.interval.0 / b, r.interval.1 / b))
+}
+
+/// The sentence after the Monte Carlo table: every (case, estimator, time) at the default noise
+/// whose efficiency interval lies wholly below 1, which an estimator this close to unbiased
+/// reaches only by chance.
+fn below_bound_finding(study: &Identifiability) -> String {
+    let mut below = Vec::new();
+    let mut rows = 0;
+    for case in Case::ALL {
+        for name in estimator_names() {
+            for t in REPORT_TIMES_S {
+                if let Some((e, lo, hi)) = mc(study, case, 1.0, &name, t).and_then(eff_interval) {
+                    rows += 1;
+                    if hi < 1.0 {
+                        below.push(format!(
+                            "{name} in {} at {t} s ({e:.2} [{lo:.2}, {hi:.2}])",
+                            case.name()
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    if below.is_empty() {
+        format!("No efficiency's 95 % interval lies wholly below 1 ({rows} rows and times).\n")
+    } else {
+        format!(
+            "**Below the bound.** Of {rows} rows and times, {} have a 95 % efficiency interval wholly below 1: {}. An unbiased estimator cannot beat the bound, so each is either chance (about one interval in 40 lies wholly below its true value by construction, and the times of one row share their records) or a bias toward Θ* of the estimator's start; the records are drawn from their own seed stream per case (`analysis/src/seeds.rs`), so the cases do not share a lucky draw.\n",
+            below.len(),
+            below.join("; ")
+        )
+    }
+}
+
 fn bound_table(study: &Identifiability) -> String {
     let mut rows = Vec::new();
     for case in Case::ALL {
@@ -239,7 +277,11 @@ fn mc_table(study: &Identifiability) -> String {
                 None => "no estimate".into(),
             });
             for t in REPORT_TIMES_S {
-                row.push(eff(mc(study, case, 1.0, &name, t)));
+                let m = mc(study, case, 1.0, &name, t);
+                row.push(match m.and_then(eff_interval) {
+                    Some((e, lo, hi)) if t == 30.0 => format!("{e:.2} [{lo:.2}, {hi:.2}]"),
+                    _ => eff(m),
+                });
             }
             row.push(
                 last.and_then(|m| m.rms.as_ref()).map_or("–".into(), |r| r.failures.to_string()),
@@ -255,7 +297,7 @@ fn mc_table(study: &Identifiability) -> String {
             "eff. 5 s",
             "eff. 10 s",
             "eff. 20 s",
-            "eff. 30 s",
+            "eff. 30 s [95 %]",
             "failed seeds",
         ],
         &rows,
@@ -496,6 +538,7 @@ pub fn report(study: &Identifiability) -> Result<String> {
             ("directions_table", directions_table),
             ("directions_finding", directions_finding),
             ("mc_table", mc_table(study)),
+            ("below_bound_finding", below_bound_finding(study)),
             ("mle_table", mle_table(study)),
             ("goal_table", goal_table),
             ("goal_finding", goal_finding),

@@ -4,6 +4,7 @@
 //! and the best adaptation law on the designed schedule; and the paper's law's noise-free map
 //! under it.
 
+use crate::seeds::Stream;
 use drifter::identify::design::{evaluate, Criterion, Evaluation, Family};
 use drifter::identify::ekf::{self, EkfTuning};
 use drifter::identify::EstimatorKind as Kind;
@@ -471,10 +472,16 @@ fn monte_carlo(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>>
     let results: Vec<[Option<f64>; 4]> = jobs
         .par_iter()
         .map(|&(i, k)| {
-            let (flow, sensor, _, input) = &inputs[i];
+            let (flow, sensor, input_name, input) = &inputs[i];
             let mut s = base(*flow);
             s.input = input.clone();
-            let mut noise = Sampled::gnss_imu(k);
+            // One stream per (flow, sensor, input), shared by the estimators (paired).
+            let stream = Stream::new("design").case(&format!(
+                "{}/{}/{input_name}",
+                flow.name(),
+                sensor.name
+            ));
+            let mut noise = Sampled::gnss_imu(stream.seed(k));
             noise.rate_hz = sensor.noise.rate_hz;
             let (start, star) = (s.initial_estimate(), s.theta_star());
             let mut out = [None; 4];

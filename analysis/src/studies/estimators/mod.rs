@@ -15,6 +15,7 @@
 pub mod conditioning;
 pub mod law;
 
+use crate::seeds::Stream;
 use std::collections::BTreeMap;
 
 use drifter::measurement::Measurement;
@@ -140,7 +141,7 @@ pub fn noise_study(noise_grid: usize) -> Result<(Study, Vec<(f64, u64)>)> {
             Ok(vec![
                 Value::Float(level),
                 Value::Integer(seed as i64),
-                to_value(&measurement(level, seed))?,
+                to_value(&measurement(level, noise_seed(level, seed)))?,
             ])
         })
         .collect::<Result<Vec<_>>>()?;
@@ -171,6 +172,14 @@ pub fn noise_study(noise_grid: usize) -> Result<(Study, Vec<(f64, u64)>)> {
         ],
     )?;
     Ok((study, settings))
+}
+
+/// The noise seed of record `k` at noise level `level`: one stream per level
+/// ([`crate::seeds`]). A record is shared by every law and every case, so that the laws are
+/// compared on the same noise; cases are compared through the same draws too, and their rows are
+/// not independent.
+pub fn noise_seed(level: f64, k: u64) -> u64 {
+    Stream::new("estimators").level(level).seed(k)
 }
 
 /// A serialisable value as a study value.

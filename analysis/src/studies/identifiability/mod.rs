@@ -148,7 +148,7 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> 
     let results: Vec<Vec<Run>> = jobs
         .par_iter()
         .map(|&(c, f, k)| {
-            let r = monte_carlo::runs(c, f, k);
+            let r = monte_carlo::runs(c, f, monte_carlo::seed(c, f, k));
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, job_count());
             r
         })
@@ -164,7 +164,7 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> 
         Case::ALL.iter().flat_map(|&c| (0..NUISANCE_SEEDS).map(move |k| (c, k))).collect();
     let nuisance_runs: Vec<Option<(f64, bool)>> = nuisance_jobs
         .par_iter()
-        .map(|&(c, k)| monte_carlo::nuisance_run(c, k))
+        .map(|&(c, k)| monte_carlo::nuisance_run(c, monte_carlo::nuisance_seed(c, k)))
         .collect::<Result<_>>()?;
     let monte_carlo_wall_s = mc_start.elapsed().as_secs_f64();
     let regression = regression::run(&|| {

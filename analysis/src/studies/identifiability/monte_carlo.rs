@@ -15,6 +15,7 @@
 //! and cost a quarter more right-hand sides. The post-processed law reads the basis of the law it
 //! post-processes instead of integrating it again.
 
+use crate::seeds::Stream;
 use drifter::identify::ekf::{self, EkfTuning};
 use drifter::identify::mle;
 use drifter::identify::EstimatorKind as Kind;
@@ -65,6 +66,17 @@ pub struct Run {
     pub errors: Vec<Option<f64>>,
     /// For the MLE at 30 s: whether its 95 % ellipse covered `Θ*`.
     pub covered: Option<bool>,
+}
+
+/// The noise seed of record `k` of `case` at `factor` × the default noise: its own stream per
+/// case and level ([`crate::seeds`]), shared by every estimator (the comparison is paired).
+pub fn seed(case: Case, factor: f64, k: u64) -> u64 {
+    Stream::new("identifiability").case(case.name()).level(factor).seed(k)
+}
+
+/// The noise seed of record `k` of `case` in the nuisance Monte Carlo.
+pub fn nuisance_seed(case: Case, k: u64) -> u64 {
+    Stream::new("identifiability-nuisance").case(case.name()).seed(k)
 }
 
 /// The record of seed `seed` at `factor` × the default noise.

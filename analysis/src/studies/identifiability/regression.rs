@@ -7,6 +7,7 @@
 //! (the same seeds for every law and regression, so the comparison is paired), each law from the
 //! grid corner as in the Monte Carlo ([`super::monte_carlo`]), RMS error at 30 s.
 
+use crate::seeds::Stream;
 use drifter::measurement::Measurement;
 use drifter::regression::{Outputs, Regression};
 use drifter::scenario::{Case, Scenario};
@@ -64,7 +65,8 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Vec<RegressionRow> {
             let r = match seed {
                 None => map_summaries(case, regression, &grid),
                 Some(k) => {
-                    let m = Measurement::Sampled(monte_carlo::noise(1.0, k));
+                    let seed = Stream::new("identifiability-regression").case(case.name()).seed(k);
+                    let m = Measurement::Sampled(monte_carlo::noise(1.0, seed));
                     let s = Scenario::paper(case);
                     let (start, star) = (s.initial_estimate(), s.theta_star());
                     monte_carlo::law_bases(case, m, regression)
