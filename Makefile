@@ -16,6 +16,9 @@
 #   make estimators     the estimator comparison (analysis/ESTIMATORS.md; part of make figures)
 #   make identifiability the limit under noise (analysis/IDENTIFIABILITY.md; part of make figures)
 #   make design         the experiment design (analysis/DESIGN.md; part of make figures)
+#   make validate       the held-out validation suite of drifter estimate (50 drifters x 4 records;
+#                       analysis/VALIDATION.md, results/validation.csv; not part of make figures)
+#   make validate-sample its first 6 drifters x 2 records into a scratch folder, checks enforced (CI)
 #   make check-engines  both sweep engines on every grid point, and the tolerance study
 #   make lint           rustfmt and clippy, as CI checks them
 #   make slurm-check    a small study on a real single-node Slurm (installs slurm and munge if missing)
@@ -89,7 +92,7 @@ FIGURES := $(FIG)/fig2-flow-profile.svg \
 
 .PHONY: install all test figures figures-quick bench bench-instructions bench-check bench-record lint ci check-engines build reproduction \
 	repro-search repro-search-slurm repro-search-check \
-	estimators identifiability design slurm-check studies study-files
+	estimators identifiability design slurm-check studies study-files validate validate-sample
 
 all: test
 
@@ -311,5 +314,18 @@ studies: build
 # merged table with an unsharded run byte for byte, and stops the daemons (about 15 s).
 slurm-check: build
 	bash analysis/slurm/check.sh
+
+# The held-out validation suite: estimates on a seeded family of drifters the estimator was not
+# developed on, each record through the track path of `drifter estimate`.
+VALIDATION_MEMBERS ?= 50
+VALIDATION_RECORDS ?= 4
+validate: build
+	$(DRIFTER) validate --members $(VALIDATION_MEMBERS) --records $(VALIDATION_RECORDS) \
+		--csv results/validation.csv --report analysis/VALIDATION.md --check
+
+validate-sample: build
+	@scratch=$$(mktemp -d); \
+	$(DRIFTER) validate --members 6 --records 2 --csv $$scratch/validation.csv \
+		--report $$scratch/VALIDATION.md --check; status=$$?; rm -rf $$scratch; exit $$status
 
 ci: lint test

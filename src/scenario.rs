@@ -383,6 +383,14 @@ impl Scenario {
     }
 
     fn check_fields(&self) -> Result<(), FieldError> {
+        // The name labels every table's provenance comment and every result file: a control
+        // character (a line break above all) would end a comment line or break its TOML.
+        if let Some(c) = self.name.chars().find(|c| c.is_control()) {
+            return invalid(
+                "name",
+                format!("must be one line of printable text, got the control character {c:?}"),
+            );
+        }
         let p = &self.physical;
         positive("physical.drag_coefficient", p.drag_coefficient)?;
         positive("physical.water_density_kg_m3", p.water_density_kg_m3)?;
@@ -490,6 +498,19 @@ mod tests {
             ScenarioError::Invalid { field, .. } => field,
             other => panic!("expected Invalid, got {other}"),
         }
+    }
+
+    /// A name is one printable line: it labels provenance comments and result files.
+    #[test]
+    fn a_name_with_a_control_character_is_refused_by_field() {
+        for bad in ["two\nlines", "bell\u{7}", "tab\there"] {
+            let mut s = Scenario::paper(Case::ParabolicConstant);
+            s.name = bad.into();
+            assert_eq!(field_of(s.validate().unwrap_err()), "name", "{bad:?}");
+        }
+        let mut s = Scenario::paper(Case::ParabolicConstant);
+        s.name = "café/drifter 2".into();
+        s.validate().unwrap();
     }
 
     #[test]

@@ -104,6 +104,15 @@ fn bad_design_settings_are_refused_naming_the_flag_or_field() {
     );
     run(&["--horizon", "30", "--limits", "1.0", "--out", o], &["--limits", "two numbers"]);
     run(&["--horizon", "30", "--segments", "0", "--out", o], &["--segments"]);
+    // A cap instead of a search of ten minutes or more with no end in sight.
+    run(&["--horizon", "30", "--segments", "1000", "--out", o], &["--segments", "48"]);
+    // A horizon before the first sample carries no information: no NaN criteria, no file.
+    run(&["--horizon", "0.05", "--out", o], &["--horizon", "no sample"]);
+    refused(
+        &["crlb", "--case", "uniform-constant", "--horizon", "0.05", "--out", o],
+        &["--horizon", "no sample"],
+        &out,
+    );
     run(&["--horizon", "30", "--starts", "0", "--out", o], &["--starts"]);
     run(&["--horizon", "30", "--measured", "sonar", "--out", o], &["--measured", "sonar"]);
 }

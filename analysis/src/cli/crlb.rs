@@ -37,7 +37,22 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             noise.rate_hz
         )));
     }
-    let rec = fisher(&s, &noise, which, horizon).map_err(|e| Error::invalid(e.to_string()))?;
+    if horizon * noise.rate_hz < 1.0 {
+        return Err(Error::invalid(format!(
+            "--horizon: {horizon} s at {} Hz holds no sample (the first is at {} s)",
+            noise.rate_hz,
+            1.0 / noise.rate_hz
+        )));
+    }
+    let rec = fisher(&s, &noise, which, horizon).map_err(Error::of(s.name.clone()))?;
+    if rec.information.last().and_then(sqrt_trace_crlb).is_none() {
+        return Err(Error::invalid(format!(
+            "{}: the record carries no information on both parameters by {horizon} s (the Fisher information is singular: {} measured at {} Hz); nothing written. Lengthen --horizon or measure more (--sensor)",
+            s.name,
+            which.name(),
+            noise.rate_hz
+        )));
+    }
     let bound = |k: usize, i: usize| crlb(&rec.information[k]).map(|c| c[(i, i)].sqrt());
     let n = rec.t.len();
     let mut frame = DataFrame::new_infer_height(vec![
@@ -83,8 +98,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     one_line(&format!(
         "{}: √tr CRLB = {} at {horizon} s ({setting}); below 0.1 from {}, below 0.01 from {}",
         s.name,
-        sqrt_trace_crlb(&last)
-            .map_or("unbounded (singular information)".into(), |b| format!("{b:.3e}")),
+        sqrt_trace_crlb(&last).map_or("–".into(), |b| format!("{b:.3e}")),
         first_below(0.1),
         first_below(0.01)
     ));

@@ -133,15 +133,28 @@ struct DesignSection {
     paper_input: BTreeMap<&'static str, Values>,
 }
 
+/// Most segments of the piecewise family: Nelder–Mead searches 2 × segments dimensions, and its
+/// cost grows faster than their square (48 segments, 96 dimensions, already take minutes per
+/// start here).
+const MAX_SEGMENTS: usize = 48;
+/// Most sinusoids per rudder of the sum-of-sinusoids family (3 parameters each, two rudders).
+const MAX_TERMS: usize = 16;
+
 /// The schedule family of the command line, each count and frequency checked by its flag.
 fn family_of(cmd: &Cmd) -> Result<Family> {
     Ok(match cmd.family {
-        FamilyArg::Piecewise if cmd.segments == 0 => {
-            return Err(Error::invalid("--segments must be at least 1"));
+        FamilyArg::Piecewise if !(1..=MAX_SEGMENTS).contains(&cmd.segments) => {
+            return Err(Error::invalid(format!(
+                "--segments must be 1 to {MAX_SEGMENTS}, got {}",
+                cmd.segments
+            )));
         }
         FamilyArg::Piecewise => Family::Piecewise { segments: cmd.segments },
-        FamilyArg::SumOfSinusoids if cmd.terms == 0 => {
-            return Err(Error::invalid("--terms must be at least 1"));
+        FamilyArg::SumOfSinusoids if !(1..=MAX_TERMS).contains(&cmd.terms) => {
+            return Err(Error::invalid(format!(
+                "--terms must be 1 to {MAX_TERMS}, got {}",
+                cmd.terms
+            )));
         }
         FamilyArg::SumOfSinusoids => {
             if !(cmd.max_frequency.is_finite() && cmd.max_frequency > 0.0) {
@@ -290,6 +303,14 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             cmd.horizon, noise.rate_hz
         )));
     }
+    if cmd.horizon * noise.rate_hz < 1.0 {
+        return Err(Error::invalid(format!(
+            "--horizon: {} s at {} Hz holds no sample (the first is at {} s), so no schedule carries information",
+            cmd.horizon,
+            noise.rate_hz,
+            1.0 / noise.rate_hz
+        )));
+    }
     let settings = Settings {
         family,
         criterion,
@@ -311,6 +332,12 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     if let Some(t) = d.evaluation.leaves_river_at_s {
         return Err(Error::invalid(format!(
             "no schedule the design tried keeps the drifter in the river (the best leaves it at t = {t:.2} s); nothing written. Shorten --horizon or narrow --limits"
+        )));
+    }
+    if d.evaluation.sqrt_trace_crlb.is_none() {
+        return Err(Error::invalid(format!(
+            "no schedule the design tried makes Θ identifiable over {} s (the Fisher information of every one is singular); nothing written. Lengthen --horizon or measure more (--sensor)",
+            cmd.horizon
         )));
     }
     let text = design_text(&cmd, &s, &settings, &d, paper)?;

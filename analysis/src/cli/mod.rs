@@ -15,6 +15,7 @@ mod simulate;
 mod studies;
 mod study;
 mod sweep;
+mod validate;
 
 use clap::{Parser, Subcommand};
 use drifter_analysis::Result;
@@ -98,6 +99,9 @@ enum Command {
         #[command(subcommand)]
         action: bench::Action,
     },
+    /// The held-out validation suite of `estimate`: a seeded family of drifters, each record
+    /// through the track path, against the truth (analysis/VALIDATION.md).
+    Validate(validate::Cmd),
     /// Run both engines on every grid point of the four paper cases and report agreement.
     CheckEngines(engines::CheckEngines),
     /// Mean convergence time of the four paper cases with rtol, atol and sampling refined.
@@ -130,6 +134,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::DesignStudy(c) => studies::design_study(c),
         Command::Study { action } => study::exec(action),
         Command::Bench { action } => bench::exec(action),
+        Command::Validate(c) => validate::exec(c),
         Command::CheckEngines(c) => engines::check_engines(c),
         Command::Refine(c) => engines::refine(c),
     }

@@ -33,6 +33,12 @@ const COLOURS: [RGBColor; 6] = [
 /// `dir` as `STUDY-AXIS-METRIC.svg`; `axes` names the axis columns. Returns the files written.
 pub fn draw_all(table: &Columns, study: &str, axes: &[String], dir: &Path) -> Result<Vec<PathBuf>> {
     let cases = table.strings("case")?;
+    if cases.is_empty() {
+        // No rows: every axis range would fold to (+∞, −∞).
+        return Err(Error::invalid(format!(
+            "study {study}: the table has a header and no rows; there is nothing to plot"
+        )));
+    }
     let mut written = Vec::new();
     for axis in axes {
         let column = table.frame.column(axis)?;
@@ -51,6 +57,11 @@ pub fn draw_all(table: &Columns, study: &str, axes: &[String], dir: &Path) -> Re
         } else {
             (table.f64s_dense(axis)?, Vec::new())
         };
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(Error::invalid(format!(
+                "study {study}: column `{axis}` holds a value that is not a finite number; it cannot be an axis"
+            )));
+        }
         for (metric, label) in METRICS {
             let y = table.f64s(metric)?;
             let file = dir
@@ -152,4 +163,26 @@ fn draw_one(
     }
     draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(plot_err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A study table with a header and no rows is refused at once instead of folding its axis
+    /// range to (+∞, −∞) and spinning.
+    #[test]
+    fn an_empty_study_table_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("empty.csv");
+        std::fs::write(
+            &path,
+            "# a study table\ncase,speed,converged_fraction,mean_time_s,settled_fraction,median_final_error\n",
+        )
+        .unwrap();
+        let table = crate::io::data::read_study_table(&path).unwrap();
+        let err = draw_all(&table, "s", &["speed".to_string()], dir.path()).unwrap_err();
+        assert!(err.to_string().contains("no rows"), "{err}");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "nothing drawn");
+    }
 }

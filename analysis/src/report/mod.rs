@@ -6,3 +6,4 @@ pub mod estimators;
 pub mod identifiability;
 pub mod reproduction;
 mod template;
+pub mod validation;

@@ -7,6 +7,7 @@ pub mod estimators;
 pub mod identifiability;
 pub mod reproduction;
 pub mod summary;
+pub mod validation;
 
 use crate::error::{Error, Result};
 use crate::study::Study;
