@@ -17,8 +17,12 @@ use drifter_analysis::tools::estimation::{
 };
 use rayon::prelude::*;
 
-const OPTIONS: TrackOptions =
-    TrackOptions { river_bearing_deg: 0.0, heading: HeadingConvention::Model, max_gap_s: 1.0 };
+const OPTIONS: TrackOptions = TrackOptions {
+    river_bearing_deg: 0.0,
+    heading: HeadingConvention::Model,
+    max_gap_s: 1.0,
+    ignore_columns: false,
+};
 
 /// χ² quantile with 2 degrees of freedom at 95 %.
 const CHI2_2_95: f64 = 5.991_464_547_107_979;
@@ -144,6 +148,11 @@ fn refused(csv: &str, expect: &[&str]) {
 
 const HEADER: &str = "t_s,x_m,y_m,phi1_rad,phi2_rad\n";
 
+/// Three rows 0.1 s apart, each `t_s` followed by `rest`.
+fn timed(rest: &str) -> String {
+    (0..3).map(|k| format!("{},{rest}", 0.1 * k as f64)).collect::<Vec<_>>().join("\n")
+}
+
 fn rows(r: &[&str]) -> String {
     format!("{HEADER}{}\n", r.join("\n"))
 }
@@ -168,6 +177,30 @@ fn bad_tracks_are_refused_with_row_and_column_and_nothing_written() {
     refused(
         &rows(&[ok[0], "0.1,0,0.01,1.47,3.5", ok[2]]),
         &["row 2", "`phi2_rad`", "rudder_limits_rad"],
+    );
+    // Another delimiter, a ragged row, misnamed or misplaced columns, a duplicate column and a
+    // fix an impossible distance away: each refused by what and where.
+    refused(&rows(&ok).replace(',', ";"), &["separated by semicolons", "comma-separated"]);
+    refused(&rows(&ok).replace(',', "\t"), &["separated by tabs"]);
+    refused(&rows(&[ok[0], "0.1,0,0.01,1.47", ok[2]]), &["row 2", "4 fields", "header has 5"]);
+    refused(
+        &format!("t_s,x_m,y_m,heading_degrees,phi1_rad,phi2_rad\n{}\n", timed("0,0,1,1.47,1.67")),
+        &["unknown column `heading_degrees`", "--ignore-columns"],
+    );
+    refused(
+        &format!(
+            "t_s,x_m,y_m,v_east_m_s,v_north_m_s,phi1_rad,phi2_rad\n{}\n",
+            timed("0,0,0,0,1.47,1.67")
+        ),
+        &["v_east_m_s", "vx_m_s"],
+    );
+    refused(
+        &format!("t_s,x_m,y_m,x_m,phi1_rad,phi2_rad\n{}\n", timed("0,0,0,1.47,1.67")),
+        &["x_m"],
+    );
+    refused(
+        &rows(&[ok[0], "0.1,12000000,0.01,1.47,1.67", ok[2]]),
+        &["row 2", "`x_m`", "m/s", "remove or correct the fix"],
     );
 }
 

@@ -55,6 +55,10 @@ pub struct Cmd {
     /// Longest gap between rows accepted, s.
     #[arg(long, default_value_t = 1.0)]
     max_gap_s: f64,
+    /// Read the track's known columns and ignore any others (without it, an unknown column is
+    /// refused, so that a misnamed one is not dropped without a word).
+    #[arg(long)]
+    ignore_columns: bool,
     /// Where the MLE starts: `global` maps the cost over the physical box (rudder areas from 0 to
     /// 3 times the scenario's, a 24 × 24 grid) and fits from its lowest minima and from --theta0;
     /// `local` fits from --theta0 alone.
@@ -194,6 +198,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         river_bearing_deg: cmd.river_bearing_deg,
         heading: cmd.heading,
         max_gap_s: cmd.max_gap_s,
+        ignore_columns: cmd.ignore_columns,
     };
     let mut track = read_track(&cmd.track, &options)?;
     let offset = place(&cmd, &s, &mut track)?;

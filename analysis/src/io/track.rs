@@ -46,6 +46,9 @@ pub struct TrackOptions {
     pub heading: HeadingConvention,
     /// Longest gap between rows accepted, s.
     pub max_gap_s: f64,
+    /// Read the track's known columns and ignore the others (otherwise unknown columns are
+    /// refused, so that a misnamed one is not dropped without a word).
+    pub ignore_columns: bool,
 }
 
 /// A track in the flow's frame, times from the first row (which is `t = 0`).
@@ -109,6 +112,10 @@ fn bad(path: &Path, message: String) -> Error {
 /// The frame of a CSV or Parquet file, by extension.
 fn read_frame(path: &Path) -> Result<DataFrame> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    // The table library pads a short row with empty cells; name it instead.
+    if let Some(ragged) = (ext == "csv").then(|| ragged_row(path)).flatten() {
+        return Err(bad(path, ragged));
+    }
     let frame = match ext {
         "parquet" => {
             let f = std::fs::File::open(path)
@@ -127,17 +134,74 @@ fn read_frame(path: &Path) -> Result<DataFrame> {
             return Err(bad(path, format!("unknown track format `.{other}`; use .csv or .parquet")))
         }
     };
+    if frame.width() == 1 {
+        let header = frame.get_column_names()[0].to_string();
+        for (delimiter, name) in [(';', "semicolons"), ('\t', "tabs"), ('|', "bars")] {
+            if header.contains(delimiter) {
+                return Err(bad(
+                    path,
+                    format!(
+                        "the header `{}` is separated by {name}; a track is comma-separated (or Parquet)",
+                        header.replace('\t', "\\t")
+                    ),
+                ));
+            }
+        }
+    }
     if frame.height() == 0 {
         return Err(bad(path, "the track has no rows".into()));
     }
     Ok(frame)
 }
 
+/// The first data row of a CSV file whose number of fields differs from the header's, in words
+/// (`None` if every row has the header's count, or the file cannot be read as text). Comment
+/// lines (`#`) and blank lines are skipped; rows are counted from 1, the first data row.
+fn ragged_row(path: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut lines = text.lines().filter(|l| !l.starts_with('#') && !l.trim().is_empty());
+    let fields = |l: &str| l.split(',').count();
+    let header = fields(lines.next()?);
+    lines.enumerate().find(|(_, l)| fields(l) != header).map(|(k, l)| {
+        format!(
+            "row {} has {} fields where the header has {header} (a ragged line; quoted commas are not supported)",
+            k + 1,
+            fields(l)
+        )
+    })
+}
+
+/// Every column a track may have.
+pub const TRACK_COLUMNS: [&str; 14] = [
+    "t_s",
+    "x_m",
+    "y_m",
+    "lat_deg",
+    "lon_deg",
+    "vx_m_s",
+    "vy_m_s",
+    "v_east_m_s",
+    "v_north_m_s",
+    "heading_rad",
+    "heading_deg",
+    "turn_rate_rad_s",
+    "phi1_rad",
+    "phi2_rad",
+];
+
+/// The fastest a drifter's fix may move between rows, m/s: no river current is this fast.
+pub const MAX_SPEED_M_S: f64 = 10.0;
+/// A jump between fixes is allowed this much beyond [`MAX_SPEED_M_S`], m (the error of a
+/// consumer GNSS receiver, with room to spare).
+pub const FIX_JUMP_ALLOWANCE_M: f64 = 1.0;
+
 /// A number column: every cell must be a finite number. Rows are counted from 1 (the first
 /// data row).
 fn numbers(path: &Path, frame: &DataFrame, name: &str) -> Result<Option<Vec<f64>>> {
     let Ok(col) = frame.column(name) else { return Ok(None) };
-    let text = col.cast(&DataType::String).map_err(|e| bad(path, e.to_string()))?;
+    let text = col.cast(&DataType::String).map_err(|e| {
+        bad(path, format!("column `{name}` is of type {}, not numbers ({e})", col.dtype()))
+    })?;
     let text = text.str().map_err(|e| bad(path, e.to_string()))?;
     let mut out = Vec::with_capacity(text.len());
     for (k, cell) in text.iter().enumerate() {
@@ -226,6 +290,23 @@ pub fn read_schedule(path: &Path, limits: [f64; 2]) -> Result<drifter::input::Ta
 /// Reads and checks a track.
 pub fn read_track(path: &Path, options: &TrackOptions) -> Result<Track> {
     let frame = read_frame(path)?;
+    let unknown: Vec<String> = frame
+        .get_column_names()
+        .iter()
+        .map(|c| c.to_string())
+        .filter(|c| !TRACK_COLUMNS.contains(&c.as_str()))
+        .collect();
+    if !unknown.is_empty() && !options.ignore_columns {
+        return Err(bad(
+            path,
+            format!(
+                "unknown column{} {}; a track's columns are {} (--ignore-columns reads the track without them)",
+                if unknown.len() == 1 { "" } else { "s" },
+                unknown.iter().map(|c| format!("`{c}`")).collect::<Vec<_>>().join(", "),
+                TRACK_COLUMNS.join(", ")
+            ),
+        ));
+    }
     let t_raw = required(path, &frame, "t_s")?;
     if let Some(k) = t_raw.windows(2).position(|w| w[1] <= w[0]) {
         return Err(bad(
@@ -252,37 +333,55 @@ pub fn read_track(path: &Path, options: &TrackOptions) -> Result<Track> {
         ));
     }
     let bearing = options.river_bearing_deg.to_radians();
+    if !bearing.is_finite() {
+        return Err(bad(
+            path,
+            format!(
+                "--river-bearing-deg must be a finite number of degrees, got {}",
+                options.river_bearing_deg
+            ),
+        ));
+    }
     let metres = pair(path, &frame, "x_m", "y_m")?;
     let mut fixes: Option<Vec<[f64; 2]>> = None;
     let read_fixes = pair(path, &frame, "lat_deg", "lon_deg")?;
-    let (position, velocity) =
-        match (metres, read_fixes) {
-            (Some(p), None) => (p, pair(path, &frame, "vx_m_s", "vy_m_s")?),
-            (None, Some(f)) => {
-                if let Some(k) = f.iter().position(|[lat, _]| !(-90.0..=90.0).contains(lat)) {
-                    return Err(bad(
-                        path,
-                        format!("row {}, column `lat_deg`: {} is not a latitude", k + 1, f[k][0]),
-                    ));
-                }
-                let p = local_positions(&f, f[0][0], f[0][1], bearing);
-                let v = pair(path, &frame, "v_east_m_s", "v_north_m_s")?
-                    .map(|v| v.into_iter().map(|en| to_flow_frame(en, bearing)).collect());
-                fixes = Some(f);
-                (p, v)
+    let (position, velocity) = match (metres, read_fixes) {
+        (Some(p), None) => {
+            if frame.column("v_east_m_s").is_ok() || frame.column("v_north_m_s").is_ok() {
+                return Err(bad(path, "v_east_m_s/v_north_m_s go with lat_deg/lon_deg fixes; beside x_m/y_m give the velocity as vx_m_s/vy_m_s".into()));
             }
-            (Some(_), Some(_)) => {
+            (p, pair(path, &frame, "vx_m_s", "vy_m_s")?)
+        }
+        (None, Some(f)) => {
+            if let Some(k) = f.iter().position(|[lat, _]| !(-90.0..=90.0).contains(lat)) {
                 return Err(bad(
                     path,
-                    "give the position as x_m/y_m or as lat_deg/lon_deg, not both".into(),
-                ))
+                    format!("row {}, column `lat_deg`: {} is not a latitude", k + 1, f[k][0]),
+                ));
             }
-            (None, None) => return Err(bad(
+            if frame.column("vx_m_s").is_ok() || frame.column("vy_m_s").is_ok() {
+                return Err(bad(path, "vx_m_s/vy_m_s go with x_m/y_m positions; beside lat_deg/lon_deg give the velocity as v_east_m_s/v_north_m_s".into()));
+            }
+            let p = local_positions(&f, f[0][0], f[0][1], bearing);
+            let v = pair(path, &frame, "v_east_m_s", "v_north_m_s")?
+                .map(|v| v.into_iter().map(|en| to_flow_frame(en, bearing)).collect());
+            fixes = Some(f);
+            (p, v)
+        }
+        (Some(_), Some(_)) => {
+            return Err(bad(
+                path,
+                "give the position as x_m/y_m or as lat_deg/lon_deg, not both".into(),
+            ))
+        }
+        (None, None) => {
+            return Err(bad(
                 path,
                 "missing required position columns: `x_m` and `y_m`, or `lat_deg` and `lon_deg`"
                     .into(),
-            )),
-        };
+            ))
+        }
+    };
     let heading_raw =
         match (numbers(path, &frame, "heading_rad")?, numbers(path, &frame, "heading_deg")?) {
             (Some(h), None) => Some(h),
@@ -309,6 +408,23 @@ pub fn read_track(path: &Path, options: &TrackOptions) -> Result<Track> {
     });
     let rudders = [required(path, &frame, "phi1_rad")?, required(path, &frame, "phi2_rad")?];
     let t_first = t_raw[0];
+    for k in 1..position.len() {
+        let (a, b) = (position[k - 1], position[k]);
+        let jump = (b[0] - a[0]).hypot(b[1] - a[1]);
+        let dt = t_raw[k] - t_raw[k - 1];
+        if jump > MAX_SPEED_M_S * dt + FIX_JUMP_ALLOWANCE_M {
+            return Err(bad(
+                path,
+                format!(
+                    "row {}, column `{}`: the fix is {jump:.1} m from the row before, {:.3} s earlier ({:.1} m/s; a drifter moves with the water, at most {MAX_SPEED_M_S} m/s, with {FIX_JUMP_ALLOWANCE_M} m of GNSS error allowed); remove or correct the fix",
+                    k + 1,
+                    if fixes.is_some() { "lat_deg" } else { "x_m" },
+                    dt,
+                    jump / dt
+                ),
+            ));
+        }
+    }
     Ok(Track {
         t: t_raw.iter().map(|t| t - t_first).collect(),
         t_first,

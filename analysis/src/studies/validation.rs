@@ -267,6 +267,7 @@ fn run_record(m: &Member, seed: u64, dir: &std::path::Path) -> Result<Outcome> {
         river_bearing_deg: 0.0,
         heading: crate::io::track::HeadingConvention::Model,
         max_gap_s: 1.5,
+        ignore_columns: false,
     };
     let back = read_track(&path, &options)?;
     std::fs::remove_file(&path).ok();
