@@ -382,3 +382,47 @@ fn outputs_honour_the_umask_and_leave_no_temporary_behind() {
         .collect();
     assert!(left.is_empty(), "temporaries left: {left:?}");
 }
+
+/// A table under another format's name is refused before the work, `--noise-factor 0` is
+/// refused by its flag, and `-` means standard output for a figure as for a table.
+#[test]
+fn tables_are_named_csv_noise_is_positive_and_a_figure_can_go_to_standard_output() {
+    let scratch = folder("formats");
+    let parquet = scratch.path().join("x.parquet");
+    let p = parquet.to_str().unwrap();
+    refused(&["crlb", "--case", "parabolic-constant", "--out", p], 1, &["--out", "CSV"], &parquet);
+    refused(
+        &["sweep", "--case", "parabolic-constant", "--grid", "3", "--out", p],
+        1,
+        &["--out", "CSV"],
+        &parquet,
+    );
+    let toml = scratch.path().join("d.toml");
+    let args = ["design", "--case", "parabolic-constant", "--family", "piecewise"];
+    let more = ["--criterion", "a", "--horizon", "5", "--out", toml.to_str().unwrap()];
+    let all: Vec<&str> = args.iter().chain(&more).chain(&["--csv", p]).copied().collect();
+    refused(&all, 1, &["--csv", "CSV"], &toml);
+    let csv = scratch.path().join("c.csv");
+    refused(
+        &[
+            "crlb",
+            "--case",
+            "parabolic-constant",
+            "--noise-factor",
+            "0",
+            "--out",
+            csv.to_str().unwrap(),
+        ],
+        1,
+        &["--noise-factor", "positive"],
+        &csv,
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_drifter"))
+        .args(["map", "--case", "parabolic-constant", "--grid", "3", "--out", "-"])
+        .current_dir(scratch.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stdout.starts_with(b"<svg"), "the figure went to standard output");
+    assert!(!scratch.path().join("-").exists(), "no file named `-`");
+}

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use drifter::identify::{crlb, fisher, sqrt_trace_crlb};
+use drifter_analysis::io::tables;
 use drifter_analysis::{Error, Result};
 use polars::prelude::{Column, DataFrame};
 
@@ -28,6 +29,7 @@ pub struct Cmd {
 /// Runs the command.
 pub fn exec(cmd: Cmd) -> Result<()> {
     let s = cmd.scenario.load()?;
+    tables::check_table_name(&cmd.out, "--out")?;
     refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
     let (noise, which) = cmd.sensor.sensor(&s)?;
     let horizon = cmd.horizon.unwrap_or(s.convergence.horizon_s);

@@ -20,6 +20,7 @@ pub struct FlowProfile {
 
 /// Runs `flow-profile`.
 pub fn flow_profile(cmd: FlowProfile) -> Result<()> {
+    tables::check_table_name(&cmd.out, "--out")?;
     let para = Scenario::paper(Case::ParabolicConstant);
     let uni = Scenario::paper(Case::UniformConstant);
     let mut frame = tables::flow_profile_frame(&para.flow, &uni.flow, 2.5, 201)?;

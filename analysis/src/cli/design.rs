@@ -264,6 +264,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
     tables::check_writable(&cmd.out)?;
     if let Some(csv) = &cmd.csv {
+        tables::check_table_name(csv, "--csv")?;
         refuse_overwriting_inputs(csv, &cmd.scenario.scenario)?;
         if super::output::same_file(csv, &cmd.out) {
             return Err(Error::invalid("--csv and --out name the same file"));

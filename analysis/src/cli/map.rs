@@ -58,6 +58,9 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         s.validate().map_err(|e| Error::invalid(format!("--bounds: {e}")))?;
     }
     let g = Grid::for_scenario(&s, cmd.grid);
+    if let Some(data) = &cmd.data {
+        tables::check_table_name(data, "--data")?;
+    }
     for out in std::iter::once(&cmd.out).chain(&cmd.data) {
         refuse_overwriting_inputs(out, &cmd.scenario.scenario)?;
         tables::check_writable(out)?;

@@ -343,8 +343,10 @@ fn sensor(
         drifter::measurement::Measurement::Sampled(m) => m,
         drifter::measurement::Measurement::Exact => drifter::measurement::Sampled::gnss_imu(0),
     };
-    if !(noise_factor.is_finite() && noise_factor >= 0.0) {
-        return Err(Error::invalid(format!("--noise-factor must be ≥ 0, got {noise_factor}")));
+    if !(noise_factor.is_finite() && noise_factor > 0.0) {
+        return Err(Error::invalid(format!(
+            "--noise-factor must be positive (noise-free measurements make the information unbounded), got {noise_factor}"
+        )));
     }
     noise = noise.scaled(noise_factor);
     if let Some(r) = rate_hz {

@@ -51,6 +51,7 @@ pub struct Cmd {
 /// Runs the command.
 pub fn exec(cmd: Cmd) -> Result<()> {
     check_grid("--grid", cmd.grid, 1)?;
+    drifter_analysis::io::tables::check_table_name(&cmd.out, "--out")?;
     let s = cmd.scenario.load()?;
     let g = Grid::for_scenario(&s, cmd.grid);
     let engine = cmd.engine.engine();

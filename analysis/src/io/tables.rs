@@ -173,6 +173,13 @@ pub fn temporary_beside(dir: &Path, name: &str) -> std::io::Result<tempfile::Nam
 /// when complete, so that a kill or a full disk leaves any earlier figure whole.
 pub fn draw_atomically(path: &Path, draw: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let err = |source| Error::Write { path: path.to_path_buf(), source };
+    if path.as_os_str() == "-" {
+        // Standard output, as for tables: drawn into a scratch file, then copied out whole.
+        let scratch = tempfile::Builder::new().suffix(".svg").tempfile().map_err(err)?;
+        draw(scratch.path())?;
+        let bytes = fs::read(scratch.path()).map_err(err)?;
+        return std::io::stdout().write_all(&bytes).map_err(err);
+    }
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     fs::create_dir_all(dir).map_err(err)?;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
@@ -230,6 +237,20 @@ pub fn remove_stale_temporaries(dir: &Path) {
             let _ = fs::remove_file(e.path());
         }
     }
+}
+
+/// Checks, before any work, that `path` names a CSV table (`.csv`, or `-` for standard output):
+/// the tables the CLI writes are CSV with provenance comments, and a table written under another
+/// format's name would not be read back as that format.
+pub fn check_table_name(path: &Path, flag: &str) -> Result<()> {
+    let ext = path.extension().and_then(|e| e.to_str());
+    if path.as_os_str() == "-" || ext.is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        return Ok(());
+    }
+    Err(Error::invalid(format!(
+        "{flag} {}: tables are written as CSV; name the file .csv (or `-` for standard output)",
+        path.display()
+    )))
 }
 
 /// Checks, before any work, that `path` can be written: its folder exists or can be made, and a
