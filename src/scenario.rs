@@ -377,6 +377,30 @@ impl Scenario {
         }
     }
 
+    /// True for exactly the name of a preset, `paper/CASE`.
+    pub fn has_preset_name(&self) -> bool {
+        self.name.strip_prefix("paper/").is_some_and(|c| c.parse::<Case>().is_ok())
+    }
+
+    /// A scenario may carry a preset's name (`paper/CASE`) only if it is that preset, so that
+    /// no output of an edited drifter is labelled as the paper's case.
+    pub fn check_reserved_name(&self) -> Result<(), ScenarioError> {
+        if !self.has_preset_name() {
+            return Ok(());
+        }
+        let case = self.name.trim_start_matches("paper/");
+        if case.parse::<Case>().is_ok_and(|c| Scenario::paper(c) == *self) {
+            return Ok(());
+        }
+        Err(ScenarioError::Invalid {
+            field: "name".into(),
+            message: format!(
+                "`name = \"{}\"` is reserved for the unedited preset, and this scenario differs from it; give your drifter its own name (e.g. `drifter scenario --case {case} --name my-drifter`)",
+                self.name
+            ),
+        })
+    }
+
     /// Checks every field's domain; the error names the first offending field.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         Ok(self.check_fields()?)

@@ -143,6 +143,16 @@ fn an_edited_preset_must_carry_its_own_name() {
         out.to_str().unwrap(),
     ];
     refused(&args, 1, &["paper/uniform-constant", "reserved", "edited.toml"], &out);
+    // The same file as a study's base is refused too, before any member runs.
+    let study = dir.join("study.toml");
+    std::fs::write(
+        &study,
+        "name = \"edited\"\nbase = \"edited.toml\"\ngrid = 3\n\n[[axis]]\nfield = \"convention\"\nvalues = [\"rigid-body\", \"as-printed\"]\n",
+    )
+    .unwrap();
+    let outputs = dir.join("study-out");
+    let args = ["study", "run", study.to_str().unwrap(), "--out-dir", outputs.to_str().unwrap()];
+    refused(&args, 1, &["paper/uniform-constant", "reserved", "edited.toml"], &outputs);
 }
 
 #[test]

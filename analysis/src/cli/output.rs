@@ -83,10 +83,10 @@ impl ScenarioArgs {
         };
         s.validate()?;
         if let Some(path) = &self.scenario {
-            reserved_name(&s).map_err(|e| e.in_file(path))?;
+            s.check_reserved_name().map_err(|e| Error::from(e).in_file(path))?;
         }
         if let Some(c) = self.convention {
-            if s.convention != c.convention() && is_preset_name(&s.name) {
+            if s.convention != c.convention() && s.has_preset_name() {
                 // An edited preset says so in its name.
                 s.name = format!("{}/{}", s.name, c.kebab());
             }
@@ -94,27 +94,6 @@ impl ScenarioArgs {
         }
         Ok(s)
     }
-}
-
-/// A scenario file may carry a preset's name (`paper/CASE`) only if it is that preset, so that
-/// no output of an edited drifter is labelled as the paper's case.
-fn reserved_name(s: &Scenario) -> Result<()> {
-    if !is_preset_name(&s.name) {
-        return Ok(());
-    }
-    let case = s.name.trim_start_matches("paper/");
-    if case.parse::<Case>().is_ok_and(|c| Scenario::paper(c) == *s) {
-        return Ok(());
-    }
-    Err(Error::invalid(format!(
-        "`name = \"{}\"` is reserved for the unedited preset, and this scenario differs from it; give your drifter its own name (e.g. `drifter scenario --case {case} --name my-drifter`)",
-        s.name
-    )))
-}
-
-/// True for exactly the name of a preset, `paper/CASE`.
-fn is_preset_name(name: &str) -> bool {
-    name.strip_prefix("paper/").is_some_and(|c| c.parse::<Case>().is_ok())
 }
 
 /// Refuses a grid size outside `min..=MAX_GRID`, naming the flag.

@@ -153,6 +153,7 @@ impl Study {
             let t = std::fs::read_to_string(&p)
                 .map_err(|source| Error::Read { path: p.clone(), source })?;
             let s = Scenario::from_toml_str(&t).map_err(|e| Error::from(e).in_file(&p))?;
+            s.check_reserved_name().map_err(|e| Error::from(e).in_file(&p))?;
             vec![(s.name.clone(), s)]
         };
         let axes = spec.axes.iter().enumerate().map(|(k, a)| axis(k, a)).collect::<Result<_>>()?;
