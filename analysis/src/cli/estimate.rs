@@ -219,7 +219,8 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     let (model, rms) = residuals(&model_scenario, &record, &est, free)?.unwrap_or_default();
     let check = verdict_of(&model_scenario, &record, &est, free);
     let warnings = input_warnings(&cmd, &model_scenario, &track, &record, &est, free);
-    let text = result_toml(&cmd, &est, &rms, &record, &s, free, check.as_ref(), &warnings)?;
+    let checks = Checks { residual_rms: &rms, verdict: check.as_ref(), warnings: &warnings };
+    let text = result_toml(&cmd, &est, &record, &s, free, &checks)?;
     tables::write(&cmd.out, text.as_bytes())?;
     if let Some(path) = &cmd.figure {
         let rows = record.measured.rows(&record.noise);
@@ -330,9 +331,9 @@ fn input_warnings(
                     r.ratio,
                     r.needed_interval_s.unwrap_or(r.interval_s),
                     if cmd.rudder_interpolation == RudderInterpolation::Linear {
-                        ", as would --rudder-interpolation cubic for a smooth schedule"
+                        ", as would --rudder-interpolation cubic for a smooth schedule; for a known program, --input scenario reads no angles from the log"
                     } else {
-                        ""
+                        "; for a known program, --input scenario reads no angles from the log"
                     }
                 ));
             }
@@ -407,16 +408,23 @@ struct NuisanceValues {
     flow_speed_m_s: Option<f64>,
 }
 
+/// What the estimate was checked by: the residuals' RMS per quantity, the verdict and the
+/// warnings about the rudder angles.
+struct Checks<'a> {
+    residual_rms: &'a [(&'static str, f64)],
+    verdict: Option<&'a Check>,
+    warnings: &'a InputWarnings,
+}
+
 fn result_toml(
     cmd: &Cmd,
     est: &drifter_analysis::tools::estimation::Estimate,
-    rms: &[(&'static str, f64)],
     record: &drifter::identify::Record,
     s: &drifter::scenario::Scenario,
     free: Nuisance,
-    check: Option<&Check>,
-    warnings: &InputWarnings,
+    checks: &Checks,
 ) -> Result<String> {
+    let (rms, check, warnings) = (checks.residual_rms, checks.verdict, checks.warnings);
     let star = s.theta_star();
     let nuisance = (!est.nuisance.is_empty()).then(|| {
         // The estimated values in the order of the parameter vector (Nuisance::states, then the

@@ -28,9 +28,9 @@ pub struct Cmd {
     /// Output Markdown report.
     #[arg(long)]
     report: PathBuf,
-    /// Exit with status 1 if a check of the suite fails (a `consistent` verdict with Θ* outside
-    /// the 99.9 % ellipse in more than 0.5 % of records, or the global search missing the basin
-    /// of Θ* in more than 1 %).
+    /// Exit with status 1 if a check of the suite fails (a `consistent` verdict without a
+    /// rudder-reading warning, or after its remedy, with Θ* outside the 99.9 % ellipse in more
+    /// than 0.5 % of records, or the global search missing the basin of Θ* in more than 1 %).
     #[arg(long)]
     check: bool,
 }
@@ -70,7 +70,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     let s = Summary::of(&results);
     let failures = s.failures();
     one_line(&format!(
-        "validation: {} records of {} drifters; Θ* in the 95 % ellipse {} of {}; verdicts {}/{}/{} consistent/inconsistent/ambiguous; consistent with Θ* outside 99.9 %: {}; basin found {} of {}; {}; report {} ({:.1} s)",
+        "validation: {} records of {} drifters; Θ* in the 95 % ellipse {} of {}; verdicts {}/{}/{} consistent/inconsistent/ambiguous; consistent with Θ* outside 99.9 %: {} ({} of them warned of the rudder reading); kept answers' coverage {} of {}; basin found {} of {}; {}; report {} ({:.1} s)",
         s.records,
         size.members,
         s.covered_95,
@@ -79,6 +79,9 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         s.verdicts[1],
         s.verdicts[2],
         s.consistent_outside_999,
+        s.consistent_outside_999 - s.unflagged_outside_999,
+        s.kept_covered_95,
+        s.records - s.failed,
         s.basin,
         s.records,
         if failures.is_empty() { "checks hold".to_string() } else { format!("CHECKS FAIL: {}", failures.join("; ")) },

@@ -59,12 +59,25 @@ pub fn report(results: &[MemberResult], ranges: &Ranges, records_per_member: usi
                 "consistent with Θ* outside the 99.9 % ellipse".into(),
                 share(s.consistent_outside_999, s.records),
             ],
+            vec!["rudder-reading warning (bias > 0.1 √tr P)".into(), share(s.warned, ok)],
+            vec![
+                "consistent, not warned, Θ* outside the 99.9 % ellipse".into(),
+                share(s.unflagged_outside_999, s.records),
+            ],
+            vec![
+                "warned, then `--input scenario`: consistent with Θ* outside 99.9 %".into(),
+                share(s.remedied_unflagged_outside_999, s.warned),
+            ],
+            vec![
+                "Θ* in the 95 % ellipse of the answer kept (remedied if warned)".into(),
+                share(s.kept_covered_95, ok),
+            ],
             vec!["global search in the basin of Θ*".into(), share(s.basin, s.records)],
         ],
     ));
     let failures = s.failures();
     out.push_str(&format!(
-        "\n**Checks.** A `consistent` verdict with Θ* outside the 99.9 % ellipse in at most {:.1} % of records, and the basin of Θ* found in at least {:.0} %: {}.\n\n",
+        "\nA record is flagged when its verdict is not `consistent` or when `drifter estimate` warns that reading the logged rudder angles between rows biases Θ̂ by more than a tenth of `√tr P`; a warned record is estimated again as the warning advises for a known program, with `--input scenario`, and that is the answer kept.\n\n**Checks.** Θ* outside the 99.9 % ellipse of an answer called `consistent` and not warned (or warned and, after the remedy, called `consistent`) in at most {:.1} % of records, and the basin of Θ* found in at least {:.0} %: {}.\n\n",
         100.0 * CONSISTENT_OUTSIDE_LIMIT,
         100.0 * BASIN_GOAL,
         if failures.is_empty() { "both hold".to_string() } else { format!("**not met**: {}", failures.join("; ")) }
@@ -100,6 +113,8 @@ pub fn report(results: &[MemberResult], ranges: &Ranges, records_per_member: usi
                     c(&|o| o.verdict == Some(V::Ambiguous))
                 ),
                 c(&|o| o.basin),
+                c(&|o| o.warned),
+                format!("{} of {}", c(&|o| o.kept_in_95()), m.outcomes.len()),
             ]
         })
         .collect();
@@ -115,6 +130,8 @@ pub fn report(results: &[MemberResult], ranges: &Ranges, records_per_member: usi
             "in 95 %",
             "verdicts c/i/a",
             "basin",
+            "warned",
+            "kept in 95 %",
         ],
         &rows,
     ));

@@ -33,8 +33,8 @@ use crate::error::{Error, Result};
 use crate::io::track::{read_track, track_frame, write_track, PositionForm, Track, TrackOptions};
 use crate::seeds::Stream;
 use crate::tools::estimation::{
-    estimate, record_of, simulate_track, verdict_of, Method, RudderInterpolation, RudderSource,
-    Sampling,
+    estimate, reading_error, record_of, simulate_track, verdict_of, Estimate, Method,
+    RudderInterpolation, RudderSource, Sampling, READING_TOLERANCE,
 };
 
 /// What a GNSS receiver alone measures.
@@ -122,7 +122,7 @@ pub fn member(index: usize, ranges: &Ranges) -> Result<Member> {
             peak_speed_m_s: speed,
             width_m: 2.0 * half,
             ..match &truth.flow {
-                FlowConfig::Parabolic(p) => p.clone(),
+                FlowConfig::Parabolic(p) => *p,
                 FlowConfig::Uniform(_) => unreachable!("the parabolic preset"),
             }
         });
@@ -209,6 +209,30 @@ pub struct Outcome {
     pub verdict: Option<Verdict>,
     /// The global search ended in the basin of `Θ*`.
     pub basin: bool,
+    /// `drifter estimate` warned that reading the logged rudder angles between rows biases `Θ̂`
+    /// by more than [`READING_TOLERANCE`] of `√tr P`.
+    pub warned: bool,
+    /// For a warned record: the estimate a user gets by following the warning's advice for a
+    /// known program, `--input scenario`.
+    pub remedied: Option<Remedy>,
+}
+
+/// The estimate of a warned record with the scenario's own input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Remedy {
+    /// `Θ*` inside the reported 95 % ellipse.
+    pub in_95: bool,
+    /// `Θ*` inside the reported 99.9 % ellipse.
+    pub in_999: bool,
+    /// The verdict.
+    pub verdict: Option<Verdict>,
+}
+
+impl Outcome {
+    /// `Θ*` in the 95 % ellipse of the answer a user keeps: the remedied one if warned.
+    pub fn kept_in_95(&self) -> bool {
+        self.remedied.map_or(self.error.is_some() && self.in_95, |r| r.in_95)
+    }
 }
 
 /// Records per member and members of a run.
@@ -283,26 +307,61 @@ fn run_record(m: &Member, seed: u64, dir: &std::path::Path) -> Result<Outcome> {
         Nuisance::NONE,
         Some(&GlobalSearch::default()),
     )?;
-    let failed = Outcome { error: None, in_95: false, in_999: false, verdict: None, basin: false };
+    let failed = Outcome {
+        error: None,
+        in_95: false,
+        in_999: false,
+        verdict: None,
+        basin: false,
+        warned: false,
+        remedied: None,
+    };
     if !est.converged() {
         return Ok(failed);
     }
     let Some(cov) = est.covariance else {
         return Ok(failed);
     };
-    let d2 = cov.try_inverse().map(|info| {
-        let e = est.theta - star;
-        (e.transpose() * info * e)[(0, 0)]
-    });
+    let d2 = |est: &Estimate| {
+        est.covariance.and_then(|c| c.try_inverse()).map(|info| {
+            let e = est.theta - star;
+            (e.transpose() * info * e)[(0, 0)]
+        })
+    };
     let from_truth = mle::fit(&model, &record, &star).ok().filter(|f| f.converged());
     let basin =
         from_truth.is_some_and(|f| (f.theta - est.theta).norm() <= 0.01 * cov.trace().sqrt());
+    let warned = reading_error(&model, &back, &record, &est, m.interpolation, Nuisance::NONE)
+        .is_some_and(|r| r.ratio > READING_TOLERANCE);
+    let remedied = if warned {
+        let (own, record) =
+            record_of(&m.nominal, &back, &noise, [0.0, 0.0], RudderSource::Scenario)?;
+        let again = estimate(
+            &own,
+            &record,
+            &own.initial_estimate(),
+            Method::Mle,
+            Nuisance::NONE,
+            Some(&GlobalSearch::default()),
+        )?;
+        let d = d2(&again).filter(|_| again.converged());
+        Some(Remedy {
+            in_95: d.is_some_and(|d| d <= drifter::identify::CHI2_2_95),
+            in_999: d.is_some_and(|d| d <= CHI2_2_999),
+            verdict: verdict_of(&own, &record, &again, Nuisance::NONE).map(|c| c.verdict),
+        })
+    } else {
+        None
+    };
+    let d = d2(&est);
     Ok(Outcome {
         error: Some((est.theta - star).norm()),
-        in_95: d2.is_some_and(|d| d <= drifter::identify::CHI2_2_95),
-        in_999: d2.is_some_and(|d| d <= CHI2_2_999),
+        in_95: d.is_some_and(|d| d <= drifter::identify::CHI2_2_95),
+        in_999: d.is_some_and(|d| d <= CHI2_2_999),
         verdict: verdict_of(&model, &record, &est, Nuisance::NONE).map(|c| c.verdict),
         basin,
+        warned,
+        remedied,
     })
 }
 
@@ -361,6 +420,15 @@ pub struct Summary {
     pub outside_999_flagged: usize,
     /// Records called `consistent` with `Θ*` outside the 99.9 % ellipse.
     pub consistent_outside_999: usize,
+    /// Records with the rudder-reading warning.
+    pub warned: usize,
+    /// Records neither flagged by the verdict nor warned, with `Θ*` outside the 99.9 % ellipse.
+    pub unflagged_outside_999: usize,
+    /// Records whose kept answer (remedied if warned) has `Θ*` in the 95 % ellipse.
+    pub kept_covered_95: usize,
+    /// Warned records whose remedied answer has `Θ*` outside the 99.9 % ellipse and is called
+    /// `consistent`.
+    pub remedied_unflagged_outside_999: usize,
     /// Verdict counts: consistent, inconsistent, ambiguous.
     pub verdicts: [usize; 3],
     /// Records whose global search ended in the basin of `Θ*`.
@@ -383,6 +451,10 @@ impl Summary {
             outside_999: 0,
             outside_999_flagged: 0,
             consistent_outside_999: 0,
+            warned: 0,
+            unflagged_outside_999: 0,
+            kept_covered_95: 0,
+            remedied_unflagged_outside_999: 0,
             verdicts: [0; 3],
             basin: 0,
         };
@@ -393,6 +465,12 @@ impl Summary {
                 continue;
             }
             s.covered_95 += usize::from(o.in_95);
+            s.warned += usize::from(o.warned);
+            s.kept_covered_95 += usize::from(o.kept_in_95());
+            if let Some(r) = o.remedied {
+                s.remedied_unflagged_outside_999 +=
+                    usize::from(!r.in_999 && r.verdict == Some(Verdict::Consistent));
+            }
             s.basin += usize::from(o.basin);
             match o.verdict {
                 Some(Verdict::Consistent) => s.verdicts[0] += 1,
@@ -404,6 +482,7 @@ impl Summary {
                 s.outside_999 += 1;
                 if o.verdict == Some(Verdict::Consistent) {
                     s.consistent_outside_999 += 1;
+                    s.unflagged_outside_999 += usize::from(!o.warned);
                 } else {
                     s.outside_999_flagged += 1;
                 }
@@ -416,10 +495,12 @@ impl Summary {
     pub fn failures(&self) -> Vec<String> {
         let mut out = Vec::new();
         let n = self.records as f64;
-        if self.consistent_outside_999 as f64 > CONSISTENT_OUTSIDE_LIMIT * n {
+        if (self.unflagged_outside_999 + self.remedied_unflagged_outside_999) as f64
+            > CONSISTENT_OUTSIDE_LIMIT * n
+        {
             out.push(format!(
-                "{} of {} records are called consistent with Θ* outside their 99.9 % ellipse (at most {:.1} % allowed)",
-                self.consistent_outside_999,
+                "{} of {} records are called consistent, without a rudder-reading warning or after its remedy, with Θ* outside their 99.9 % ellipse (at most {:.1} % allowed)",
+                self.unflagged_outside_999 + self.remedied_unflagged_outside_999,
                 self.records,
                 100.0 * CONSISTENT_OUTSIDE_LIMIT
             ));
@@ -486,6 +567,8 @@ pub fn frame(results: &[MemberResult]) -> Result<DataFrame> {
         count("inconsistent", &|o| o.verdict == Some(Verdict::Inconsistent)),
         count("ambiguous", &|o| o.verdict == Some(Verdict::Ambiguous)),
         count("basin", &|o| o.basin),
+        count("warned", &|o| o.warned),
+        count("kept_covered_95", &|o| o.kept_in_95()),
     ])?)
 }
 
