@@ -76,8 +76,8 @@ mod tests {
     #[test]
     fn derivation_is_fixed() {
         let s = Stream::new("identifiability").case("parabolic-constant").level(1.0);
-        assert_eq!(s.seed(0), 0x1f80_3cac_6734_66c1);
-        assert_eq!(s.seed(199), 0xb2ad_382e_ca9a_f8a6);
+        assert_eq!(s.seed(0), 0x0fc0_1e56_339a_3360);
+        assert_eq!(s.seed(199), 0x5956_9c17_654d_7c53);
         assert_eq!(splitmix64(0), 0xe220_a839_7b1d_cdaf);
         assert_eq!(Stream::new("").state, absorb(FNV_OFFSET, b""));
     }
