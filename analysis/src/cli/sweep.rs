@@ -51,11 +51,11 @@ pub struct Cmd {
 /// Runs the command.
 pub fn exec(cmd: Cmd) -> Result<()> {
     check_grid("--grid", cmd.grid, 1)?;
-    drifter_analysis::io::tables::check_table_name(&cmd.out, "--out")?;
     let s = cmd.scenario.load()?;
     let g = Grid::for_scenario(&s, cmd.grid);
     let engine = cmd.engine.engine();
     refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
+    drifter_analysis::io::tables::check_table_name(&cmd.out, "--out")?;
     let concurrent = if engine == Engine::Literal { rayon::current_num_threads() } else { 1 };
     check_memory(&run_memory(&s, concurrent), cmd.scenario.max_memory_gb)?;
     tables::check_writable(&cmd.out)?;
