@@ -108,10 +108,19 @@ fn bad_design_settings_are_refused_naming_the_flag_or_field() {
     run(&["--horizon", "30", "--segments", "1000", "--out", o], &["--segments", "48"]);
     // A horizon before the first sample carries no information: no NaN criteria, no file.
     run(&["--horizon", "0.05", "--out", o], &["--horizon", "no sample"]);
+    let table = out.with_extension("csv");
     refused(
-        &["crlb", "--case", "uniform-constant", "--horizon", "0.05", "--out", o],
+        &[
+            "crlb",
+            "--case",
+            "uniform-constant",
+            "--horizon",
+            "0.05",
+            "--out",
+            table.to_str().unwrap(),
+        ],
         &["--horizon", "no sample"],
-        &out,
+        &table,
     );
     run(&["--horizon", "30", "--starts", "0", "--out", o], &["--starts"]);
     run(&["--horizon", "30", "--measured", "sonar", "--out", o], &["--measured", "sonar"]);
