@@ -48,7 +48,11 @@
 //! | [`fisher`] | Fisher information, the Cramér–Rao bound, the bound with nuisance parameters | `F = Σ Jᵀ R⁻¹ J` |
 //! | [`mle`] | batch output-error maximum likelihood, and how a fit ended ([`mle::Termination`]) | `min ½ Σ rᵀ R⁻¹ r` |
 //! | [`verdict`] | the global search over the physical box, and the goodness-of-fit verdict | χ², Ljung–Box |
+//! | [`online`] | what the recursive estimators share: one sample in, `(Θ̂, P)` out, one tuning rule | – |
 //! | [`ekf`] | the extended Kalman filter on `(x, Θ)` | continuous–discrete EKF |
+//! | [`iekf`] | the iterated EKF: Gauss–Newton on each sample's one-step MAP cost | Bell & Cathey (1993) |
+//! | [`ukf`] | the unscented Kalman filter on `(x, Θ)` | Julier & Uhlmann (2004) |
+//! | [`mhe`] | moving-horizon MLE with an arrival cost | Rao, Rawlings & Mayne (2003) |
 //! | [`design`] | rudder schedules scored by D-, A- and E-criteria of `F(T)` | (26), (28) and beyond |
 //!
 //! Each module imports only the ones above it in this table.
@@ -57,10 +61,14 @@ pub mod design;
 pub mod ekf;
 pub mod error;
 pub mod fisher;
+pub mod iekf;
+pub mod mhe;
 pub mod mle;
+pub mod online;
 pub mod plant;
 pub mod record;
 pub mod sensitivity;
+pub mod ukf;
 pub mod verdict;
 
 pub use error::IdentifyError;
@@ -72,7 +80,8 @@ pub use plant::{plant_sensitivities, DrifterPlant, Nuisance, WithInitialState};
 pub use record::{model_output, simulate_record, simulate_record_at, Measured, Record};
 pub use sensitivity::{
     integrate_sensitivities, integrate_sensitivities_from, sensitivities_at,
-    sensitivities_at_fixed_step, ParametricSystem, SensitivitySample, FIXED_STEP_S,
+    sensitivities_at_fixed_step, sensitivities_at_fixed_step_from, ParametricSystem,
+    SensitivitySample, FIXED_STEP_S,
 };
 
 /// The estimators of this layer, by the names that result files, tables and the command line
@@ -100,6 +109,71 @@ impl EstimatorKind {
     /// The estimator of `name`, if any.
     pub fn parse(name: &str) -> Option<EstimatorKind> {
         EstimatorKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
+/// The recursive estimators of this layer, by the names the command line and tables use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum OnlineKind {
+    /// The extended Kalman filter ([`ekf`]).
+    Ekf,
+    /// The iterated extended Kalman filter ([`iekf`]).
+    Iekf,
+    /// The unscented Kalman filter ([`ukf`]).
+    Ukf,
+    /// Moving-horizon maximum likelihood ([`mhe`]).
+    Mhe,
+}
+
+impl OnlineKind {
+    /// Every recursive estimator.
+    pub const ALL: [OnlineKind; 4] =
+        [OnlineKind::Ekf, OnlineKind::Iekf, OnlineKind::Ukf, OnlineKind::Mhe];
+
+    /// The name: `ekf`, `iekf`, `ukf`, `mhe`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            OnlineKind::Ekf => "ekf",
+            OnlineKind::Iekf => "iekf",
+            OnlineKind::Ukf => "ukf",
+            OnlineKind::Mhe => "mhe",
+        }
+    }
+
+    /// The estimator of `name`, if any.
+    pub fn parse(name: &str) -> Option<OnlineKind> {
+        OnlineKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// The estimator at `t = 0` from `theta0` (the rest of `scenario` known), for records of
+    /// `measured` with `noise`, tuned by [`online::Tuning::rule`].
+    pub fn start<'a>(
+        self,
+        scenario: &'a crate::scenario::Scenario,
+        measured: Measured,
+        noise: &crate::measurement::Sampled,
+        theta0: &crate::plane::V2,
+    ) -> Result<Box<dyn online::Recursive + 'a>, IdentifyError> {
+        let tuning = online::Tuning::rule(scenario);
+        Ok(match self {
+            OnlineKind::Ekf => Box::new(ekf::Ekf::new(scenario, measured, noise, theta0, tuning)?),
+            OnlineKind::Iekf => {
+                Box::new(iekf::Iekf::new(scenario, measured, noise, theta0, tuning)?)
+            }
+            OnlineKind::Ukf => Box::new(ukf::Ukf::new(scenario, measured, noise, theta0, tuning)?),
+            OnlineKind::Mhe => Box::new(mhe::Mhe::new(scenario, measured, noise, theta0, tuning)?),
+        })
+    }
+
+    /// Runs the estimator over `record` from `theta0`.
+    pub fn run(
+        self,
+        scenario: &crate::scenario::Scenario,
+        record: &Record,
+        theta0: &crate::plane::V2,
+    ) -> Result<online::Track, IdentifyError> {
+        let mut e = self.start(scenario, record.measured, &record.noise, theta0)?;
+        online::drive(e.as_mut(), record)
     }
 }
 

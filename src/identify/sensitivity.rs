@@ -236,12 +236,24 @@ pub fn sensitivities_at_fixed_step<P: ParametricSystem>(
     s0: &DMatrix<f64>,
     times: &[f64],
 ) -> Result<Vec<SensitivitySample>, IdentifyError> {
+    sensitivities_at_fixed_step_from(sys, 0.0, x0, s0, times)
+}
+
+/// [`sensitivities_at_fixed_step`] from time `start` (every time in `times` after it): the
+/// window of a moving-horizon estimator, or one sample interval of a filter.
+pub fn sensitivities_at_fixed_step_from<P: ParametricSystem>(
+    sys: &P,
+    start: f64,
+    x0: &[f64],
+    s0: &DMatrix<f64>,
+    times: &[f64],
+) -> Result<Vec<SensitivitySample>, IdentifyError> {
     let (n, p) = (sys.states(), sys.parameters());
     let mut z = DVector::zeros(n + n * p + 1);
     z.as_mut_slice()[..n].copy_from_slice(x0);
     z.as_mut_slice()[n..n + n * p].copy_from_slice(s0.as_slice());
     let mut out = Vec::with_capacity(times.len());
-    let mut t0 = 0.0;
+    let mut t0 = start;
     for &t1 in times {
         let span = t1 - t0;
         if span.is_nan() || span <= 0.0 {

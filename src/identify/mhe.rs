@@ -1,0 +1,301 @@
+//! Moving-horizon estimation of `Θ`: the output-error maximum likelihood of [`super::mle`]
+//! re-solved every [`Mhe::cadence_s`] on the samples of the last [`Mhe::window_s`] (and at least
+//! [`MIN_WINDOW_SAMPLES`]), warm-started,
+//! with what the older samples said about `Θ` carried as an arrival cost.
+//!
+//! The plant is deterministic from a known initial state, so the state at the window's start
+//! `t_a` is a function of `Θ` alone; it is carried to first order about the anchor `Θ_a` at which
+//! it was integrated, `x_a(Θ) ≈ x̂_a + S_a (Θ − Θ_a)` with `S_a = ∂x(t_a)/∂Θ`. A solve minimises
+//!
+//! ```text
+//! ½ (Θ − m_a)ᵀ F_a (Θ − m_a) + ½ Σ_{t_a < t_k ≤ t} ‖R^{-1/2} (z_k − H x(t_k; Θ))‖²
+//! ```
+//!
+//! by Levenberg–Marquardt, `x(t; Θ)` integrated from `(t_a, x_a(Θ))` with the sensitivity
+//! `S(t_a) = S_a`, so that the Jacobian is the total derivative. When samples leave the window
+//! they are folded into the arrival cost at the current `Θ̂` (Gauss–Newton):
+//!
+//! ```text
+//! F_a ← F_a + Σ S_kᵀ Hᵀ R⁻¹ H S_k,     m_a ← Θ̂ − F_a⁻¹ g,   g = ∇ (old arrival + dropped samples) at Θ̂
+//! ```
+//!
+//! exact for a model linear in `Θ`, and the anchor moves to the last dropped sample. The cost
+//! of a solve is bounded by the window, whatever the record's length; memory holds the window.
+//! Until the record is one window long, a solve is the MLE of the whole prefix with the prior
+//! `N(Θ_0, σ²I)` of [`super::online::Tuning::rule`] (`m_a = Θ_0`, `F_a = I/σ²`), the one tuning
+//! rule of every recursive estimator here. Between solves the estimate is the last solve's.
+//!
+//! The paper is silent on online estimation; the cadence (1 s), the window (10 s, at least 100
+//! samples) are this module's choices ([`Mhe::DEFAULT_CADENCE_S`], [`Mhe::DEFAULT_WINDOW_S`]): a window long
+//! enough that `Θ̂` is already near the bound when a sample leaves it (so the linearisation of
+//! the arrival cost is good), short enough that a solve stays cheap.
+//!
+//! References: Rao, Rawlings & Mayne, *Constrained state estimation for nonlinear discrete-time
+//! systems: stability and moving horizon approximations*, IEEE TAC 48 (2003); Ljung (1999) §11
+//! on recursive prediction-error methods.
+
+use std::collections::VecDeque;
+
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::{storage::Owned, DMatrix, DVector, Dyn, Matrix2, U2};
+
+use super::error::IdentifyError;
+use super::fisher::crlb;
+use super::online::{Estimate, Recursive, Tuning};
+use super::plant::DrifterPlant;
+use super::record::Measured;
+use super::sensitivity::sensitivities_at_fixed_step_from;
+use crate::measurement::Sampled;
+use crate::plane::V2;
+use crate::scenario::Scenario;
+
+/// Relative tolerance of a solve on the step and on the decrease of the cost: a step of 10⁻⁶
+/// of `|Θ|` (about 4·10⁻⁶ 1/m) is a thousandth of the bound's standard deviation on a 30-s record
+/// at the default noise, and a relative decrease of 10⁻⁶ of a cost of thousands is far below
+/// its statistical scale of 1.
+pub const SOLVE_TOLERANCE: f64 = 1e-6;
+
+/// Fewest samples the window keeps, whatever [`Mhe::window_s`]: at 1 Hz ten seconds of
+/// fixes say too little about `Θ` for the arrival cost's linearisation to be good.
+pub const MIN_WINDOW_SAMPLES: usize = 100;
+
+/// The estimator between samples.
+pub struct Mhe<'a> {
+    plant: DrifterPlant<'a>,
+    rows: Vec<(usize, f64)>,
+    tuning: Tuning,
+    /// Seconds of record between solves.
+    pub cadence_s: f64,
+    /// Seconds of record in the window.
+    pub window_s: f64,
+    /// Samples after the window's start `(t, z)`.
+    window: VecDeque<(f64, [f64; 6])>,
+    /// The window's start and the plant state and sensitivity there at the anchor.
+    t_a: f64,
+    x_a: [f64; 6],
+    s_a: Matrix62,
+    theta_a: V2,
+    /// Arrival cost: information and centre.
+    f_a: Matrix2<f64>,
+    m_a: V2,
+    /// The last solve.
+    estimate: Estimate,
+    next_solve: f64,
+    /// Residual evaluations of the last solve (0 when the update did not solve).
+    pub evaluations: usize,
+}
+
+type Matrix62 = nalgebra::Matrix6x2<f64>;
+
+impl<'a> Mhe<'a> {
+    /// Default cadence of the solves, s.
+    pub const DEFAULT_CADENCE_S: f64 = 1.0;
+    /// Default window, s.
+    pub const DEFAULT_WINDOW_S: f64 = 10.0;
+
+    /// The estimator at `t = 0` from `theta0`, for records of `measured` with `noise`.
+    pub fn new(
+        scenario: &'a Scenario,
+        measured: Measured,
+        noise: &Sampled,
+        theta0: &V2,
+        tuning: Tuning,
+    ) -> Result<Mhe<'a>, IdentifyError> {
+        let rows = measured.checked_rows(noise)?;
+        let plant = DrifterPlant::new(scenario)?;
+        let x_a = plant.initial_state();
+        let prior = Matrix2::identity() / tuning.theta_sigma.powi(2);
+        Ok(Mhe {
+            plant,
+            rows,
+            tuning,
+            cadence_s: Self::DEFAULT_CADENCE_S,
+            window_s: Self::DEFAULT_WINDOW_S,
+            window: VecDeque::new(),
+            t_a: 0.0,
+            x_a,
+            s_a: Matrix62::zeros(),
+            theta_a: *theta0,
+            f_a: prior,
+            m_a: *theta0,
+            estimate: Estimate { theta: *theta0, covariance: Matrix2::identity() / prior[(0, 0)] },
+            next_solve: Self::DEFAULT_CADENCE_S,
+            evaluations: 0,
+        })
+    }
+
+    /// Samples held in the window (the estimator's only memory that grows with data).
+    pub fn window_len(&self) -> usize {
+        self.window.len()
+    }
+
+    /// Residuals and Jacobian of the window's samples `samples` at `theta`, from the anchor.
+    fn window_residuals(
+        &self,
+        theta: &V2,
+        samples: &[(f64, [f64; 6])],
+    ) -> Option<(DVector<f64>, DMatrix<f64>, [f64; 6], Matrix62)> {
+        let plant = self.plant.with_theta(theta)?;
+        let dx = self.s_a * (theta - self.theta_a);
+        let start: Vec<f64> = self.x_a.iter().zip(dx.iter()).map(|(x, d)| x + d).collect();
+        let s0 = DMatrix::from_column_slice(6, 2, self.s_a.as_slice());
+        let times: Vec<f64> = samples.iter().map(|(t, _)| *t).collect();
+        let out = sensitivities_at_fixed_step_from(&plant, self.t_a, &start, &s0, &times).ok()?;
+        let m = samples.len() * self.rows.len();
+        let (mut r, mut j) = (DVector::zeros(m), DMatrix::zeros(m, 2));
+        let mut k = 0;
+        for ((_, z), s) in samples.iter().zip(&out) {
+            for &(row, sigma) in &self.rows {
+                r[k] = (z[row] - s.x[row]) / sigma;
+                j[(k, 0)] = -s.s[(row, 0)] / sigma;
+                j[(k, 1)] = -s.s[(row, 1)] / sigma;
+                k += 1;
+            }
+        }
+        let last = out.last()?;
+        let mut x_end = [0.0; 6];
+        x_end.copy_from_slice(last.x.as_slice());
+        Some((r, j, x_end, Matrix62::from_column_slice(last.s.as_slice())))
+    }
+
+    /// Re-solves the window from the last estimate.
+    fn solve(&mut self) -> Result<(), IdentifyError> {
+        let samples: Vec<_> = self.window.iter().copied().collect();
+        let root = self.f_a.cholesky().ok_or(IdentifyError::SingularInnovation {
+            time_s: samples.last().map_or(self.t_a, |s| s.0),
+        })?;
+        let problem = Window {
+            mhe: self,
+            samples: &samples,
+            arrival: root.l().transpose(),
+            theta: self.estimate.theta,
+            at: None,
+            evaluations: 0,
+        };
+        let mut problem = problem;
+        problem.evaluate();
+        let lm = LevenbergMarquardt::new().with_ftol(SOLVE_TOLERANCE).with_xtol(SOLVE_TOLERANCE);
+        let (problem, _report) = lm.minimize(problem);
+        let evaluations = problem.evaluations;
+        let theta = problem.theta;
+        let Some((_, j)) = problem.at else {
+            return Err(IdentifyError::NotPhysical {
+                theta: [theta.x, theta.y],
+                time_s: samples.last().map_or(self.t_a, |s| s.0),
+            });
+        };
+        let info = j.transpose() * &j;
+        let info = Matrix2::new(info[(0, 0)], info[(0, 1)], info[(1, 0)], info[(1, 1)]);
+        let covariance = crlb(&info).ok_or(IdentifyError::SingularInnovation {
+            time_s: samples.last().map_or(self.t_a, |s| s.0),
+        })?;
+        self.estimate = Estimate { theta, covariance };
+        self.evaluations = evaluations;
+        Ok(())
+    }
+
+    /// Folds the samples older than the window into the arrival cost at the current `Θ̂`.
+    fn marginalise(&mut self, t: f64) -> Result<(), IdentifyError> {
+        let keep_after = t - self.window_s;
+        let spare = self.window.len().saturating_sub(MIN_WINDOW_SAMPLES);
+        let n_old = self.window.iter().take_while(|(tk, _)| *tk <= keep_after).count().min(spare);
+        if n_old == 0 {
+            return Ok(());
+        }
+        let old: Vec<_> = self.window.drain(..n_old).collect();
+        let theta = self.estimate.theta;
+        let (r, j, x_end, s_end) =
+            self.window_residuals(&theta, &old).ok_or(IdentifyError::NotPhysical {
+                theta: [theta.x, theta.y],
+                time_s: old[n_old - 1].0,
+            })?;
+        let jt = j.transpose();
+        let info = &jt * &j;
+        let grad = &jt * &r;
+        let f_new = self.f_a + Matrix2::new(info[(0, 0)], info[(0, 1)], info[(1, 0)], info[(1, 1)]);
+        let g = self.f_a * (theta - self.m_a) + V2::new(grad[0], grad[1]);
+        let inv = f_new
+            .try_inverse()
+            .ok_or(IdentifyError::SingularInnovation { time_s: old[n_old - 1].0 })?;
+        self.m_a = theta - inv * g;
+        // Θ's random walk (none by the rule) over the span the arrival cost moves.
+        let spread = self.tuning.theta_walk.powi(2) * (old[n_old - 1].0 - self.t_a);
+        self.f_a = (inv + Matrix2::identity() * spread)
+            .try_inverse()
+            .ok_or(IdentifyError::SingularInnovation { time_s: old[n_old - 1].0 })?;
+        self.t_a = old[n_old - 1].0;
+        self.x_a = x_end;
+        self.s_a = s_end;
+        self.theta_a = theta;
+        Ok(())
+    }
+}
+
+impl Recursive for Mhe<'_> {
+    fn update(&mut self, t: f64, z: &[f64; 6]) -> Result<Estimate, IdentifyError> {
+        self.window.push_back((t, *z));
+        self.evaluations = 0;
+        if t >= self.next_solve - 1e-9 {
+            self.solve()?;
+            while self.next_solve <= t + 1e-9 {
+                self.next_solve += self.cadence_s;
+            }
+            self.marginalise(t)?;
+        }
+        Ok(self.estimate)
+    }
+}
+
+/// One window's least-squares problem in `Θ`.
+struct Window<'m, 'a> {
+    mhe: &'m Mhe<'a>,
+    samples: &'m [(f64, [f64; 6])],
+    /// `Lᵀ` with `L Lᵀ = F_a`: the arrival cost's whitening.
+    arrival: Matrix2<f64>,
+    theta: V2,
+    at: Option<(DVector<f64>, DMatrix<f64>)>,
+    evaluations: usize,
+}
+
+impl Window<'_, '_> {
+    fn evaluate(&mut self) {
+        self.evaluations += 1;
+        self.at = self.mhe.window_residuals(&self.theta, self.samples).map(|(r, j, _, _)| {
+            let m = r.len() + 2;
+            let arrival = self.arrival * (self.theta - self.mhe.m_a);
+            let mut rr = DVector::zeros(m);
+            let mut jj = DMatrix::zeros(m, 2);
+            rr[0] = arrival.x;
+            rr[1] = arrival.y;
+            jj.view_mut((0, 0), (2, 2)).copy_from(&self.arrival);
+            rr.rows_mut(2, r.len()).copy_from(&r);
+            jj.view_mut((2, 0), (r.len(), 2)).copy_from(&j);
+            (rr, jj)
+        });
+    }
+}
+
+impl LeastSquaresProblem<f64, Dyn, U2> for Window<'_, '_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, U2>;
+    type ParameterStorage = Owned<f64, U2>;
+
+    fn set_params(&mut self, x: &nalgebra::Vector2<f64>) {
+        self.theta = *x;
+        self.evaluate();
+    }
+
+    fn params(&self) -> nalgebra::Vector2<f64> {
+        self.theta
+    }
+
+    fn residuals(&self) -> Option<DVector<f64>> {
+        self.at.as_ref().map(|(r, _)| r.clone())
+    }
+
+    fn jacobian(&self) -> Option<nalgebra::OMatrix<f64, Dyn, U2>> {
+        self.at
+            .as_ref()
+            .map(|(_, j)| nalgebra::OMatrix::<f64, Dyn, U2>::from_column_slice(j.as_slice()))
+    }
+}

@@ -1,0 +1,97 @@
+//! The recursive estimators of `src/identify/` (EKF, iterated EKF, UKF, moving-horizon MLE),
+//! each taking the record one sample at a time under the one tuning rule of
+//! `online::Tuning::rule`.
+
+use drifter::identify::mhe::{Mhe, MIN_WINDOW_SAMPLES};
+use drifter::identify::online::{Recursive, Tuning};
+use drifter::identify::{fisher, mle, simulate_record, sqrt_trace_crlb, Measured, OnlineKind};
+use drifter::measurement::Sampled;
+use drifter::plane::V2;
+use drifter::scenario::{Case, Scenario};
+
+/// Started at the truth on a record whose noise is a millionth of the default, every estimator
+/// must stay at the truth: the record then says Θ = Θ* to within ~10⁻⁸, and an estimator that
+/// moves away is biased by its own algebra, not by the data.
+#[test]
+fn every_recursive_estimator_started_at_the_truth_stays_there_on_a_near_noise_free_record() {
+    let s = Scenario::paper(Case::ParabolicSinusoidal);
+    let star = s.theta_star();
+    let record =
+        simulate_record(&s, &Sampled::gnss_imu(3).scaled(1e-6), Measured::ALL, 3.0).unwrap();
+    for kind in OnlineKind::ALL {
+        let track = kind.run(&s, &record, &star).unwrap();
+        assert_eq!(track.t.len(), record.t.len(), "{}", kind.name());
+        let err = (track.theta.last().unwrap() - star).norm();
+        assert!(err < 1e-5, "{}: |Θ̂ − Θ*| = {err:e}", kind.name());
+    }
+}
+
+/// On a record shorter than the window, the moving-horizon estimator maximises the whole
+/// prefix's likelihood times the rule's prior `N(Θ_0, σ²I)`: it must be the batch MLE moved
+/// toward `Θ_0` by the prior's share of the information, `(F + F_0)⁻¹ F_0 (Θ_0 − Θ̂_MLE)` (about
+/// a fifth of the bound at 6 s), to within a twentieth of the bound.
+#[test]
+fn mhe_on_a_record_shorter_than_its_window_is_the_batch_mle_with_its_prior() {
+    let s = Scenario::paper(Case::UniformSinusoidal);
+    let record = simulate_record(&s, &Sampled::gnss_imu(11), Measured::ALL, 6.0).unwrap();
+    let theta0 = s.initial_estimate();
+    let track = OnlineKind::Mhe.run(&s, &record, &theta0).unwrap();
+    let fit = mle::fit(&s, &record, &s.theta_star()).unwrap();
+    let info = fit.covariance.unwrap().try_inverse().unwrap();
+    let prior = nalgebra::Matrix2::identity() / Tuning::rule(&s).theta_sigma.powi(2);
+    let map = fit.theta + (info + prior).try_inverse().unwrap() * prior * (theta0 - fit.theta);
+    let bound = sqrt_trace_crlb(&info).unwrap();
+    let gap = (track.theta.last().unwrap() - map).norm();
+    assert!(gap < 0.05 * bound, "MHE − MAP = {gap:e}, bound {bound:e}");
+    assert!((map - fit.theta).norm() > 0.05 * bound, "the prior's pull is visible at 6 s");
+}
+
+/// The window is the only memory that grows with the record: after 60 s at 10 Hz it holds at
+/// most one window and one cadence of samples, not the 600 taken.
+#[test]
+fn mhe_memory_is_bounded_by_its_window() {
+    let s = Scenario::paper(Case::ParabolicConstant);
+    let record = simulate_record(&s, &Sampled::gnss_imu(5), Measured::ALL, 40.0).unwrap();
+    let mut m =
+        Mhe::new(&s, record.measured, &record.noise, &s.initial_estimate(), Tuning::rule(&s))
+            .unwrap();
+    let mut most = 0;
+    for (t, z) in record.t.iter().zip(&record.z) {
+        m.update(*t, z).unwrap();
+        most = most.max(m.window_len());
+    }
+    let per_window = (m.window_s * 10.0).max(MIN_WINDOW_SAMPLES as f64) + m.cadence_s * 10.0;
+    assert!(most as f64 <= per_window + 1.0, "window held {most} samples");
+    assert!(most < record.t.len() / 3);
+}
+
+/// RMS error over 12 seeds at 10 s from the grid corner, as a multiple of `√tr CRLB(10 s)`:
+/// the moving-horizon estimator must be near the bound (1.6 allows for 12 seeds), and the
+/// check can fail: the EKF, whose early linearisation bias it removes, is not required to be.
+#[test]
+fn mhe_from_the_grid_corner_is_near_the_bound_at_ten_seconds() {
+    let s = Scenario::paper(Case::ParabolicSinusoidal);
+    let star = s.theta_star();
+    let seeds = 12;
+    let mut sq = 0.0;
+    for k in 0..seeds {
+        let record = simulate_record(&s, &Sampled::gnss_imu(700 + k), Measured::ALL, 10.0).unwrap();
+        let track = OnlineKind::Mhe.run(&s, &record, &s.initial_estimate()).unwrap();
+        sq += (track.theta.last().unwrap() - star).norm_squared();
+    }
+    let f = fisher(&s, &Sampled::gnss_imu(0), Measured::ALL, 10.0).unwrap();
+    let e = (sq / seeds as f64).sqrt() / sqrt_trace_crlb(f.information.last().unwrap()).unwrap();
+    eprintln!("MHE efficiency at 10 s over {seeds} seeds: {e:.2}");
+    assert!(e <= 1.6, "efficiency {e}");
+}
+
+/// A bad record is refused by every estimator before it runs.
+#[test]
+fn recursive_estimators_refuse_a_record_with_nothing_measured() {
+    let s = Scenario::paper(Case::ParabolicConstant);
+    let none = Measured { position: false, velocity: false, heading: false, turn_rate: false };
+    for kind in OnlineKind::ALL {
+        assert!(kind.start(&s, none, &Sampled::gnss_imu(0), &V2::new(-4.0, -4.0)).is_err());
+        assert_eq!(OnlineKind::parse(kind.name()), Some(kind));
+    }
+}
