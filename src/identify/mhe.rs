@@ -87,6 +87,10 @@ pub struct Mhe<'a> {
 
 type Matrix62 = nalgebra::Matrix6x2<f64>;
 
+/// Whitened residuals, their Jacobian in `Θ`, and the plant state and sensitivity at the last
+/// sample, of a stretch of samples integrated from the anchor.
+type WindowFit = (DVector<f64>, DMatrix<f64>, [f64; 6], Matrix62);
+
 impl<'a> Mhe<'a> {
     /// Default cadence of the solves, s.
     pub const DEFAULT_CADENCE_S: f64 = 1.0;
@@ -130,11 +134,7 @@ impl<'a> Mhe<'a> {
     }
 
     /// Residuals and Jacobian of the window's samples `samples` at `theta`, from the anchor.
-    fn window_residuals(
-        &self,
-        theta: &V2,
-        samples: &[(f64, [f64; 6])],
-    ) -> Option<(DVector<f64>, DMatrix<f64>, [f64; 6], Matrix62)> {
+    fn window_residuals(&self, theta: &V2, samples: &[(f64, [f64; 6])]) -> Option<WindowFit> {
         let plant = self.plant.with_theta(theta)?;
         let dx = self.s_a * (theta - self.theta_a);
         let start: Vec<f64> = self.x_a.iter().zip(dx.iter()).map(|(x, d)| x + d).collect();
