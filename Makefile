@@ -19,6 +19,12 @@
 #   make validate       the held-out validation suite of drifter estimate (50 drifters x 4 records;
 #                       analysis/VALIDATION.md, results/validation.csv; not part of make figures)
 #   make validate-sample its first 6 drifters x 2 records into a scratch folder, checks enforced (CI)
+#   make online         every recursive estimator against the bound (analysis/ONLINE.md,
+#                       results/online.csv; 400/100 records per case; not part of make figures)
+#   make online-sample  the same with 2 records per group and a 60-s long track, into a scratch folder (CI)
+#   make control        the motion modes under constant rudder angles, 61 x 61 pairs
+#                       (analysis/CONTROL.md, results/control-modes.csv, figures/control-modes-*.svg)
+#   make control-sample the same at 5 x 5 into a scratch folder (CI)
 #   make check-engines  both sweep engines on every grid point, and the tolerance study
 #   make lint           rustfmt and clippy, as CI checks them
 #   make slurm-check    a small study on a real single-node Slurm (installs slurm and munge if missing)
@@ -92,7 +98,8 @@ FIGURES := $(FIG)/fig2-flow-profile.svg \
 
 .PHONY: install all test figures figures-quick bench bench-instructions bench-check bench-record lint ci check-engines build reproduction \
 	repro-search repro-search-slurm repro-search-check \
-	estimators identifiability design slurm-check studies study-files validate validate-sample
+	estimators identifiability design slurm-check studies study-files validate validate-sample \
+	online online-sample control control-sample
 
 all: test
 
@@ -327,5 +334,27 @@ validate-sample: build
 	@scratch=$$(mktemp -d); \
 	$(DRIFTER) validate --members 6 --records 2 --csv $$scratch/validation.csv \
 		--report $$scratch/VALIDATION.md --check; status=$$?; rm -rf $$scratch; exit $$status
+
+# The online-estimation study: the EKF, iterated EKF, unscented KF and moving-horizon MLE on
+# 400 records per case at the default noise and 100 at each other level and sensor, and one
+# 1-h track. `drifter estimate` reports the coverage it measured (read at build time from
+# results/online.csv), so a rerun is followed by a rebuild.
+online: build
+	$(DRIFTER) online-study --csv $(SUMMARY)/online.csv --report analysis/ONLINE.md
+
+online-sample: build
+	@mkdir -p target/online-sample
+	$(DRIFTER) online-study --default-seeds 2 --other-seeds 1 --gnss-seeds 1 --long-track-s 60 \
+		--csv target/online-sample/online.csv --report target/online-sample/ONLINE.md
+
+# The motion modes: 61 x 61 constant rudder pairs, both flows, three cross-stream starts in the
+# parabolic flow and one in the uniform.
+control: build
+	$(DRIFTER) control-study --csv $(SUMMARY)/control-modes.csv --report analysis/CONTROL.md --figures $(FIG)
+
+control-sample: build
+	@mkdir -p target/control-sample
+	$(DRIFTER) control-study --points 5 --csv target/control-sample/control-modes.csv \
+		--report target/control-sample/CONTROL.md --figures target/control-sample
 
 ci: lint test

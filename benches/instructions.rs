@@ -14,7 +14,8 @@
 
 use std::hint::black_box;
 
-use drifter::identify::{fisher, Measured};
+use drifter::identify::online::Recursive;
+use drifter::identify::{fisher, Measured, OnlineKind};
 use drifter::measurement::Sampled;
 use drifter::scenario::{Case, Scenario};
 use drifter::simulate::{convergence_time, simulate, Outcome, PAPER_STATE_DIM};
@@ -105,10 +106,21 @@ fn fisher_30s(s: Scenario) -> f64 {
     black_box(f.information.last().map_or(0.0, |m| m[(0, 0)]))
 }
 
+// One update of each recursive estimator at 11 s of a 10-Hz record (the moving-horizon one
+// re-solving its window there): `common::warmed_estimator`.
+#[library_benchmark]
+#[bench::ekf(args = (OnlineKind::Ekf), setup = common::warmed_estimator)]
+#[bench::iekf(args = (OnlineKind::Iekf), setup = common::warmed_estimator)]
+#[bench::ukf(args = (OnlineKind::Ukf), setup = common::warmed_estimator)]
+#[bench::mhe(args = (OnlineKind::Mhe), setup = common::warmed_estimator)]
+fn online_update((mut e, t, z): (Box<dyn Recursive>, f64, [f64; 6])) -> f64 {
+    black_box(e.update(black_box(t), &z).unwrap().theta.x)
+}
+
 library_benchmark_group!(
     name = core;
     benchmarks = rhs_closed_loop_x1000, simulate_30s, superposition_basis_30s,
-        grid_evaluation_101x101, literal_point, fisher_30s
+        grid_evaluation_101x101, literal_point, fisher_30s, online_update
 );
 
 main!(library_benchmark_groups = core);

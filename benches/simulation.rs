@@ -90,6 +90,25 @@ fn estimators(c: &mut Criterion) {
     g.finish();
 }
 
+/// One update of each recursive estimator at 11 s of a 10-Hz record (the moving-horizon one
+/// re-solving its window there), setup not timed.
+fn online_update(c: &mut Criterion) {
+    use criterion::BatchSize;
+    use drifter::identify::OnlineKind;
+    let mut g = c.benchmark_group("online/one update at 11 s");
+    g.sampling_mode(SamplingMode::Flat).sample_size(20).measurement_time(Duration::from_secs(4));
+    for kind in OnlineKind::ALL {
+        g.bench_function(kind.name(), |b| {
+            b.iter_batched(
+                || common::warmed_estimator(kind),
+                |(mut e, t, z)| black_box(e.update(t, &z).unwrap()),
+                BatchSize::PerIteration,
+            )
+        });
+    }
+    g.finish();
+}
+
 /// One criterion evaluation of the experiment design: `F(30 s)` of a piecewise schedule (three
 /// segments, a slew between them) with the full sensor at 10 Hz, and its D-optimal cost.
 fn design_criterion(c: &mut Criterion) {
@@ -121,5 +140,14 @@ fn design_criterion(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rhs, trajectory, convergence, information, estimators, design_criterion);
+criterion_group!(
+    benches,
+    rhs,
+    trajectory,
+    convergence,
+    information,
+    estimators,
+    online_update,
+    design_criterion
+);
 criterion_main!(benches);

@@ -7,7 +7,7 @@
 //! Two layers: the paper's (model, flows, inputs, filters, adaptation laws, the closed-loop
 //! simulation and the convergence maps) and, on top of it, identification ([`identify`]: how
 //! much a sampled, noisy record says about `Θ`, and the estimators that get it out). The
-//! paper's layer knows nothing of identification.
+//! paper's layer knows nothing of identification. Steering ([`control`]) sits on both.
 //!
 //! The library does no I/O: it knows nothing of files, tables or plots. The `analysis` crate of
 //! this workspace builds the figures and tables on top of it.
@@ -35,6 +35,8 @@
 //! | – | Fisher information and the Cramér–Rao bound | [`identify::fisher()`](identify::fisher::fisher), [`identify::crlb`] |
 //! | – | output-error maximum likelihood and how it ended | [`identify::mle::fit`], [`identify::mle::Termination`] |
 //! | – | extended Kalman filter on `(x, Θ)` | [`identify::ekf::run`] |
+//! | – | recursive estimators, one sample at a time: EKF, iterated EKF, unscented KF, moving-horizon MLE | [`identify::online::Recursive`], [`identify::OnlineKind`] |
+//! | (26) with any angles | motion modes under constant rudder angles | [`control::modes`] |
 //! | (26), (28) and beyond | rudder schedules designed for information | [`identify::design`] |
 //! | (22)–(23) | grid of initial estimates | [`sweep::Grid::paper`] |
 //! | Figs 3–6 | convergence maps, literal and superposition engines | [`sweep::sweep`] |
@@ -57,6 +59,7 @@
 
 #![warn(missing_docs)]
 
+pub mod control;
 pub mod estimator;
 pub mod filter;
 pub mod flow;

@@ -48,3 +48,23 @@ impl PaperLoop {
         initial_state(s, &self.law, &s.initial_estimate())
     }
 }
+
+/// A recursive estimator of `kind` on the paper's case 2 (parabolic flow, eq (28)), from the
+/// grid corner, fed the first 109 samples (10.9 s) of a default-noise, 10-Hz record, and the
+/// sample at 11 s, whose update is timed: for `mhe` it is one that re-solves the window and
+/// folds the oldest second into the arrival cost.
+#[allow(dead_code)]
+pub fn warmed_estimator(
+    kind: drifter::identify::OnlineKind,
+) -> (Box<dyn drifter::identify::online::Recursive>, f64, [f64; 6]) {
+    use drifter::identify::{simulate_record, Measured};
+    use drifter::measurement::Sampled;
+    let s: &'static Scenario = Box::leak(Box::new(Scenario::paper(Case::ParabolicSinusoidal)));
+    let record = simulate_record(s, &Sampled::gnss_imu(1), Measured::ALL, 11.0).unwrap();
+    let mut e = kind.start(s, record.measured, &record.noise, &s.initial_estimate()).unwrap();
+    let n = record.t.len() - 1;
+    for (t, z) in record.t[..n].iter().zip(&record.z[..n]) {
+        e.update(*t, z).unwrap();
+    }
+    (e, record.t[n], record.z[n])
+}

@@ -76,8 +76,10 @@ pub use fisher::{
     accumulate, crlb, fisher, fisher_with_nuisance, in_ellipse_95, schur_complement,
     sqrt_trace_crlb, FisherRecord, CHI2_2_95,
 };
-pub use plant::{plant_sensitivities, DrifterPlant, Nuisance, WithInitialState};
-pub use record::{model_output, simulate_record, simulate_record_at, Measured, Record};
+pub use plant::{plant_sensitivities, DrifterPlant, Nuisance, PlantOnly, WithInitialState};
+pub use record::{
+    model_output, plant_output, simulate_record, simulate_record_at, Measured, Record,
+};
 pub use sensitivity::{
     integrate_sensitivities, integrate_sensitivities_from, sensitivities_at,
     sensitivities_at_fixed_step, sensitivities_at_fixed_step_from, ParametricSystem,

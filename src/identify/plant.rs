@@ -326,3 +326,22 @@ impl ParametricSystem for WithInitialState<'_> {
         out
     }
 }
+
+/// The plant alone, with no parameters: its sensitivity integration is the plant's own (a
+/// sigma point of the unscented filter, a response of the motion-modes map).
+pub struct PlantOnly<'a>(pub DrifterPlant<'a>);
+
+impl ParametricSystem for PlantOnly<'_> {
+    fn states(&self) -> usize {
+        6
+    }
+    fn parameters(&self) -> usize {
+        0
+    }
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.0.rhs(t, x, dx);
+    }
+    fn d_theta(&self, _t: f64, _x: &[f64]) -> DMatrix<f64> {
+        DMatrix::zeros(6, 0)
+    }
+}

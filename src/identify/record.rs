@@ -181,3 +181,13 @@ pub fn model_output(scenario: &Scenario, times: &[f64]) -> Result<Vec<[f64; 6]>,
     let samples = sensitivities_at_fixed_step(&plant, &plant.initial_state(), &s0, times)?;
     Ok(samples.iter().map(|s| DrifterPlant::state(s.x.as_slice()).to_array()).collect())
 }
+
+/// [`model_output`] without the sensitivities (the same fixed-step integration of the plant,
+/// a third of the work): for responses that need only the trajectory.
+pub fn plant_output(scenario: &Scenario, times: &[f64]) -> Result<Vec<[f64; 6]>, IdentifyError> {
+    let plant = DrifterPlant::new(scenario)?;
+    let x0 = plant.initial_state();
+    let s0 = DMatrix::zeros(row::COUNT, 0);
+    let samples = sensitivities_at_fixed_step(&super::plant::PlantOnly(plant), &x0, &s0, times)?;
+    Ok(samples.iter().map(|s| DrifterPlant::state(s.x.as_slice()).to_array()).collect())
+}

@@ -29,30 +29,12 @@ use super::error::IdentifyError;
 use super::online::{
     self, theta_block, theta_of, Estimate, Measurement, Recursive, Tuning, AUGMENTED, PLANT,
 };
-use super::plant::DrifterPlant;
+use super::plant::{DrifterPlant, PlantOnly};
 use super::record::Measured;
-use super::sensitivity::{sensitivities_at_fixed_step_from, ParametricSystem};
+use super::sensitivity::sensitivities_at_fixed_step_from;
 use crate::measurement::Sampled;
 use crate::plane::V2;
 use crate::scenario::Scenario;
-
-/// The plant alone (no sensitivities) for the fixed-step integration of a sigma point.
-struct PlantOnly<'a>(DrifterPlant<'a>);
-
-impl ParametricSystem for PlantOnly<'_> {
-    fn states(&self) -> usize {
-        PLANT
-    }
-    fn parameters(&self) -> usize {
-        0
-    }
-    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        self.0.rhs(t, x, dx);
-    }
-    fn d_theta(&self, _t: f64, _x: &[f64]) -> DMatrix<f64> {
-        DMatrix::zeros(PLANT, 0)
-    }
-}
 
 /// The filter between samples.
 pub struct Ukf<'a> {

@@ -7,7 +7,7 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 use drifter::estimator::EstimatorConfig;
 use drifter::identify::verdict::{Check, GlobalSearch, Verdict};
-use drifter::identify::{EstimatorKind, Nuisance};
+use drifter::identify::{EstimatorKind, Nuisance, OnlineKind};
 use drifter::plane::V2;
 use drifter_analysis::io::tables;
 use drifter_analysis::io::track::{read_track, HeadingConvention, TrackOptions};
@@ -15,6 +15,7 @@ use drifter_analysis::tools::estimation::{
     estimate, reading_error, record_of, residuals, sensor_of, verdict_of, Method, ReadingError,
     RudderInterpolation, RudderSource, READING_TOLERANCE,
 };
+use drifter_analysis::tools::measured::{measured_coverage, MeasuredCoverage};
 use drifter_analysis::tools::rudders::scenario_mismatch;
 use drifter_analysis::{Error, Result};
 use serde::Serialize;
@@ -31,8 +32,10 @@ pub struct Cmd {
     track: PathBuf,
     #[command(flatten)]
     scenario: ScenarioArgs,
-    /// Estimator: mle, ekf, law (the scenario's own adaptation law) or a law's name (see
-    /// `drifter laws`; the scenario's gains if it names the same law, else the law's defaults).
+    /// Estimator: mle (batch maximum likelihood); a recursive estimator: ekf, iekf (iterated
+    /// EKF), ukf (unscented KF), mhe (moving-horizon MLE); law (the scenario's own adaptation
+    /// law) or a law's name (see `drifter laws`; the scenario's gains if it names the same law,
+    /// else the law's defaults).
     #[arg(long, default_value = "mle", value_parser = method_names())]
     method: String,
     /// Nuisance parameters estimated with Θ (MLE only), comma-separated: initial-velocity,
@@ -77,9 +80,13 @@ pub struct Cmd {
     /// Output TOML.
     #[arg(long)]
     out: PathBuf,
-    /// Also draw the estimate (track over the model, residuals, Θ̂(t), 95 % ellipse) as SVG.
+    /// Also draw the estimate (track over the model, residuals, Θ̂(t), 95 % ellipse) as SVG;
+    /// with a recursive estimator, Θ̂(t) with its 95 % band against the batch MLE.
     #[arg(long)]
     figure: Option<PathBuf>,
+    /// With a recursive estimator: write Θ̂(t) and its covariance at every row to this CSV.
+    #[arg(long)]
+    online: Option<PathBuf>,
 }
 
 /// Where the model's rudder angles come from.
@@ -106,7 +113,8 @@ enum SearchArg {
 
 /// The values `--method` takes: the identification layer's estimators, `law`, and every law.
 fn method_names() -> clap::builder::PossibleValuesParser {
-    let mut names: Vec<&'static str> = EstimatorKind::ALL.iter().map(|k| k.name()).collect();
+    let mut names = vec![EstimatorKind::Mle.name()];
+    names.extend(OnlineKind::ALL.iter().map(|k| k.name()));
     names.push("law");
     names.extend(EstimatorConfig::all_defaults().iter().map(|e| e.name()));
     clap::builder::PossibleValuesParser::new(names)
@@ -175,6 +183,15 @@ fn check_paths(cmd: &Cmd) -> Result<()> {
         }
         tables::check_writable(figure)?;
     }
+    if let Some(online) = &cmd.online {
+        tables::check_table_name(online, "--online")?;
+        refuse_overwriting_inputs(online, inputs.iter().copied())?;
+        if same_file(online, &cmd.out) || cmd.figure.as_ref().is_some_and(|f| same_file(online, f))
+        {
+            return Err(Error::invalid("--online names the same file as --out or --figure"));
+        }
+        tables::check_writable(online)?;
+    }
     if !cmd.river_bearing_deg.is_finite() {
         return Err(Error::invalid(format!(
             "--river-bearing-deg must be a finite number of degrees, got {}",
@@ -191,6 +208,12 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     check_paths(&cmd)?;
     let free = nuisance(&cmd.estimate)?;
     let method = Method::parse(&cmd.method, &s)?;
+    if cmd.online.is_some() && !matches!(method, Method::Online(_)) {
+        return Err(Error::invalid(format!(
+            "--online: `{}` is not a recursive estimator; choose --method ekf, iekf, ukf or mhe",
+            cmd.method
+        )));
+    }
     if !(cmd.max_gap_s.is_finite() && cmd.max_gap_s > 0.0) {
         return Err(Error::invalid(format!("--max-gap-s must be positive, got {}", cmd.max_gap_s)));
     }
@@ -222,7 +245,27 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     let checks = Checks { residual_rms: &rms, verdict: check.as_ref(), warnings: &warnings };
     let text = result_toml(&cmd, &est, &record, &s, free, &checks)?;
     tables::write(&cmd.out, text.as_bytes())?;
+    if let Some(path) = &cmd.online {
+        tables::write(path, online_csv(&est).as_bytes())?;
+    }
     if let Some(path) = &cmd.figure {
+        // A recursive estimate is drawn against the batch MLE of the same record, fitted from
+        // where the recursive one ended.
+        let batch = match est.method {
+            Method::Online(_) => drifter::identify::mle::fit(&model_scenario, &record, &est.theta)
+                .ok()
+                .filter(|f| f.converged())
+                .map(|f| f.theta),
+            _ => None,
+        };
+        let band: Vec<(f64, V2)> = est
+            .theta_track
+            .iter()
+            .zip(&est.covariance_track)
+            .map(|((t, _), c)| {
+                (*t, 1.96 * V2::new(c[(0, 0)].max(0.0).sqrt(), c[(1, 1)].max(0.0).sqrt()))
+            })
+            .collect();
         let rows = record.measured.rows(&record.noise);
         let figure = drifter_analysis::figures::estimate_fig::EstimateFigure {
             title: format!(
@@ -236,6 +279,8 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             model: &model,
             rows: &rows,
             theta_track: &est.theta_track,
+            band: &band,
+            batch,
             theta: est.theta,
             covariance: est.covariance,
             reference: s.theta_star(),
@@ -252,8 +297,22 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     let interval = est
         .half_width_95()
         .map_or(none.into(), |h| format!("± ({:.2e}, {:.2e}) (95 %)", h[0], h[1]));
+    let measured = measured_of(&est).map_or(String::new(), |(c, _)| {
+        format!(
+            "; its 95 % ellipse covered Θ* in {:.1} % of {} simulated records{}",
+            c.percent(),
+            c.records,
+            if c.holds() {
+                ""
+            } else if c.percent() < 92.5 {
+                " (the interval is narrower than a 95 % one)"
+            } else {
+                " (the interval is wider than a 95 % one)"
+            }
+        )
+    });
     one_line(&format!(
-        "{} from {} rows ({:.1} s): Θ̂ = ({:.5}, {:.5}) {interval}; {}; {} ({:.2} s)",
+        "{} from {} rows ({:.1} s): Θ̂ = ({:.5}, {:.5}) {interval}{measured}; {}; {} ({:.2} s)",
         est.method.name(),
         track.t.len(),
         track.t.last().copied().unwrap_or(0.0),
@@ -395,6 +454,14 @@ struct ResultFile {
     rudder_reading_bias_ratio: Option<f64>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     warnings: Vec<String>,
+    /// For a recursive estimator: how often its 95 % ellipse covered the truth in the online
+    /// study, percent, of how many records, and where the number comes from.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    measured_coverage_percent: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    measured_coverage_records: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    measured_coverage_source: Option<&'static str>,
 }
 
 /// The estimated nuisance values.
@@ -465,6 +532,9 @@ fn result_toml(
         rudder_reading_bias: warnings.reading.map(|r| [r.bias.x, r.bias.y]),
         rudder_reading_bias_ratio: warnings.reading.map(|r| r.ratio),
         warnings: warnings.text.clone(),
+        measured_coverage_percent: measured_of(est).map(|(c, _)| c.percent()),
+        measured_coverage_records: measured_of(est).map(|(c, _)| c.records),
+        measured_coverage_source: measured_of(est).map(|(_, s)| s),
     };
     let body = toml::to_string(&file)
         .map_err(|e| Error::invalid(format!("the result could not be written as TOML: {e}")))?;
@@ -485,4 +555,34 @@ fn result_toml(
         )
     };
     Ok(format!("{head}\n{body}"))
+}
+
+/// The online study's coverage of a recursive estimator ([`measured_coverage`]), with its source.
+fn measured_of(
+    est: &drifter_analysis::tools::estimation::Estimate,
+) -> Option<(MeasuredCoverage, &'static str)> {
+    match est.method {
+        Method::Online(kind) => measured_coverage(kind).map(|c| (c, MeasuredCoverage::SOURCE)),
+        _ => None,
+    }
+}
+
+/// `Θ̂(t)` and its covariance at every row, as CSV.
+fn online_csv(est: &drifter_analysis::tools::estimation::Estimate) -> String {
+    let mut out = format!(
+        "# drifter estimate --method {} --online: Θ̂(t) = (β1, β2) of eq (7) in 1/m after each row, and its covariance\n\
+t_s,beta1,beta2,var_beta1,cov_beta12,var_beta2\n",
+        est.method.name()
+    );
+    for ((t, v), c) in est.theta_track.iter().zip(&est.covariance_track) {
+        out.push_str(&format!(
+            "{t},{},{},{:e},{:e},{:e}\n",
+            v.x,
+            v.y,
+            c[(0, 0)],
+            c[(0, 1)],
+            c[(1, 1)]
+        ));
+    }
+    out
 }

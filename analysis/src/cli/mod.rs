@@ -88,6 +88,12 @@ enum Command {
     /// The experiment-design study: designed rudder schedules against the paper's inputs
     /// (analysis/DESIGN.md).
     DesignStudy(studies::DesignStudy),
+    /// Online estimation against the bound: the EKF, iterated EKF, unscented KF and
+    /// moving-horizon MLE on seeded records at every noise level (analysis/ONLINE.md).
+    OnlineStudy(studies::OnlineStudy),
+    /// Steering, first part: the motion modes under constant rudder angles over the rudder
+    /// limits in both flows, and the cross-stream displacement of each (analysis/CONTROL.md).
+    ControlStudy(studies::ControlStudy),
     /// Declarative parameter studies: run a study file (or one shard of it), merge shards.
     Study {
         #[command(subcommand)]
@@ -132,6 +138,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Estimators(c) => studies::estimators(c),
         Command::Identifiability(c) => studies::identifiability(c),
         Command::DesignStudy(c) => studies::design_study(c),
+        Command::OnlineStudy(c) => studies::online_study(c),
+        Command::ControlStudy(c) => studies::control_study(c),
         Command::Study { action } => study::exec(action),
         Command::Bench { action } => bench::exec(action),
         Command::Validate(c) => validate::exec(c),

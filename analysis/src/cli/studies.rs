@@ -1,4 +1,5 @@
-//! The whole studies: `reproduce`, `estimators`, `identifiability` and `design-study`.
+//! The whole studies: `reproduce`, `estimators`, `identifiability`, `design-study` and
+//! `online-study`.
 
 use drifter::identify::EstimatorKind as Kind;
 use std::path::PathBuf;
@@ -307,6 +308,134 @@ pub fn design_study(cmd: DesignStudy) -> Result<()> {
         study.wall_s[0],
         study.wall_s[1],
         study.wall_s[2]
+    ));
+    Ok(())
+}
+
+/// The online-estimation study (every recursive estimator against the bound).
+#[derive(Args)]
+pub struct OnlineStudy {
+    /// Output CSV of the results table.
+    #[arg(long)]
+    csv: PathBuf,
+    /// Output Markdown report.
+    #[arg(long)]
+    report: PathBuf,
+    /// Records per case at the default noise.
+    #[arg(long, default_value_t = drifter_analysis::studies::online::Size::FULL.default_seeds)]
+    default_seeds: u64,
+    /// Records per case at 0.001, 0.01 and 0.1 × the default noise.
+    #[arg(long, default_value_t = drifter_analysis::studies::online::Size::FULL.other_seeds)]
+    other_seeds: u64,
+    /// Records per case with the 1-Hz GNSS receiver alone.
+    #[arg(long, default_value_t = drifter_analysis::studies::online::Size::FULL.gnss_seeds)]
+    gnss_seeds: u64,
+    /// Length of the long track compared with the batch MLE, s (0: none).
+    #[arg(long, default_value_t = drifter_analysis::studies::online::Size::FULL.long_track_s)]
+    long_track_s: f64,
+}
+
+/// Runs `online-study`.
+pub fn online_study(cmd: OnlineStudy) -> Result<()> {
+    use drifter_analysis::studies::online;
+    tables::check_table_name(&cmd.csv, "--csv")?;
+    if !(cmd.long_track_s >= 0.0 && cmd.long_track_s <= 86_400.0) {
+        return Err(drifter_analysis::Error::invalid(format!(
+            "--long-track-s: give 0 (none) to 86400 s, got {}",
+            cmd.long_track_s
+        )));
+    }
+    let size = online::Size {
+        default_seeds: cmd.default_seeds,
+        other_seeds: cmd.other_seeds,
+        gnss_seeds: cmd.gnss_seeds,
+        long_track_s: cmd.long_track_s,
+    };
+    if online::record_count(size) == 0 {
+        return Err(drifter_analysis::Error::invalid(
+            "--default-seeds, --other-seeds, --gnss-seeds: at least one must be positive",
+        ));
+    }
+    let bar = Progress::new(online::record_count(size), "records", "online estimation");
+    let study = online::run(size, &|done| bar.set(done))?;
+    bar.finish();
+    let mut frame = online::frame(&study)?;
+    let prov = tables::provenance(
+        &Scenario::paper(Case::ParabolicConstant),
+        &[(
+            "study",
+            format!(
+                "online estimation: {} / {} / {} records per case (default noise / other levels / GNSS alone)",
+                size.default_seeds, size.other_seeds, size.gnss_seeds
+            ),
+        )],
+    );
+    tables::write(&cmd.csv, &tables::csv_with_provenance(&mut frame, &prov)?)?;
+    tables::write(&cmd.report, report::online::report(&study).as_bytes())?;
+    let best = report::online::best(&study);
+    let worst = report::online::worst_full(&study, best).map_or(f64::NAN, |(e, _)| e);
+    let (c, n) = report::online::pooled_coverage(&study, best, 30.0);
+    one_line(&format!(
+        "online estimation: best {} (worst efficiency from 5 s on {worst:.2}, coverage at 30 s {c} of {n}); report {} ({:.0} s)",
+        best.name(),
+        cmd.report.display(),
+        study.wall_s
+    ));
+    Ok(())
+}
+
+/// The steering study (motion modes under constant rudder angles).
+#[derive(Args)]
+pub struct ControlStudy {
+    /// Output CSV of every response.
+    #[arg(long)]
+    csv: PathBuf,
+    /// Output Markdown report.
+    #[arg(long)]
+    report: PathBuf,
+    /// Folder of the figures (control-modes-<flow>.svg).
+    #[arg(long)]
+    figures: PathBuf,
+    /// Points per rudder axis over the rudder limits.
+    #[arg(long, default_value_t = 61)]
+    points: usize,
+}
+
+/// Runs `control-study`.
+pub fn control_study(cmd: ControlStudy) -> Result<()> {
+    use drifter_analysis::studies::control;
+    tables::check_table_name(&cmd.csv, "--csv")?;
+    if !(2..=401).contains(&cmd.points) {
+        return Err(drifter_analysis::Error::invalid(format!(
+            "--points: give 2 to 401 points per axis, got {}",
+            cmd.points
+        )));
+    }
+    let bar = Progress::new(control::job_count(cmd.points), "responses", "motion modes");
+    let study = control::run(cmd.points, &|done| bar.set(done))?;
+    bar.finish();
+    let mut frame = control::frame(&study)?;
+    let prov = tables::provenance(
+        &Scenario::paper(Case::ParabolicConstant),
+        &[("study", format!("motion modes, {0} × {0} constant rudder pairs", cmd.points))],
+    );
+    tables::write(&cmd.csv, &tables::csv_with_provenance(&mut frame, &prov)?)?;
+    for (flow, _) in control::FLOWS {
+        let path = cmd.figures.join(format!("control-modes-{flow}.svg"));
+        tables::draw_atomically(&path, |tmp| {
+            drifter_analysis::figures::control_fig::draw(&study, flow, tmp)
+        })?;
+    }
+    tables::write(&cmd.report, report::control::report(&study).as_bytes())?;
+    let reach = control::summaries(&study)
+        .iter()
+        .map(|m| m.most_positive.0.max(-m.most_negative.0))
+        .fold(0.0, f64::max);
+    one_line(&format!(
+        "motion modes: {} responses, largest cross-stream displacement under constant angles {reach:.2} m; report {} ({:.0} s)",
+        study.cells.len(),
+        cmd.report.display(),
+        study.wall_s
     ));
     Ok(())
 }

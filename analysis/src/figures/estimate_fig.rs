@@ -26,6 +26,10 @@ pub struct EstimateFigure<'a> {
     pub rows: &'a [(usize, f64)],
     /// `Θ̂(t)` of a recursive method (empty for the MLE).
     pub theta_track: &'a [(f64, V2)],
+    /// Half-widths of `Θ̂(t)`'s 95 % interval per component, at the same times (empty if none).
+    pub band: &'a [(f64, V2)],
+    /// The batch MLE of the same record, drawn beside a recursive estimate.
+    pub batch: Option<V2>,
     /// `Θ̂` and its covariance.
     pub theta: V2,
     /// Covariance of `Θ̂`.
@@ -162,12 +166,22 @@ fn theta_panel(f: &EstimateFigure, area: &Area, t_end: f64) -> Result<()> {
         .x_label_area_size(40)
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..t_end, {
-            let (lo, hi) = span(f.theta_track.iter().flat_map(|(_, v)| [v.x, v.y]).chain([
-                f.theta.x,
-                f.theta.y,
-                f.reference.x,
-                f.reference.y,
-            ]));
+            // The band from the second tenth of the record on: at the start it is the prior's.
+            let late = f
+                .theta_track
+                .iter()
+                .zip(f.band)
+                .filter(|((t, _), _)| *t >= 0.1 * t_end)
+                .flat_map(|((_, v), (_, h))| [v.x - h.x, v.x + h.x, v.y - h.y, v.y + h.y]);
+            let (lo, hi) = span(
+                f.theta_track
+                    .iter()
+                    .filter(|(t, _)| *t >= 0.1 * t_end || f.band.is_empty())
+                    .flat_map(|(_, v)| [v.x, v.y])
+                    .chain(late)
+                    .chain(f.batch.iter().flat_map(|b| [b.x, b.y]))
+                    .chain([f.theta.x, f.theta.y, f.reference.x, f.reference.y]),
+            );
             lo..hi
         })
         .map_err(plot_err)?;
@@ -180,6 +194,32 @@ fn theta_panel(f: &EstimateFigure, area: &Area, t_end: f64) -> Result<()> {
         .map_err(plot_err)?;
     for (i, (col, name)) in [(BLUE, "β₁"), (ORANGE, "β₂")].into_iter().enumerate() {
         let pick = |v: &V2| if i == 0 { v.x } else { v.y };
+        if !f.band.is_empty() {
+            let upper =
+                f.theta_track.iter().zip(f.band).map(|((t, v), (_, h))| (*t, pick(v) + pick(h)));
+            let lower: Vec<(f64, f64)> = f
+                .theta_track
+                .iter()
+                .zip(f.band)
+                .map(|((t, v), (_, h))| (*t, pick(v) - pick(h)))
+                .collect();
+            let outline: Vec<(f64, f64)> = upper.chain(lower.into_iter().rev()).collect();
+            c.draw_series([Polygon::new(outline, col.mix(0.2).filled())])
+                .map_err(plot_err)?
+                .label(format!("{name} 95 % band"))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 4), (x + 18, y + 4)], col.mix(0.2).filled())
+                });
+        }
+        if let Some(b) = f.batch {
+            let v = pick(&b);
+            c.draw_series(LineSeries::new([(0.0, v), (t_end, v)], col.mix(0.6).stroke_width(3)))
+                .map_err(plot_err)?
+                .label(format!("{name} batch MLE"))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], col.mix(0.6).stroke_width(3))
+                });
+        }
         if !f.theta_track.is_empty() {
             c.draw_series(LineSeries::new(
                 f.theta_track.iter().map(|(t, v)| (*t, pick(v))),

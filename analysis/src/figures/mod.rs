@@ -7,6 +7,7 @@
 
 mod bench_fig;
 mod common;
+pub mod control_fig;
 mod convergence_map;
 mod design_fig;
 pub mod estimate_fig;

@@ -1,20 +1,10 @@
 //! `analysis/VALIDATION.md`: the held-out validation suite (`studies::validation`).
 
+use super::wilson;
 use crate::io::markdown::table;
 use crate::studies::validation::{
     MemberResult, Ranges, Summary, BASIN_GOAL, CONSISTENT_OUTSIDE_LIMIT,
 };
-
-/// Wilson's 95 % interval of a proportion `k` of `n`, in percent.
-fn wilson(k: usize, n: usize) -> (f64, f64) {
-    if n == 0 {
-        return (0.0, 100.0);
-    }
-    let (z, n, p) = (1.96_f64, n as f64, k as f64 / n as f64);
-    let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
-    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / (1.0 + z * z / n);
-    (100.0 * (centre - half).max(0.0), 100.0 * (centre + half).min(1.0))
-}
 
 fn share(k: usize, n: usize) -> String {
     let (lo, hi) = wilson(k, n);

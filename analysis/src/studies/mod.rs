@@ -2,9 +2,11 @@
 //! the paper's summary, the reproduction, the estimator comparison, the limit under noise and the
 //! experiment design.
 
+pub mod control;
 pub mod design;
 pub mod estimators;
 pub mod identifiability;
+pub mod online;
 pub mod reproduction;
 pub mod summary;
 pub mod validation;

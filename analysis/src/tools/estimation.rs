@@ -10,11 +10,10 @@
 //! noisy), only its position places the track when the fixes are lat/lon without an origin.
 
 use drifter::estimator::EstimatorConfig;
-use drifter::identify::ekf::{self, EkfTuning};
 use drifter::identify::mle::{self, Termination};
 use drifter::identify::verdict::{self, Check, GlobalSearch};
 use drifter::identify::{model_output, simulate_record_at, Record};
-use drifter::identify::{EstimatorKind, Measured, Nuisance};
+use drifter::identify::{EstimatorKind, Measured, Nuisance, OnlineKind};
 use drifter::input::{InputConfig, RudderInput};
 use drifter::measurement::{Measurement, Sampled};
 use drifter::plane::V2;
@@ -41,27 +40,32 @@ pub const LONG_TOL: f64 = 1e-10;
 pub enum Method {
     /// Output-error maximum likelihood (Levenberg–Marquardt on the forward sensitivities).
     Mle,
-    /// The extended Kalman filter on `(p, ṗ, θ, ω, Θ)`.
-    Ekf,
+    /// A recursive estimator of `drifter::identify` on `(p, ṗ, θ, ω, Θ)`: the EKF, the
+    /// iterated EKF, the unscented KF or the moving-horizon MLE.
+    Online(OnlineKind),
     /// An adaptation law of `drifter::estimator`, replayed on the logged samples
     /// (`drifter::simulate::replay`).
     Law(EstimatorConfig),
 }
 
 impl Method {
-    /// `mle`, `ekf`, `law` (the scenario's own `[estimator]`), or a law's kebab-case name (the
-    /// scenario's gains if it names the same law, else the law's documented defaults).
+    /// `mle`, a recursive estimator (`ekf`, `iekf`, `ukf`, `mhe`), `law` (the scenario's own
+    /// `[estimator]`), or a law's kebab-case name (the scenario's gains if it names the same
+    /// law, else the law's documented defaults).
     pub fn parse(name: &str, scenario: &Scenario) -> Result<Method> {
+        if let Some(kind) = OnlineKind::parse(name) {
+            return Ok(Method::Online(kind));
+        }
         match (EstimatorKind::parse(name), name) {
             (Some(EstimatorKind::Mle), _) => Ok(Method::Mle),
-            (Some(EstimatorKind::Ekf), _) => Ok(Method::Ekf),
+            (Some(EstimatorKind::Ekf), _) => Ok(Method::Online(OnlineKind::Ekf)),
             (None, "law") => Ok(Method::Law(scenario.estimator)),
             (None, n) if n == scenario.estimator.name() => Ok(Method::Law(scenario.estimator)),
             (None, n) => EstimatorConfig::by_name(n).map(Method::Law).ok_or_else(|| {
                 let laws: Vec<_> =
                     EstimatorConfig::all_defaults().iter().map(|e| e.name()).collect();
                 Error::invalid(format!(
-                    "--method: unknown estimator `{n}`; choose mle, ekf, law (the scenario's own) or one of {}",
+                    "--method: unknown estimator `{n}`; choose mle, ekf, iekf, ukf, mhe, law (the scenario's own) or one of {}",
                     laws.join(", ")
                 ))
             }),
@@ -72,7 +76,7 @@ impl Method {
     pub fn name(&self) -> &'static str {
         match self {
             Method::Mle => EstimatorKind::Mle.name(),
-            Method::Ekf => EstimatorKind::Ekf.name(),
+            Method::Online(kind) => kind.name(),
             Method::Law(e) => e.name(),
         }
     }
@@ -264,8 +268,10 @@ pub struct Estimate {
     pub nuisance: Vec<f64>,
     /// How the method ended.
     pub end: End,
-    /// `Θ̂(t_k)` for the EKF and the laws (empty for the MLE).
+    /// `Θ̂(t_k)` for the recursive estimators and the laws (empty for the MLE).
     pub theta_track: Vec<(f64, V2)>,
+    /// The covariance of `Θ̂(t_k)` for the recursive estimators (empty otherwise).
+    pub covariance_track: Vec<Matrix2<f64>>,
     /// The global search's second-best distinct minimum and its `Δχ² = 2 (V₂ − V₁)` (MLE with
     /// the global search only).
     pub second: Option<(V2, f64)>,
@@ -375,14 +381,15 @@ pub fn estimate(
                 nuisance: f.nuisance,
                 end: End::Fit(f.termination),
                 theta_track: vec![],
+                covariance_track: vec![],
                 second,
             })
         }
-        Method::Ekf => {
+        Method::Online(kind) => {
             if nuisance != Nuisance::NONE {
-                return Err(Error::invalid("--estimate: the EKF takes the initial state as known; nuisance parameters are an option of --method mle"));
+                return Err(Error::invalid(format!("--estimate: the {} takes the initial state as known; nuisance parameters are an option of --method mle", kind.name())));
             }
-            let tr = ekf::run(scenario, record, theta0, EkfTuning::rule(scenario)).map_err(fail)?;
+            let tr = kind.run(scenario, record, theta0).map_err(fail)?;
             let theta = *tr.theta.last().ok_or_else(|| Error::invalid("empty record"))?;
             Ok(Estimate {
                 method,
@@ -391,6 +398,7 @@ pub fn estimate(
                 nuisance: vec![],
                 end: End::Filtered { finite: theta.iter().all(|v| v.is_finite()) },
                 theta_track: tr.t.iter().copied().zip(tr.theta.iter().copied()).collect(),
+                covariance_track: tr.covariance,
                 second: None,
             })
         }
@@ -454,6 +462,7 @@ fn replay_law(
         nuisance: vec![],
         end: End::Filtered { finite: last.iter().all(|v| v.is_finite()) },
         theta_track: t.into_iter().zip(theta).skip(1).collect(),
+        covariance_track: vec![],
         second: None,
     })
 }

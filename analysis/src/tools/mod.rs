@@ -6,4 +6,5 @@
 
 pub mod engines;
 pub mod estimation;
+pub mod measured;
 pub mod rudders;
