@@ -9,8 +9,13 @@
 //! | module | role |
 //! |---|---|
 //! | [`modes`] | the response to constant rudder angles, classified as rotational, oscillatory or stable by fixed rules, and its cross-stream displacement |
+//! | [`closed_loop`] | the [`closed_loop::Controller`] trait, the slew-limited servo, and the loop with the estimator in it |
+//! | [`lateral`] | a rule from the modes map that pushes the drifter to a cross-stream target and holds it |
 //!
-//! This layer sits on [`crate::identify`] (it integrates the plant with
-//! [`crate::identify::plant_output`]); nothing below imports it.
+//! This layer sits on [`crate::identify`] (it integrates the plant with its fixed-step
+//! integration and runs its recursive estimators in the loop); nothing below imports it. Each
+//! module imports only the ones above it in this table.
 
+pub mod closed_loop;
+pub mod lateral;
 pub mod modes;

@@ -1,0 +1,63 @@
+//! The closed loop of `src/control/`: the servo, and the replay of a run from its logged angles.
+
+use drifter::control::closed_loop::{run, Servo, ThetaSource};
+use drifter::control::lateral::LaneRule;
+use drifter::identify::{simulate_record_at, Measured, OnlineKind};
+use drifter::measurement::Sampled;
+use drifter::scenario::{Case, Scenario};
+use proptest::prelude::*;
+
+proptest! {
+    /// The servo never leaves its limits and never moves faster than its slew rate: both are
+    /// what a real servo enforces, so a controller must not be credited with more.
+    #[test]
+    fn the_servo_keeps_its_limits_and_its_slew_rate(
+        phi in prop::array::uniform2(0.0..std::f64::consts::PI),
+        command in prop::array::uniform2(-1.0..4.5f64),
+        slew in 0.01..5.0f64,
+        dt in 0.01..1.0f64,
+    ) {
+        let servo = Servo { limits_rad: [0.0, std::f64::consts::PI], slew_rad_s: slew };
+        let next = servo.step(phi, command, dt);
+        for i in 0..2 {
+            prop_assert!((0.0..=std::f64::consts::PI).contains(&next[i]));
+            prop_assert!((next[i] - phi[i]).abs() <= slew * dt + 1e-12);
+        }
+    }
+}
+
+/// A closed-loop run's logged angles, read back as a tabulated input (linear between rows) and
+/// integrated by the adaptive integrator at the scenario's tolerances, reproduce its logged true
+/// trajectory: the log holds exactly what the plant felt.
+#[test]
+fn a_closed_loop_run_replays_from_its_logged_angles_to_a_micrometre() {
+    let s = Scenario::paper(Case::ParabolicConstant);
+    let servo = Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: 1.0 };
+    let mut rule = LaneRule {
+        target_x_m: 0.05,
+        band_m: 0.01,
+        push_plus: [1.41, 0.42],
+        push_minus: [2.51, 1.83],
+        hold: [0.0, 0.0],
+        period_s: 1.0,
+    };
+    let theta = ThetaSource::Adaptive(OnlineKind::Ukf);
+    let r = run(&s, &mut rule, servo, theta, Some(Sampled::gnss_imu(8)), [0.0, 0.0], 30.0).unwrap();
+    assert_eq!(r.t.len(), 301);
+    let switches = r.commands.windows(2).filter(|w| w[0] != w[1]).count();
+    assert!(switches >= 2, "the rule switched {switches} times: the replay must cover corners");
+    let mut replay = s.clone();
+    replay.input = r.replay_input();
+    let truth =
+        simulate_record_at(&replay, &Sampled::gnss_imu(0).scaled(0.0), Measured::ALL, &r.t[1..])
+            .unwrap();
+    let worst = truth
+        .z
+        .iter()
+        .zip(&r.truth[1..])
+        .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "replayed positions differ by {worst:e} m");
+    // The estimator in the loop read the loop's measurement and moved off its start.
+    assert!((r.theta[300] - s.initial_estimate()).norm() > 0.1);
+}
