@@ -125,3 +125,61 @@ fn the_studies_refuse_sizes_that_measure_nothing() {
     assert!(text(&o).contains("--points"), "{}", text(&o));
     assert!(!csv.exists() && !report.exists());
 }
+
+#[test]
+fn a_closed_loop_run_is_a_track_that_estimate_reads_back() {
+    let scratch = tempfile::tempdir().unwrap();
+    let run = tmp(&scratch, "run.csv");
+    let o = drifter(&[
+        "control",
+        "--case",
+        "parabolic-constant",
+        "--target-x",
+        "0.3",
+        "--theta",
+        "adaptive",
+        "--estimator",
+        "ukf",
+        "--horizon",
+        "20",
+        "--seed",
+        "2",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("target 0.3 m"), "{}", text(&o));
+    let head = std::fs::read_to_string(&run).unwrap();
+    assert!(head.starts_with(
+        "t_s,x_m,y_m,vx_m_s,vy_m_s,heading_rad,turn_rate_rad_s,phi1_rad,phi2_rad,x_true_m"
+    ));
+    let out = tmp(&scratch, "est.toml");
+    let o = drifter(&[
+        "estimate",
+        "--track",
+        run.to_str().unwrap(),
+        "--case",
+        "parabolic-constant",
+        "--ignore-columns",
+        "--rudder-interpolation",
+        "linear",
+        "--search",
+        "local",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = drifter(&[
+        "control",
+        "--case",
+        "parabolic-constant",
+        "--target-x",
+        "0.3",
+        "--band",
+        "0",
+        "--out",
+        tmp(&scratch, "bad.csv").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("--band"), "{}", text(&o));
+}

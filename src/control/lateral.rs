@@ -40,3 +40,53 @@ impl Controller for LaneRule {
         }
     }
 }
+
+impl LaneRule {
+    /// The rule for `scenario`'s drifter and flow, its three pairs read off a `points × points`
+    /// motion-modes map from the scenario's initial position ([`super::modes::response`]): the
+    /// pair that moved the drifter furthest toward `+x`, the one furthest toward `−x`, and of the
+    /// stable pairs (of all, if none is stable) the one that moved it least.
+    pub fn from_map(
+        scenario: &crate::scenario::Scenario,
+        target_x_m: f64,
+        band_m: f64,
+        points: usize,
+    ) -> Result<LaneRule, crate::identify::IdentifyError> {
+        use super::modes::{response, Mode, Rules};
+        let [lo, hi] = scenario.rudder_limits_rad;
+        let n = points.max(2);
+        let x0 = scenario.initial.position_m[0];
+        let mut cells = Vec::with_capacity(n * n);
+        for i in 0..n {
+            for j in 0..n {
+                let a = [
+                    lo + (hi - lo) * i as f64 / (n - 1) as f64,
+                    lo + (hi - lo) * j as f64 / (n - 1) as f64,
+                ];
+                cells.push((a, response(scenario, a, x0, &Rules::DEFAULT)?));
+            }
+        }
+        let by = |f: &dyn Fn(&super::modes::Response) -> f64| {
+            cells
+                .iter()
+                .min_by(|a, b| f(&a.1).total_cmp(&f(&b.1)))
+                .map(|c| c.0)
+                .expect("a map has cells")
+        };
+        let any_stable = cells.iter().any(|c| c.1.mode == Mode::Stable);
+        Ok(LaneRule {
+            target_x_m,
+            band_m,
+            push_plus: by(&|r| -r.lateral_m),
+            push_minus: by(&|r| r.lateral_m),
+            hold: by(&|r| {
+                if any_stable && r.mode != Mode::Stable {
+                    f64::INFINITY
+                } else {
+                    r.lateral_m.abs()
+                }
+            }),
+            period_s: 1.0,
+        })
+    }
+}

@@ -2,6 +2,7 @@
 //! flags and running them; [`output`] holds what they share.
 
 mod bench;
+mod control;
 mod crlb;
 mod data;
 mod design;
@@ -47,8 +48,11 @@ enum Command {
     /// Simulate one initial estimate and write the time series (state, φ, y, Φ, Θ, ε) as CSV.
     Simulate(simulate::Cmd),
     /// Estimate Θ with its covariance from a recorded track (CSV or Parquet) by maximum
-    /// likelihood or the EKF.
+    /// likelihood, a recursive estimator or an adaptation law.
     Estimate(estimate::Cmd),
+    /// Steer the drifter to a cross-stream lane in the closed loop, the estimator of the loop
+    /// on the same measurement; writes the run as a track.
+    Control(control::Cmd),
     /// Convergence time over the grid of initial estimates of eqs (22)–(23), as CSV.
     Sweep(sweep::Cmd),
     /// Sweep and draw the convergence map of any scenario (your own drifter) in one command.
@@ -124,6 +128,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Scenario(c) => scenario::exec(c),
         Command::Simulate(c) => simulate::exec(c),
         Command::Estimate(c) => estimate::exec(c),
+        Command::Control(c) => control::exec(c),
         Command::Sweep(c) => sweep::exec(c),
         Command::FlowProfile(c) => data::flow_profile(c),
         Command::Figure(c) => data::figure(c),
