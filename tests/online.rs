@@ -46,23 +46,28 @@ fn mhe_on_a_record_shorter_than_its_window_is_the_batch_mle_with_its_prior() {
     assert!((map - fit.theta).norm() > 0.05 * bound, "the prior's pull is visible at 6 s");
 }
 
-/// The window is the only memory that grows with the record: after 60 s at 10 Hz it holds at
-/// most one window and one cadence of samples, not the 600 taken.
+/// The window is the only memory that grows with the record: over 60 s at 10 Hz it holds at
+/// most the hold and one cadence of samples, and one window and one cadence after the hold,
+/// not the 600 taken.
 #[test]
 fn mhe_memory_is_bounded_by_its_window() {
     let s = Scenario::paper(Case::ParabolicConstant);
-    let record = simulate_record(&s, &Sampled::gnss_imu(5), Measured::ALL, 40.0).unwrap();
+    let record = simulate_record(&s, &Sampled::gnss_imu(5), Measured::ALL, 60.0).unwrap();
     let mut m =
         Mhe::new(&s, record.measured, &record.noise, &s.initial_estimate(), Tuning::rule(&s))
             .unwrap();
-    let mut most = 0;
+    let (mut most, mut after) = (0, 0);
     for (t, z) in record.t.iter().zip(&record.z) {
         m.update(*t, z).unwrap();
         most = most.max(m.window_len());
+        if *t > m.hold_s + m.cadence_s {
+            after = after.max(m.window_len());
+        }
     }
     let per_window = (m.window_s * 10.0).max(MIN_WINDOW_SAMPLES as f64) + m.cadence_s * 10.0;
-    assert!(most as f64 <= per_window + 1.0, "window held {most} samples");
-    assert!(most < record.t.len() / 3);
+    assert!(after as f64 <= per_window + 1.0, "window held {after} samples after the hold");
+    assert!(most as f64 <= (m.hold_s + m.cadence_s) * 10.0 + 1.0, "window held {most} samples");
+    assert!(most < record.t.len() / 2);
 }
 
 /// RMS error over 12 seeds at 10 s from the grid corner, as a multiple of `√tr CRLB(10 s)`:

@@ -19,14 +19,16 @@
 //! F_a ← F_a + Σ S_kᵀ Hᵀ R⁻¹ H S_k,     m_a ← Θ̂ − F_a⁻¹ g,   g = ∇ (old arrival + dropped samples) at Θ̂
 //! ```
 //!
-//! exact for a model linear in `Θ`, and the anchor moves to the last dropped sample. The cost
-//! of a solve is bounded by the window, whatever the record's length; memory holds the window.
-//! Until the record is one window long, a solve is the MLE of the whole prefix with the prior
+//! exact for a model linear in `Θ`, and the anchor moves to the last dropped sample. Nothing
+//! leaves the window before [`Mhe::hold_s`] (30 s): folded in while `Θ̂` is still coarse, the
+//! first samples' linearisation errors grow on long records. The cost of a solve is bounded by
+//! the longer of the hold and the window, whatever the record's length; memory holds the window.
+//! Until the record is [`Mhe::hold_s`] long, a solve is the MLE of the whole prefix with the prior
 //! `N(Θ_0, σ²I)` of [`super::online::Tuning::rule`] (`m_a = Θ_0`, `F_a = I/σ²`), the one tuning
 //! rule of every recursive estimator here. Between solves the estimate is the last solve's.
 //!
 //! The paper is silent on online estimation; the cadence (1 s), the window (10 s, at least 100
-//! samples) are this module's choices ([`Mhe::DEFAULT_CADENCE_S`], [`Mhe::DEFAULT_WINDOW_S`]): a window long
+//! samples) and the hold (30 s) are this module's choices ([`Mhe::DEFAULT_CADENCE_S`], [`Mhe::DEFAULT_WINDOW_S`]): a window long
 //! enough that `Θ̂` is already near the bound when a sample leaves it (so the linearisation of
 //! the arrival cost is good), short enough that a solve stays cheap.
 //!
@@ -68,6 +70,10 @@ pub struct Mhe<'a> {
     pub cadence_s: f64,
     /// Seconds of record in the window.
     pub window_s: f64,
+    /// Seconds of record before anything leaves the window: the estimate is then the MLE of
+    /// the whole prefix, and the first samples are folded into the arrival cost only once `Θ̂`
+    /// is precise enough for its linearisation.
+    pub hold_s: f64,
     /// Samples after the window's start `(t, z)`.
     window: VecDeque<(f64, [f64; 6])>,
     /// The window's start and the plant state and sensitivity there at the anchor.
@@ -96,6 +102,8 @@ impl<'a> Mhe<'a> {
     pub const DEFAULT_CADENCE_S: f64 = 1.0;
     /// Default window, s.
     pub const DEFAULT_WINDOW_S: f64 = 10.0;
+    /// Default hold before the first marginalisation, s.
+    pub const DEFAULT_HOLD_S: f64 = 30.0;
 
     /// The estimator at `t = 0` from `theta0`, for records of `measured` with `noise`.
     pub fn new(
@@ -115,6 +123,7 @@ impl<'a> Mhe<'a> {
             tuning,
             cadence_s: Self::DEFAULT_CADENCE_S,
             window_s: Self::DEFAULT_WINDOW_S,
+            hold_s: Self::DEFAULT_HOLD_S,
             window: VecDeque::new(),
             t_a: 0.0,
             x_a,
@@ -196,6 +205,9 @@ impl<'a> Mhe<'a> {
 
     /// Folds the samples older than the window into the arrival cost at the current `Θ̂`.
     fn marginalise(&mut self, t: f64) -> Result<(), IdentifyError> {
+        if t < self.hold_s {
+            return Ok(());
+        }
         let keep_after = t - self.window_s;
         let spare = self.window.len().saturating_sub(MIN_WINDOW_SAMPLES);
         let n_old = self.window.iter().take_while(|(tk, _)| *tk <= keep_after).count().min(spare);
