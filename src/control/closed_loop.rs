@@ -17,11 +17,11 @@
 use nalgebra::{DMatrix, Matrix2};
 
 use crate::identify::online::{Estimate, Recursive};
-use crate::identify::ParametricSystem;
 use crate::identify::{sensitivities_at_fixed_step_from, IdentifyError, Measured, OnlineKind};
+use crate::identify::{DrifterPlant, ParametricSystem};
 use crate::input::{InputConfig, Table};
 use crate::measurement::Sampled;
-use crate::model::{Drifter, PlantState};
+use crate::model::Drifter;
 use crate::plane::V2;
 use crate::scenario::Scenario;
 
@@ -115,12 +115,7 @@ impl ParametricSystem for ServoPlant<'_> {
         let w = ((t - self.span.0) / (self.span.1 - self.span.0)).clamp(0.0, 1.0);
         let (a, b) = self.angles;
         let phi = [a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1])];
-        let s = PlantState {
-            position: V2::new(x[0], x[1]),
-            velocity: V2::new(x[2], x[3]),
-            heading: x[4],
-            angular_velocity: x[5],
-        };
+        let s = DrifterPlant::state(x);
         let (p_ddot, theta_ddot, _) = self.drifter.two_rudder_dynamics(&s, self.flow, &phi);
         dx.copy_from_slice(&[
             s.velocity.x,
@@ -212,14 +207,7 @@ pub fn run(
             x = advance(&drifter, &scenario.flow, &x, (t - dt, t), (phi, next))?;
             phi = next;
             z = match rng.as_mut() {
-                Some(r) => r
-                    .measure(&PlantState {
-                        position: V2::new(x[0], x[1]),
-                        velocity: V2::new(x[2], x[3]),
-                        heading: x[4],
-                        angular_velocity: x[5],
-                    })
-                    .to_array(),
+                Some(r) => r.measure(&DrifterPlant::state(&x)).to_array(),
                 None => x,
             };
             if let Some(e) = estimator.as_mut() {
