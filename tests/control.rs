@@ -34,8 +34,8 @@ fn a_closed_loop_run_replays_from_its_logged_angles_to_a_micrometre() {
     let s = Scenario::paper(Case::ParabolicConstant);
     let servo = Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: 1.0 };
     let mut rule = LaneRule {
-        target_x_m: 0.05,
-        band_m: 0.01,
+        target_x_m: 0.003,
+        band_m: 0.001,
         push_plus: [1.41, 0.42],
         push_minus: [2.51, 1.83],
         hold: [0.0, 0.0],
@@ -58,6 +58,16 @@ fn a_closed_loop_run_replays_from_its_logged_angles_to_a_micrometre() {
         .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
         .fold(0.0, f64::max);
     assert!(worst < 1e-6, "replayed positions differ by {worst:e} m");
-    // The estimator in the loop read the loop's measurement and moved off its start.
+    // The estimator in the loop read the loop's measurement under the loop's angles: it moved
+    // off its start to within four standard deviations of its own of Θ*.
     assert!((r.theta[300] - s.initial_estimate()).norm() > 0.1);
+    let error = (r.theta[300] - s.drifter().theta_star()).norm();
+    let sd = r.covariance[300].trace().sqrt();
+    assert!(error < 4.0 * sd, "Θ̂ is {error} from Θ* against a standard deviation of {sd}");
+    // The controller read a filtered state, closer to the truth than the measurement.
+    let rms =
+        |f: &dyn Fn(usize) -> f64| ((1..=300).map(|k| f(k).powi(2)).sum::<f64>() / 300.0).sqrt();
+    let filtered = rms(&|k| r.state[k][0] - r.truth[k][0]);
+    let measured = rms(&|k| r.z[k][0] - r.truth[k][0]);
+    assert!(filtered < 0.5 * measured, "filtered {filtered} m against measured {measured} m");
 }

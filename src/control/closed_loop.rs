@@ -11,14 +11,20 @@
 //!
 //! Where `Θ` comes from ([`ThetaSource`]): the truth (oracle), a fixed value (the grid corner of
 //! eqs (22)–(23): non-adaptive), or a recursive estimator of [`crate::identify::online`] on the
-//! loop's own measurement (certainty-equivalence adaptive). The paper is silent on all of this;
-//! the servo's slew rate is a named field ([`Servo::slew_rad_s`]).
+//! loop's own measurement (certainty-equivalence adaptive). Whatever the source, the controller
+//! reads the plant state from a filter on that measurement ([`Observation::state`]): the
+//! adaptive estimator's own, or, with `Θ` known or fixed, an extended Kalman filter with `Θ`
+//! pinned (its prior standard deviation [`PINNED_SIGMA`]). Every estimator integrates the plant
+//! under the angles the loop has applied ([`crate::identify::AngleLog`]), not the scenario's
+//! input. The paper is silent on all of this; the servo's slew rate is a named field
+//! ([`Servo::slew_rad_s`]).
 
 use nalgebra::{DMatrix, Matrix2};
 
+use crate::identify::ekf::Ekf;
 use crate::identify::online::{Estimate, Recursive};
 use crate::identify::{sensitivities_at_fixed_step_from, IdentifyError, Measured, OnlineKind};
-use crate::identify::{DrifterPlant, ParametricSystem};
+use crate::identify::{AngleLog, DrifterPlant, ParametricSystem};
 use crate::input::{InputConfig, Table};
 use crate::measurement::Sampled;
 use crate::model::Drifter;
@@ -48,13 +54,28 @@ impl Servo {
     }
 }
 
+/// What a controller knows at a command instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// The measurement (the plant state's layout).
+    pub z: [f64; 6],
+    /// The loop's filtered estimate of the plant state `(p, ṗ, θ, ω)`.
+    pub state: [f64; 6],
+    /// The rudder angles now (the servo's own encoders), rad.
+    pub angles: [f64; 2],
+}
+
 /// A feedback law for the rudders.
 pub trait Controller {
     /// Seconds between commands (a multiple of the sampling period).
     fn period_s(&self) -> f64;
-    /// The command at `t` from the measurement `z` (the plant state's layout) and the estimate.
-    fn command(&mut self, t: f64, z: &[f64; 6], estimate: &Estimate) -> [f64; 2];
+    /// The command at `t` from what is observed and the estimate of `Θ`.
+    fn command(&mut self, t: f64, observed: &Observation, estimate: &Estimate) -> [f64; 2];
 }
+
+/// Prior standard deviation of `Θ`, 1/m, in the state filter of a loop whose `Θ` is known or
+/// fixed: small enough that the filter never moves it.
+pub const PINNED_SIGMA: f64 = 1e-9;
 
 /// Where the controller's `Θ` comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,6 +101,8 @@ pub struct LoopRun {
     pub angles: Vec<[f64; 2]>,
     /// Commands in force from each sample on, rad.
     pub commands: Vec<[f64; 2]>,
+    /// The loop's estimate of the plant state at each sample.
+    pub state: Vec<[f64; 6]>,
     /// `Θ̂` the controller used at each sample.
     pub theta: Vec<V2>,
     /// Its covariance.
@@ -175,17 +198,18 @@ pub fn run(
     // default noise, since a filter needs a positive R.
     let sensor = noise.unwrap_or_else(|| Sampled::gnss_imu(0).scaled(1e-6));
     let theta0 = scenario.initial_estimate();
-    let mut estimator: Option<Box<dyn Recursive + '_>> = match theta {
-        ThetaSource::Adaptive(kind) => {
-            Some(kind.start(scenario, Measured::ALL, &sensor, &theta0)?)
-        }
-        _ => None,
+    let pinned = crate::identify::online::Tuning { theta_sigma: PINNED_SIGMA, theta_walk: 0.0 };
+    let mut estimator: Box<dyn Recursive + '_> = match theta {
+        ThetaSource::Adaptive(kind) => kind.start(scenario, Measured::ALL, &sensor, &theta0)?,
+        ThetaSource::Oracle => Box::new(Ekf::new(scenario, Measured::ALL, &sensor, &star, pinned)?),
+        ThetaSource::Fixed(v) => Box::new(Ekf::new(scenario, Measured::ALL, &sensor, &v, pinned)?),
     };
     let mut estimate = match theta {
         ThetaSource::Oracle => Estimate { theta: star, covariance: Matrix2::zeros() },
         ThetaSource::Fixed(v) => Estimate { theta: v, covariance: prior },
         ThetaSource::Adaptive(_) => Estimate { theta: theta0, covariance: prior },
     };
+    let adaptive = matches!(theta, ThetaSource::Adaptive(_));
     let mut rng = noise.map(|n| n.noise());
     let i = &scenario.initial;
     let mut x = [
@@ -197,24 +221,38 @@ pub fn run(
         i.angular_velocity_rad_s,
     ];
     let mut phi = servo.step(start_angles, start_angles, 0.0);
+    let log: AngleLog = std::rc::Rc::new(std::cell::RefCell::new(Table {
+        t_s: vec![0.0],
+        angles_rad: vec![vec![phi[0]], vec![phi[1]]],
+    }));
+    estimator.follow(log.clone());
     let mut out = LoopRun::default();
     let mut z = x;
-    let mut command = controller.command(0.0, &z, &estimate);
+    let mut observed = Observation { z, state: x, angles: phi };
+    let mut command = controller.command(0.0, &observed, &estimate);
     for k in 0..=n {
         let t = k as f64 * dt;
         if k > 0 {
             let next = servo.step(phi, command, dt);
             x = advance(&drifter, &scenario.flow, &x, (t - dt, t), (phi, next))?;
             phi = next;
+            {
+                let mut log = log.borrow_mut();
+                log.t_s.push(t);
+                log.angles_rad[0].push(phi[0]);
+                log.angles_rad[1].push(phi[1]);
+            }
             z = match rng.as_mut() {
                 Some(r) => r.measure(&DrifterPlant::state(&x)).to_array(),
                 None => x,
             };
-            if let Some(e) = estimator.as_mut() {
-                estimate = e.update(t, &z)?;
+            let e = estimator.update(t, &z)?;
+            if adaptive {
+                estimate = e;
             }
+            observed = Observation { z, state: estimator.state(), angles: phi };
             if k % every == 0 {
-                command = controller.command(t, &z, &estimate);
+                command = controller.command(t, &observed, &estimate);
             }
         }
         out.t.push(t);
@@ -222,6 +260,7 @@ pub fn run(
         out.z.push(z);
         out.angles.push(phi);
         out.commands.push(command);
+        out.state.push(observed.state);
         out.theta.push(estimate.theta);
         out.covariance.push(estimate.covariance);
     }

@@ -3,9 +3,10 @@
 //! [`LaneRule`] is derived from the motion-modes map ([`super::modes`]): of the constant pairs,
 //! the one that moved the drifter furthest toward `+x`, the one furthest toward `−x`, and one
 //! that holds; the rule pushes with the first or second while the measured error is beyond a
-//! band and holds with the third inside it. It reads no `Θ`.
+//! band and holds with the third inside it. It reads the loop's filtered cross-stream position and
+//! no `Θ`.
 
-use super::closed_loop::Controller;
+use super::closed_loop::{Controller, Observation};
 use crate::identify::online::Estimate;
 
 /// The baseline rule.
@@ -29,8 +30,8 @@ impl Controller for LaneRule {
     fn period_s(&self) -> f64 {
         self.period_s
     }
-    fn command(&mut self, _t: f64, z: &[f64; 6], _estimate: &Estimate) -> [f64; 2] {
-        let e = self.target_x_m - z[0];
+    fn command(&mut self, _t: f64, observed: &Observation, _estimate: &Estimate) -> [f64; 2] {
+        let e = self.target_x_m - observed.state[0];
         if e > self.band_m {
             self.push_plus
         } else if e < -self.band_m {

@@ -69,6 +69,14 @@ impl Recursive for Ekf<'_> {
         self.t = t1;
         Ok(Estimate { theta: theta_of(&self.a), covariance: theta_block(&self.p) })
     }
+
+    fn state(&self) -> [f64; 6] {
+        online::plant_of(&self.a)
+    }
+
+    fn follow(&mut self, log: super::plant::AngleLog) {
+        self.plant.follow(log);
+    }
 }
 
 /// Runs the filter over `record` from `theta0` (the rest of `scenario` known).

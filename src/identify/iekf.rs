@@ -107,4 +107,12 @@ impl Recursive for Iekf<'_> {
         self.t = t1;
         Ok(Estimate { theta: theta_of(&self.a), covariance: theta_block(&self.p) })
     }
+
+    fn state(&self) -> [f64; 6] {
+        online::plant_of(&self.a)
+    }
+
+    fn follow(&mut self, log: super::plant::AngleLog) {
+        self.plant.follow(log);
+    }
 }

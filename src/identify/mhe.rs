@@ -256,6 +256,19 @@ impl Recursive for Mhe<'_> {
         }
         Ok(self.estimate)
     }
+
+    /// The window integrated from its anchor at `Θ̂` to its last sample.
+    fn state(&self) -> [f64; 6] {
+        let samples: Vec<_> = self.window.iter().copied().collect();
+        if samples.is_empty() {
+            return self.x_a;
+        }
+        self.window_residuals(&self.estimate.theta, &samples).map_or(self.x_a, |w| w.2)
+    }
+
+    fn follow(&mut self, log: super::plant::AngleLog) {
+        self.plant.follow(log);
+    }
 }
 
 /// One window's least-squares problem in `Θ`.

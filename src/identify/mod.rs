@@ -76,7 +76,9 @@ pub use fisher::{
     accumulate, crlb, fisher, fisher_with_nuisance, in_ellipse_95, schur_complement,
     sqrt_trace_crlb, FisherRecord, CHI2_2_95,
 };
-pub use plant::{plant_sensitivities, DrifterPlant, Nuisance, PlantOnly, WithInitialState};
+pub use plant::{
+    plant_sensitivities, AngleLog, DrifterPlant, Nuisance, PlantOnly, WithInitialState,
+};
 pub use record::{
     model_output, plant_output, simulate_record, simulate_record_at, Measured, Record,
 };

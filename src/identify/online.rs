@@ -57,6 +57,18 @@ pub trait Recursive {
     /// Takes the measurement `z` (the plant state's layout; unmeasured entries ignored) at time
     /// `t` (after the previous sample's) and returns the estimate after it.
     fn update(&mut self, t: f64, z: &[f64; 6]) -> Result<Estimate, IdentifyError>;
+    /// The estimate of the plant state `(p, ṗ, θ, ω)` at the last sample.
+    fn state(&self) -> [f64; 6];
+    /// Integrates the plant under the angles of `log` from now on (a closed loop's, appended
+    /// to as they are applied) instead of the scenario's input.
+    fn follow(&mut self, log: super::plant::AngleLog);
+}
+
+/// The plant rows of an augmented mean.
+pub(super) fn plant_of(a: &DVector<f64>) -> [f64; 6] {
+    let mut x = [0.0; 6];
+    x.copy_from_slice(&a.as_slice()[..PLANT]);
+    x
 }
 
 /// `Θ̂` and its covariance after each sample of a record.

@@ -18,7 +18,13 @@ pub struct DrifterPlant<'a> {
     /// right-hand side several times at one instant, and a long logged schedule's table
     /// lookup is the costliest part of it.
     angles: std::cell::Cell<(f64, [f64; 2])>,
+    /// The angles a closed loop has applied so far, read in place of the scenario's input.
+    live: Option<AngleLog>,
 }
+
+/// Rudder angles logged as they are applied (linear between rows), shared between a closed loop
+/// that appends to it and the estimators that integrate the plant under it.
+pub type AngleLog = std::rc::Rc<std::cell::RefCell<crate::input::Table>>;
 
 impl<'a> DrifterPlant<'a> {
     /// The plant of `scenario` at its own `Θ*`.
@@ -28,6 +34,7 @@ impl<'a> DrifterPlant<'a> {
             scenario,
             drifter: scenario.drifter(),
             angles: std::cell::Cell::new((f64::NAN, [0.0; 2])),
+            live: None,
         })
     }
 
@@ -43,12 +50,24 @@ impl<'a> DrifterPlant<'a> {
             scenario: self.scenario,
             drifter,
             angles: std::cell::Cell::new((f64::NAN, [0.0; 2])),
+            live: self.live.clone(),
         })
+    }
+
+    /// Reads the rudder angles from `log` from now on instead of the scenario's input.
+    pub fn follow(&mut self, log: AngleLog) {
+        self.live = Some(log);
+        self.angles.set((f64::NAN, [0.0; 2]));
     }
 
     /// `φ(t)` of the scenario's input.
     #[inline]
     fn rudder_angles(&self, t: f64) -> [f64; 2] {
+        if let Some(log) = &self.live {
+            // Not cached: the log grows between two calls at the same instant.
+            let log = log.borrow();
+            return [log.angle(0, t), log.angle(1, t)];
+        }
         let (at, phi) = self.angles.get();
         if at == t {
             return phi;
