@@ -10,6 +10,10 @@
 //! |---|---|
 //! | [`modes`] | the response to constant rudder angles, classified as rotational, oscillatory or stable by fixed rules, and its cross-stream displacement |
 //! | [`closed_loop`] | the [`closed_loop::Controller`] trait, the slew-limited servo, and the loop with the estimator in it |
+//! | [`prediction`] | the planning model: the plant at a given `Θ`, the servo, one Runge–Kutta step per sample |
+//! | [`shooting`] | direct single shooting over a family of rudder schedules, minimised by PANOC |
+//! | [`mpc`] | a nonlinear model-predictive controller for a cross-stream target, on `Θ̂` or `Θ*` |
+//! | [`reachable`] | the reachable set across the stream: the extreme displacements open-loop schedules and feedback produce |
 //! | [`lateral`] | a rule from the modes map that pushes the drifter to a cross-stream target and holds it |
 //!
 //! This layer sits on [`crate::identify`] (it integrates the plant with its fixed-step
@@ -19,3 +23,7 @@
 pub mod closed_loop;
 pub mod lateral;
 pub mod modes;
+pub mod mpc;
+pub mod prediction;
+pub mod reachable;
+pub mod shooting;
