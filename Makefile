@@ -23,8 +23,13 @@
 #                       results/online.csv; 400/100 records per case; not part of make figures)
 #   make online-sample  the same with 2 records per group and a 60-s long track, into a scratch folder (CI)
 #   make control        the motion modes under constant rudder angles, 61 x 61 pairs
-#                       (analysis/CONTROL.md, results/control-modes.csv, figures/control-modes-*.svg)
-#   make control-sample the same at 5 x 5 into a scratch folder (CI)
+#                       (analysis/CONTROL.md, results/control-modes.csv, figures/control-modes-*.svg),
+#                       then the reachable set and lane changes under feedback, 4 seeds per variant
+#                       (analysis/STEERING.md, results/control.csv, results/control-envelope.csv,
+#                       figures/control-envelope.svg, figures/control-lanes.svg)
+#   make control-full   the steering study with 50 seeds per variant (analysis/STEERING-50.md,
+#                       results/control-50.csv; not part of make control)
+#   make control-sample both at a small size into a scratch folder (CI)
 #   make check-engines  both sweep engines on every grid point, and the tolerance study
 #   make lint           rustfmt and clippy, as CI checks them
 #   make slurm-check    a small study on a real single-node Slurm (installs slurm and munge if missing)
@@ -99,7 +104,7 @@ FIGURES := $(FIG)/fig2-flow-profile.svg \
 .PHONY: install all test figures figures-quick bench bench-instructions bench-check bench-record lint ci check-engines build reproduction \
 	repro-search repro-search-slurm repro-search-check \
 	estimators identifiability design slurm-check studies study-files validate validate-sample \
-	online online-sample control control-sample
+	online online-sample control control-full control-sample
 
 all: test
 
@@ -349,12 +354,26 @@ online-sample: build
 
 # The motion modes: 61 x 61 constant rudder pairs, both flows, three cross-stream starts in the
 # parabolic flow and one in the uniform.
+# Then the steering study: the reachable set by feedback and lane changes, 4 seeds per variant.
 control: build
 	$(DRIFTER) control-study --csv $(SUMMARY)/control-modes.csv --report analysis/CONTROL.md --figures $(FIG)
+	$(DRIFTER) steering-study --csv $(SUMMARY)/control.csv --envelope-csv $(SUMMARY)/control-envelope.csv \
+		--report analysis/STEERING.md --figures $(FIG)
+
+# The steering study with 50 seeds per variant (its figures go to a scratch folder; the
+# pipeline's are make control's).
+control-full: build
+	@mkdir -p target/control-full
+	$(DRIFTER) steering-study --seeds 50 --csv $(SUMMARY)/control-50.csv \
+		--envelope-csv target/control-full/control-envelope.csv \
+		--report analysis/STEERING-50.md --figures target/control-full
 
 control-sample: build
 	@mkdir -p target/control-sample
 	$(DRIFTER) control-study --points 5 --csv target/control-sample/control-modes.csv \
 		--report target/control-sample/CONTROL.md --figures target/control-sample
+	$(DRIFTER) steering-study --seeds 1 --horizon 20 --csv target/control-sample/control.csv \
+		--envelope-csv target/control-sample/control-envelope.csv \
+		--report target/control-sample/STEERING.md --figures target/control-sample
 
 ci: lint test

@@ -71,3 +71,58 @@ fn a_closed_loop_run_replays_from_its_logged_angles_to_a_micrometre() {
     let measured = rms(&|k| r.z[k][0] - r.truth[k][0]);
     assert!(filtered < 0.5 * measured, "filtered {filtered} m against measured {measured} m");
 }
+
+/// The model-predictive controller with Θ known moves the drifter 0.3 m across the parabolic
+/// flow and holds it there: noise-free, within 0.1 m from 20 s to the end of a 40-s record.
+/// (The reachable set from the centreline is wider than a metre a minute; a controller that
+/// did not plan, or planned with a wrong model of the servo, would not hold the lane.)
+#[test]
+fn the_model_predictive_controller_changes_lane_and_holds_it() {
+    use drifter::control::mpc::{Mpc, MpcTuning};
+    use drifter::input::RudderInput;
+    let s = Scenario::paper(Case::ParabolicConstant);
+    let servo = Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: 1.0 };
+    let star = s.drifter().theta_star();
+    let mut mpc = Mpc::new(&s, servo, &star, 0.3, MpcTuning::DEFAULT).unwrap();
+    let start = [s.input.angle(0, 0.0), s.input.angle(1, 0.0)];
+    let r = run(&s, &mut mpc, servo, ThetaSource::Oracle, None, start, 40.0).unwrap();
+    let worst = r.truth[200..].iter().map(|x| (x[0] - 0.3).abs()).fold(0.0, f64::max);
+    assert!(worst < 0.1, "the drifter strayed {worst} m from the lane after 20 s");
+    // Every command is inside the limits and every angle moved no faster than the servo allows.
+    for w in r.angles.windows(2) {
+        for (a, b) in w[0].iter().zip(&w[1]) {
+            assert!((b - a).abs() <= 0.1 * servo.slew_rad_s + 1e-12);
+            assert!(*b >= s.rudder_limits_rad[0] && *b <= s.rudder_limits_rad[1]);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+    /// PANOC descends on its forward–backward envelope, not on the cost: a shooting solve must
+    /// still never hand back a schedule that costs more than the one it was given, or a warm
+    /// start could be made worse by re-planning.
+    #[test]
+    fn a_shooting_solve_never_returns_a_worse_schedule(
+        u in prop::collection::vec(0.0..std::f64::consts::PI, 8),
+        target in -1.0..1.0f64,
+    ) {
+        use drifter::control::prediction::{Point, Predictor};
+        use drifter::control::shooting::{Objective, PiecewiseConstant, Shooting};
+        struct Track(f64);
+        impl Objective for Track {
+            fn stage(&self, _k: usize, p: &Point) -> f64 { (p.0[0] - self.0).powi(2) }
+            fn terminal(&self, _p: &Point) -> f64 { 0.0 }
+        }
+        let s = Scenario::paper(Case::ParabolicConstant);
+        let servo = Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: 1.0 };
+        let p = Predictor::new(&s, &s.drifter().theta_star(), servo, 0.2).unwrap();
+        let schedule = PiecewiseConstant { segments: 4, steps_per_segment: 10, limits_rad: s.rudder_limits_rad };
+        let shooting = Shooting { predictor: &p, start: ([0.0; 6], [1.5, 1.6]), schedule, objective: Track(target), steps: 40 };
+        let before = shooting.cost(&u);
+        let mut v = u.clone();
+        let solution = shooting.minimise(&mut v, 1e-6, 5);
+        prop_assert!(solution.cost <= before, "{} > {}", solution.cost, before);
+        prop_assert!((shooting.cost(&v) - solution.cost).abs() <= 1e-12 * before.max(1.0));
+    }
+}

@@ -123,7 +123,24 @@ fn the_studies_refuse_sizes_that_measure_nothing() {
     ]);
     assert!(!o.status.success());
     assert!(text(&o).contains("--points"), "{}", text(&o));
-    assert!(!csv.exists() && !report.exists());
+    for (flag, value) in [("--seeds", "0"), ("--horizon", "5")] {
+        let o = drifter(&[
+            "steering-study",
+            flag,
+            value,
+            "--csv",
+            csv.to_str().unwrap(),
+            "--envelope-csv",
+            tmp(&scratch, "e.csv").to_str().unwrap(),
+            "--report",
+            report.to_str().unwrap(),
+            "--figures",
+            scratch.path().to_str().unwrap(),
+        ]);
+        assert!(!o.status.success());
+        assert!(text(&o).contains(flag), "{}", text(&o));
+    }
+    assert!(!csv.exists() && !report.exists() && !tmp(&scratch, "e.csv").exists());
 }
 
 #[test]

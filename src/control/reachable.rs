@@ -114,6 +114,10 @@ pub struct FeedbackExtreme {
     pub displacement_m: f64,
     /// The commands in force over each sample interval, rad.
     pub commands: Vec<[f64; 2]>,
+    /// `x(t_k) − x₀` of the true trajectory at each sample `t_k = k Δt`, m.
+    pub trajectory_m: Vec<f64>,
+    /// `|ṗ − u(p)|`, the drifter's speed through the water, at each sample, m/s.
+    pub relative_speed_m_s: Vec<f64>,
 }
 
 /// How far beyond the start the feedback extreme aims, m: far enough that the target is never
@@ -162,6 +166,16 @@ pub fn by_feedback(
     Ok(FeedbackExtreme {
         displacement_m: end - reach.x0_m,
         commands: r.commands[..r.commands.len() - 1].to_vec(),
+        trajectory_m: r.truth.iter().map(|x| x[0] - reach.x0_m).collect(),
+        relative_speed_m_s: r
+            .truth
+            .iter()
+            .map(|x| {
+                use crate::flow::Flow;
+                let u = s.flow.velocity(&crate::plane::V2::new(x[0], x[1]));
+                (x[2] - u.x).hypot(x[3] - u.y)
+            })
+            .collect(),
     })
 }
 

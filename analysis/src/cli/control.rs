@@ -8,7 +8,9 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 use drifter::control::closed_loop::{run, Servo, ThetaSource};
 use drifter::control::lateral::LaneRule;
+use drifter::control::mpc::{Mpc, MpcTuning};
 use drifter::identify::OnlineKind;
+use drifter::input::RudderInput;
 use drifter_analysis::io::tables;
 use drifter_analysis::io::track::{track_frame, write_track, PositionForm, Track};
 use drifter_analysis::tools::estimation::sensor_of;
@@ -29,11 +31,12 @@ pub struct Cmd {
     /// Target cross-stream position of the lane, m (the flow frame's x).
     #[arg(long, allow_hyphen_values = true)]
     target_x: f64,
-    /// The controller: `rule` (push with the constant pairs of a motion-modes map, hold inside
-    /// a band of --band m).
-    #[arg(long, value_enum, default_value = "rule")]
+    /// The controller: `mpc` (the model-predictive controller of `drifter::control::mpc`,
+    /// re-planning every second over 10 s) or `rule` (push with the constant pairs of a
+    /// motion-modes map, hold inside a band of --band m).
+    #[arg(long, value_enum, default_value = "mpc")]
     controller: ControllerArg,
-    /// Half-width of the rule's holding band, m.
+    /// Half-width of the rule's holding band, m (the rule only).
     #[arg(long, default_value_t = 0.05)]
     band: f64,
     /// Where the controller's Θ comes from: the truth, the grid corner of eqs (22)–(23), or the
@@ -41,7 +44,7 @@ pub struct Cmd {
     #[arg(long, value_enum, default_value = "adaptive")]
     theta: ThetaArg,
     /// The estimator of the loop with --theta adaptive.
-    #[arg(long, default_value = "mhe", value_parser = ["ekf", "iekf", "ukf", "mhe"])]
+    #[arg(long, default_value = "ukf", value_parser = ["ekf", "iekf", "ukf", "mhe"])]
     estimator: String,
     /// Length of the run, s.
     #[arg(long, default_value_t = 180.0)]
@@ -65,6 +68,8 @@ enum Task {
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ControllerArg {
+    /// The model-predictive controller.
+    Mpc,
     /// The rule from the motion-modes map.
     Rule,
 }
@@ -86,8 +91,8 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
     tables::check_table_name(&cmd.out, "--out")?;
     tables::check_writable(&cmd.out)?;
-    // One task and one controller so far.
-    let (Task::Lane, ControllerArg::Rule) = (cmd.task, cmd.controller);
+    // One task so far.
+    let Task::Lane = cmd.task;
     for (v, flag) in [(cmd.target_x, "--target-x"), (cmd.band, "--band")] {
         if !v.is_finite() {
             return Err(Error::invalid(format!("{flag} must be a finite number, got {v}")));
@@ -116,12 +121,28 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             OnlineKind::parse(&cmd.estimator).expect("clap checked the estimator's name"),
         ),
     };
-    let mut rule = LaneRule::from_map(&s, cmd.target_x, cmd.band, 21)
-        .map_err(|e| Error::invalid(e.to_string()))?;
     let servo = Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: cmd.slew_rad_s };
-    let start_angles = rule.hold;
-    let r = run(&s, &mut rule, servo, theta, Some(noise), start_angles, cmd.horizon)
-        .map_err(|e| Error::invalid(e.to_string()))?;
+    // The rudders start where the scenario's input starts them.
+    let start_angles = [s.input.angle(0, 0.0), s.input.angle(1, 0.0)];
+    let r = match cmd.controller {
+        ControllerArg::Rule => {
+            let mut rule = LaneRule::from_map(&s, cmd.target_x, cmd.band, 21)
+                .map_err(|e| Error::invalid(e.to_string()))?;
+            run(&s, &mut rule, servo, theta, Some(noise), start_angles, cmd.horizon)
+        }
+        ControllerArg::Mpc => {
+            let theta0 = match theta {
+                ThetaSource::Oracle => s.drifter().theta_star(),
+                _ => s.initial_estimate(),
+            };
+            let mut mpc = Mpc::new(&s, servo, &theta0, cmd.target_x, MpcTuning::DEFAULT)
+                .ok_or_else(|| {
+                    Error::invalid("the initial Θ gives a rudder area that is not positive")
+                })?;
+            run(&s, &mut mpc, servo, theta, Some(noise), start_angles, cmd.horizon)
+        }
+    }
+    .map_err(|e| Error::invalid(e.to_string()))?;
     let track = Track {
         t: r.t.clone(),
         t_first: 0.0,
@@ -150,7 +171,11 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     let inside = (0..xs.len()).find(|&k| xs[k..].iter().all(|x| (x - cmd.target_x).abs() <= 0.1));
     let end = xs.last().copied().unwrap_or(f64::NAN);
     one_line(&format!(
-        "control (rule, Θ {}): x from {:.3} to {end:.3} m in {} s, target {} m: {}; {} ({:.1} s)",
+        "control ({}, Θ {}): x from {:.3} to {end:.3} m in {} s, target {} m: {}; {} ({:.1} s)",
+        match cmd.controller {
+            ControllerArg::Mpc => "mpc",
+            ControllerArg::Rule => "rule",
+        },
         match cmd.theta {
             ThetaArg::Oracle => "oracle".to_string(),
             ThetaArg::Fixed => "fixed at the grid corner".to_string(),

@@ -98,6 +98,8 @@ enum Command {
     /// Steering, first part: the motion modes under constant rudder angles over the rudder
     /// limits in both flows, and the cross-stream displacement of each (analysis/CONTROL.md).
     ControlStudy(studies::ControlStudy),
+    /// The reachable set across the stream and lane changes under feedback (analysis/STEERING.md).
+    SteeringStudy(studies::SteeringStudy),
     /// Declarative parameter studies: run a study file (or one shard of it), merge shards.
     Study {
         #[command(subcommand)]
@@ -145,6 +147,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::DesignStudy(c) => studies::design_study(c),
         Command::OnlineStudy(c) => studies::online_study(c),
         Command::ControlStudy(c) => studies::control_study(c),
+        Command::SteeringStudy(c) => studies::steering_study(c),
         Command::Study { action } => study::exec(action),
         Command::Bench { action } => bench::exec(action),
         Command::Validate(c) => validate::exec(c),

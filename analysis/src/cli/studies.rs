@@ -439,3 +439,80 @@ pub fn control_study(cmd: ControlStudy) -> Result<()> {
     ));
     Ok(())
 }
+
+/// The steering study: the reachable set across the stream and lane changes under feedback.
+#[derive(Args)]
+pub struct SteeringStudy {
+    /// Output CSV of every closed-loop run.
+    #[arg(long)]
+    csv: PathBuf,
+    /// Output CSV of the reachable-set runs.
+    #[arg(long)]
+    envelope_csv: PathBuf,
+    /// Output Markdown report.
+    #[arg(long)]
+    report: PathBuf,
+    /// Folder of the figures (control-envelope.svg, control-lanes.svg).
+    #[arg(long)]
+    figures: PathBuf,
+    /// Seeded runs per task and variant at the default noise (the pipeline's 4; 50 for the full run).
+    #[arg(long, default_value_t = 4)]
+    seeds: u64,
+    /// Length of each lane-change record, s.
+    #[arg(long, default_value_t = 180.0)]
+    horizon: f64,
+}
+
+/// Runs `steering-study`.
+pub fn steering_study(cmd: SteeringStudy) -> Result<()> {
+    use drifter_analysis::studies::steering;
+    tables::check_table_name(&cmd.csv, "--csv")?;
+    tables::check_table_name(&cmd.envelope_csv, "--envelope-csv")?;
+    if !(1..=1000).contains(&cmd.seeds) {
+        return Err(drifter_analysis::Error::invalid(format!(
+            "--seeds: give 1 to 1000 seeds, got {}",
+            cmd.seeds
+        )));
+    }
+    if !(cmd.horizon >= 10.0 && cmd.horizon <= 3600.0) {
+        return Err(drifter_analysis::Error::invalid(format!(
+            "--horizon: give 10 to 3600 s, got {}",
+            cmd.horizon
+        )));
+    }
+    let mut size = steering::Size::pipeline();
+    size.seeds = cmd.seeds;
+    size.horizon_s = cmd.horizon;
+    size.open_loop_horizon_s = size.open_loop_horizon_s.min(cmd.horizon);
+    size.horizons_s.retain(|t| *t <= cmd.horizon);
+    if !size.horizons_s.contains(&cmd.horizon) {
+        size.horizons_s.push(cmd.horizon);
+    }
+    let bar = Progress::new(steering::job_count(&size), "runs", "steering");
+    let study = steering::run_study(&size, &|done| bar.set(done))?;
+    bar.finish();
+    let prov = tables::provenance(
+        &Scenario::paper(Case::ParabolicConstant),
+        &[("study", format!("steering: lane changes, {} seeds per variant", size.seeds))],
+    );
+    let mut frame = steering::frame(&study)?;
+    tables::write(&cmd.csv, &tables::csv_with_provenance(&mut frame, &prov)?)?;
+    let mut frame = steering::envelope_frame(&study)?;
+    tables::write(&cmd.envelope_csv, &tables::csv_with_provenance(&mut frame, &prov)?)?;
+    tables::draw_atomically(&cmd.figures.join("control-envelope.svg"), |tmp| {
+        drifter_analysis::figures::steering_fig::draw_envelope(&study, tmp)
+    })?;
+    tables::draw_atomically(&cmd.figures.join("control-lanes.svg"), |tmp| {
+        drifter_analysis::figures::steering_fig::draw_lanes(&study, tmp)
+    })?;
+    tables::write(&cmd.report, report::steering::report(&study).as_bytes())?;
+    let t = size.open_loop_horizon_s;
+    let ((hi, _), (lo, _)) = steering::envelope_at(&study, "parabolic", 0.0, t);
+    one_line(&format!(
+        "steering: reachable from the centreline in {t:.0} s {lo:+.2} to {hi:+.2} m; {} closed-loop runs; report {} ({:.0} s)",
+        study.rows.len(),
+        cmd.report.display(),
+        study.wall_s
+    ));
+    Ok(())
+}

@@ -17,6 +17,7 @@ mod identifiability_fig;
 mod search_fig;
 mod sensitivity_fig;
 mod spectra_fig;
+pub mod steering_fig;
 pub mod study_plot;
 mod trajectory_fig;
 

@@ -61,7 +61,7 @@ pub fn report(s: &ControlStudy) -> String {
     out.push_str(&format!(
         "From the centreline of the parabolic flow the largest is {from_centre:.2} m: {}\n",
         if from_centre < 0.5 {
-            "constant angles cannot change lanes of 0.5 m from there; that needs rudder angles that change with the drifter's state (feedback), which this study does not yet include."
+            "constant angles cannot change lanes of 0.5 m from there; that needs rudder angles that change with the drifter's state: feedback, in `analysis/STEERING.md`."
         } else {
             "some constant pair reaches a lane of 0.5 m from there without feedback."
         }

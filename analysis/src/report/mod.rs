@@ -7,6 +7,7 @@ pub mod estimators;
 pub mod identifiability;
 pub mod online;
 pub mod reproduction;
+pub mod steering;
 mod template;
 pub mod validation;
 

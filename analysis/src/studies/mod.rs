@@ -8,6 +8,7 @@ pub mod estimators;
 pub mod identifiability;
 pub mod online;
 pub mod reproduction;
+pub mod steering;
 pub mod summary;
 pub mod validation;
 

@@ -1,0 +1,550 @@
+//! The steering study, second part: the reachable set across the stream and the drifter under
+//! feedback with the estimate in the loop (`drifter::control::{reachable, mpc, lateral}`).
+//! `drifter steering-study` runs it and writes `analysis/STEERING.md`, `results/control.csv`
+//! (every closed-loop run), `results/control-envelope.csv` and `figures/control-*.svg`.
+//!
+//! - **Envelope.** For each flow, start `x₀` and direction, the model-predictive controller with
+//!   `Θ*` known and no noise pushes toward a target `reachable::FAR_M` (100 m) away for the longest
+//!   horizon; the controller is causal and does not know the horizon, so one run gives
+//!   `x(T) − x₀` at every `T`. Its re-plan cadence is the richness of the schedule it realises;
+//!   the run is repeated at each cadence of [`Size::cadences_s`], and the envelope is the best
+//!   over them. Beside it, the open-loop search over 12 segments a minute (seeded starts and
+//!   basin hops) at one horizon, replayed on the loop's integration.
+//! - **Tasks.** Lane changes in the parabolic flow, each held to the end of the record, by the
+//!   MPC and by the modes-map rule, each with `Θ` known, fixed at the grid corner, or estimated
+//!   in the loop; seeded runs at the default noise and one noise-free run per variant.
+//!
+//! Seeds: stream `steering`, per task, controller and source, so no two rows share noise.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use drifter::control::closed_loop::{run, LoopRun, Servo, ThetaSource};
+use drifter::control::lateral::LaneRule;
+use drifter::control::mpc::{Mpc, MpcTuning};
+use drifter::control::reachable::{by_feedback, extreme, Family, Reach, Search};
+use drifter::identify::OnlineKind;
+use drifter::input::RudderInput;
+use drifter::measurement::Sampled;
+use drifter::plane::V2;
+use drifter::scenario::{Case, Scenario};
+use polars::prelude::{Column, DataFrame};
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::seeds::Stream;
+
+/// The servo of every run: the scenario's rudder limits and 1 rad/s (the paper is silent; a
+/// hobby servo turns 60° in about 0.15 s unloaded, a sealed marine one under water load far
+/// slower, and 1 rad/s lets a rudder cross its whole range in π s).
+pub const SLEW_RAD_S: f64 = 1.0;
+
+/// Within this of the target the drifter is in its lane, m (the 0.1 m).
+pub const LANE_TOLERANCE_M: f64 = 0.1;
+
+/// The estimator in the adaptive loop: the unscented Kalman filter. At the default noise it is
+/// close to the bound and its interval close to its nominal coverage (`analysis/ONLINE.md`), at a
+/// small fraction of the moving-horizon MLE's cost per update (`benches/instructions.rs`), which
+/// keeps the study inside the pipeline's budget; `drifter control --estimator` runs any of them.
+pub const ADAPTIVE: OnlineKind = OnlineKind::Ukf;
+
+/// Points per axis of the modes map the rule is read from.
+pub const RULE_MAP_POINTS: usize = 11;
+
+/// The rule's hold band, m: half the lane tolerance.
+pub const RULE_BAND_M: f64 = 0.05;
+
+/// The study's size.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Size {
+    /// Seeded runs per task and variant at the default noise.
+    pub seeds: u64,
+    /// Length of every task's record, s.
+    pub horizon_s: f64,
+    /// Horizons at which the envelope is reported, s.
+    pub horizons_s: Vec<f64>,
+    /// Re-plan cadences of the feedback envelope, s.
+    pub cadences_s: Vec<f64>,
+    /// The open-loop search: its horizon, s, and effort.
+    pub open_loop_horizon_s: f64,
+    pub open_loop: Search,
+}
+
+impl Size {
+    /// The pipeline's size (`make all`).
+    pub fn pipeline() -> Size {
+        Size {
+            seeds: 4,
+            horizon_s: 180.0,
+            horizons_s: vec![30.0, 60.0, 120.0, 180.0],
+            cadences_s: vec![5.0, 2.0, 1.0, 0.5],
+            open_loop_horizon_s: 60.0,
+            open_loop: Search {
+                starts: 4,
+                hops: 2,
+                seed: Stream::new("steering-open-loop").seed(0),
+            },
+        }
+    }
+
+    /// The full run (`make control-full`): 50 seeds.
+    pub fn full() -> Size {
+        Size { seeds: 50, ..Size::pipeline() }
+    }
+}
+
+/// The flows, by the paper case whose drifter and flow they use.
+pub const FLOWS: [(&str, Case); 2] =
+    [("parabolic", Case::ParabolicConstant), ("uniform", Case::UniformConstant)];
+
+/// Half the width of `flow`'s river, m; `None` for the uniform flow, which has no banks.
+pub fn half_width_m(flow: &str) -> Option<f64> {
+    let case = FLOWS.iter().find(|(f, _)| *f == flow)?.1;
+    match Scenario::paper(case).flow {
+        drifter::flow::FlowConfig::Parabolic(p) => Some(0.5 * p.width_m),
+        drifter::flow::FlowConfig::Uniform(_) => None,
+    }
+}
+
+/// Cross-stream starts of the envelope, m.
+pub const STARTS_M: [f64; 3] = [0.0, 0.5, 1.0];
+
+/// A lane change: from `x0_m` to `target_m`, held to the end of the record.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Task {
+    pub x0_m: f64,
+    pub target_m: f64,
+}
+
+impl Task {
+    /// Its name in tables: `0 → +0.5`.
+    pub fn name(&self) -> String {
+        format!("{} → {:+}", self.x0_m, self.target_m)
+    }
+}
+
+/// The lane changes in the parabolic flow (half-width 2 m).
+pub const TASKS: [Task; 5] = [
+    Task { x0_m: 0.0, target_m: 0.5 },
+    Task { x0_m: 0.0, target_m: -0.5 },
+    Task { x0_m: 0.0, target_m: 1.0 },
+    Task { x0_m: 0.0, target_m: -1.0 },
+    Task { x0_m: 1.0, target_m: 0.0 },
+];
+
+/// A controller of the study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ControllerKind {
+    Mpc,
+    Rule,
+}
+
+impl ControllerKind {
+    pub const ALL: [ControllerKind; 2] = [ControllerKind::Mpc, ControllerKind::Rule];
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Mpc => "mpc",
+            ControllerKind::Rule => "rule",
+        }
+    }
+}
+
+/// Where the controller's `Θ` comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Source {
+    Oracle,
+    Fixed,
+    Adaptive,
+}
+
+impl Source {
+    pub const ALL: [Source; 3] = [Source::Oracle, Source::Fixed, Source::Adaptive];
+    pub fn name(self) -> &'static str {
+        match self {
+            Source::Oracle => "oracle",
+            Source::Fixed => "fixed",
+            Source::Adaptive => "adaptive",
+        }
+    }
+    fn theta(self, s: &Scenario) -> ThetaSource {
+        match self {
+            Source::Oracle => ThetaSource::Oracle,
+            Source::Fixed => ThetaSource::Fixed(s.initial_estimate()),
+            Source::Adaptive => ThetaSource::Adaptive(ADAPTIVE),
+        }
+    }
+}
+
+/// One closed-loop run's metrics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRow {
+    pub task: Task,
+    pub controller: ControllerKind,
+    pub source: Source,
+    /// `None` for the noise-free run.
+    pub seed: Option<u64>,
+    /// First time after which the true `x` stays within [`LANE_TOLERANCE_M`] of the target, s.
+    pub time_to_lane_s: Option<f64>,
+    /// RMS of `x − x*` from that time on, m.
+    pub rms_after_m: Option<f64>,
+    /// Total rudder travel, rad.
+    pub travel_rad: f64,
+    /// `|Θ̂ − Θ*|` at the end, 1/m.
+    pub theta_error: f64,
+    /// The loop's state estimate minus the truth in `x` at the end, m.
+    pub state_error_m: f64,
+    /// Mean wall time per second of record, ms.
+    pub cost_ms_per_s: f64,
+}
+
+/// One feedback-envelope run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvelopeRun {
+    pub flow: &'static str,
+    pub x0_m: f64,
+    pub direction: f64,
+    pub cadence_s: f64,
+    /// `x(t) − x₀` at every whole second from 0.
+    pub displacement_m: Vec<f64>,
+    /// The speed through the water at every whole second, m/s.
+    pub relative_speed_m_s: Vec<f64>,
+}
+
+/// One open-loop search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OpenLoopRow {
+    pub flow: &'static str,
+    pub direction: f64,
+    pub model_m: f64,
+    pub truth_m: f64,
+    pub per_start_m: Vec<f64>,
+    pub converged: usize,
+}
+
+/// A run kept for the figures: the first seed of each variant on the figure's task.
+#[derive(Debug, Clone)]
+pub struct Trace {
+    pub controller: ControllerKind,
+    pub source: Source,
+    pub run: LoopRun,
+}
+
+/// The study.
+#[derive(Debug, Clone)]
+pub struct SteeringStudy {
+    pub size: Size,
+    pub envelope: Vec<EnvelopeRun>,
+    pub open_loop: Vec<OpenLoopRow>,
+    pub rows: Vec<RunRow>,
+    /// The figure's task and its traces.
+    pub figure_task: Task,
+    pub traces: Vec<Trace>,
+    pub mpc: MpcTuning,
+    pub wall_s: f64,
+}
+
+/// The figure's task: the widest lane change from the centreline.
+pub const FIGURE_TASK: Task = TASKS[2];
+
+fn servo(s: &Scenario) -> Servo {
+    Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: SLEW_RAD_S }
+}
+
+/// The paper scenario of the parabolic flow started at `x0`.
+fn scenario_at(case: Case, x0: f64) -> Scenario {
+    let mut s = Scenario::paper(case);
+    s.initial.position_m[0] = x0;
+    s
+}
+
+/// Jobs of a study of `size` (for the progress bar).
+pub fn job_count(size: &Size) -> usize {
+    let envelope = FLOWS.len() * STARTS_M.len() * 2 * size.cadences_s.len();
+    let open_loop = FLOWS.len() * 2;
+    let runs =
+        TASKS.len() * ControllerKind::ALL.len() * Source::ALL.len() * (size.seeds as usize + 1);
+    envelope + open_loop + runs
+}
+
+/// The metrics of one run toward `target`.
+fn metrics(r: &LoopRun, target: f64, star: V2) -> (Option<f64>, Option<f64>, f64, f64, f64) {
+    let n = r.t.len();
+    let mut last_out = None;
+    for k in 0..n {
+        if (r.truth[k][0] - target).abs() > LANE_TOLERANCE_M {
+            last_out = Some(k);
+        }
+    }
+    let entered = match last_out {
+        None => Some(0),
+        Some(k) if k + 1 < n => Some(k + 1),
+        Some(_) => None,
+    };
+    let time = entered.map(|k| r.t[k]);
+    let rms = entered.map(|k| {
+        let e: f64 = r.truth[k..].iter().map(|x| (x[0] - target).powi(2)).sum();
+        (e / (n - k) as f64).sqrt()
+    });
+    let travel =
+        r.angles.windows(2).map(|w| (w[1][0] - w[0][0]).abs() + (w[1][1] - w[0][1]).abs()).sum();
+    let theta_error = (r.theta[n - 1] - star).norm();
+    let state_error = r.state[n - 1][0] - r.truth[n - 1][0];
+    (time, rms, travel, theta_error, state_error)
+}
+
+/// Runs the study; `progress(done)` as jobs finish.
+pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<SteeringStudy> {
+    let start = Instant::now();
+    let done = AtomicUsize::new(0);
+    let tick = || progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+    let longest = size.horizons_s.iter().copied().fold(0.0, f64::max);
+    let mpc = MpcTuning::DEFAULT;
+    // The feedback envelope.
+    let mut jobs = Vec::new();
+    for (flow, case) in FLOWS {
+        for x0 in STARTS_M {
+            for direction in [1.0, -1.0] {
+                for &cadence in &size.cadences_s {
+                    jobs.push((flow, case, x0, direction, cadence));
+                }
+            }
+        }
+    }
+    let envelope = jobs
+        .par_iter()
+        .map(|&(flow, case, x0, direction, cadence)| {
+            let s = Scenario::paper(case);
+            let tuning = MpcTuning {
+                period_s: cadence,
+                segment_s: cadence,
+                segments: ((10.0 / cadence).round() as usize).max(2),
+                ..mpc
+            };
+            let reach = Reach { horizon_s: longest, x0_m: x0, direction };
+            let f = by_feedback(&s, servo(&s), reach, tuning)
+                .map_err(|e| Error::invalid(format!("envelope, {flow} flow from {x0} m: {e}")))?;
+            tick();
+            // The run samples at 10 Hz: every tenth sample is a whole second.
+            let second = |v: &[f64]| v.iter().step_by(10).copied().collect();
+            Ok(EnvelopeRun {
+                flow,
+                x0_m: x0,
+                direction,
+                cadence_s: cadence,
+                displacement_m: second(&f.trajectory_m),
+                relative_speed_m_s: second(&f.relative_speed_m_s),
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    // The open-loop search, from the centreline, at one horizon (each search is parallel
+    // inside).
+    let mut open_loop = Vec::new();
+    for (flow, case) in FLOWS {
+        for direction in [1.0, -1.0] {
+            let s = Scenario::paper(case);
+            let reach = Reach { horizon_s: size.open_loop_horizon_s, x0_m: 0.0, direction };
+            let e = extreme(
+                &s,
+                servo(&s),
+                Family::PiecewiseConstant { per_minute: 12 },
+                reach,
+                size.open_loop,
+                None,
+            )
+            .map_err(|e| Error::invalid(format!("open-loop search, {flow} flow: {e}")))?;
+            open_loop.push(OpenLoopRow {
+                flow,
+                direction,
+                model_m: e.displacement_m,
+                truth_m: e.truth_m,
+                per_start_m: e.per_start_m,
+                converged: e.converged,
+            });
+            tick();
+        }
+    }
+    // The tasks.
+    let rules: Vec<(f64, LaneRule)> = [0.0, 1.0]
+        .into_par_iter()
+        .map(|x0| {
+            let s = scenario_at(Case::ParabolicConstant, x0);
+            LaneRule::from_map(&s, 0.0, RULE_BAND_M, RULE_MAP_POINTS)
+                .map(|r| (x0, r))
+                .map_err(|e| Error::invalid(format!("the lane rule from {x0} m: {e}")))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut jobs = Vec::new();
+    for task in TASKS {
+        for controller in ControllerKind::ALL {
+            for source in Source::ALL {
+                for k in 0..=size.seeds {
+                    let seed = (k < size.seeds).then(|| {
+                        Stream::new("steering")
+                            .case(&task.name())
+                            .case(controller.name())
+                            .case(source.name())
+                            .seed(k)
+                    });
+                    jobs.push((task, controller, source, seed, k == 0));
+                }
+            }
+        }
+    }
+    let results = jobs
+        .par_iter()
+        .map(|&(task, controller, source, seed, first)| {
+            let s = scenario_at(Case::ParabolicConstant, task.x0_m);
+            let star = s.drifter().theta_star();
+            let start_angles = [s.input.angle(0, 0.0), s.input.angle(1, 0.0)];
+            let noise = seed.map(Sampled::gnss_imu);
+            let began = Instant::now();
+            let r = match controller {
+                ControllerKind::Mpc => {
+                    let theta0 = match source {
+                        Source::Oracle => star,
+                        _ => s.initial_estimate(),
+                    };
+                    let mut c = Mpc::new(&s, servo(&s), &theta0, task.target_m, mpc)
+                        .ok_or_else(|| Error::invalid("the MPC's Θ is not physical"))?;
+                    run(
+                        &s,
+                        &mut c,
+                        servo(&s),
+                        source.theta(&s),
+                        noise,
+                        start_angles,
+                        size.horizon_s,
+                    )
+                }
+                ControllerKind::Rule => {
+                    let mut c = rules
+                        .iter()
+                        .find(|(x0, _)| *x0 == task.x0_m)
+                        .map(|(_, r)| *r)
+                        .expect("a rule per start");
+                    c.target_x_m = task.target_m;
+                    run(
+                        &s,
+                        &mut c,
+                        servo(&s),
+                        source.theta(&s),
+                        noise,
+                        start_angles,
+                        size.horizon_s,
+                    )
+                }
+            }
+            .map_err(|e| {
+                Error::invalid(format!(
+                    "{} by {} ({}): {e}",
+                    task.name(),
+                    controller.name(),
+                    source.name()
+                ))
+            })?;
+            let cost = began.elapsed().as_secs_f64() * 1e3 / size.horizon_s;
+            let (time, rms, travel, theta_error, state_error) = metrics(&r, task.target_m, star);
+            tick();
+            let row = RunRow {
+                task,
+                controller,
+                source,
+                seed,
+                time_to_lane_s: time,
+                rms_after_m: rms,
+                travel_rad: travel,
+                theta_error,
+                state_error_m: state_error,
+                cost_ms_per_s: cost,
+            };
+            let trace = (first && seed.is_some() && task == FIGURE_TASK).then_some(Trace {
+                controller,
+                source,
+                run: r,
+            });
+            Ok((row, trace))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut rows = Vec::with_capacity(results.len());
+    let mut traces = Vec::new();
+    for (row, trace) in results {
+        rows.push(row);
+        traces.extend(trace);
+    }
+    Ok(SteeringStudy {
+        size: size.clone(),
+        envelope,
+        open_loop,
+        rows,
+        figure_task: FIGURE_TASK,
+        traces,
+        mpc,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The envelope: the best displacement over cadences in each direction, per flow, start and
+/// horizon `T`: `(largest, smallest, cadence of each)`.
+pub fn envelope_at(study: &SteeringStudy, flow: &str, x0: f64, t: f64) -> ((f64, f64), (f64, f64)) {
+    let k = t.round() as usize;
+    let pick = |direction: f64| {
+        study
+            .envelope
+            .iter()
+            .filter(|e| e.flow == flow && e.x0_m == x0 && e.direction == direction)
+            .filter_map(|e| e.displacement_m.get(k).map(|v| (*v, e.cadence_s)))
+            .fold((f64::NAN, f64::NAN), |a, b| {
+                if a.0.is_nan() || direction * b.0 > direction * a.0 {
+                    b
+                } else {
+                    a
+                }
+            })
+    };
+    (pick(1.0), pick(-1.0))
+}
+
+/// The table of every closed-loop run.
+pub fn frame(study: &SteeringStudy) -> Result<DataFrame> {
+    let r = &study.rows;
+    let f = |name: &str, g: &dyn Fn(&RunRow) -> f64| {
+        Column::new(name.into(), r.iter().map(g).collect::<Vec<f64>>())
+    };
+    let s = |name: &str, g: &dyn Fn(&RunRow) -> String| {
+        Column::new(name.into(), r.iter().map(g).collect::<Vec<String>>())
+    };
+    Ok(DataFrame::new_infer_height(vec![
+        s("task", &|x| x.task.name()),
+        f("x0_m", &|x| x.task.x0_m),
+        f("target_m", &|x| x.task.target_m),
+        s("controller", &|x| x.controller.name().into()),
+        s("theta", &|x| x.source.name().into()),
+        s("seed", &|x| x.seed.map_or("noise-free".into(), |v| v.to_string())),
+        f("time_to_lane_s", &|x| x.time_to_lane_s.unwrap_or(f64::NAN)),
+        f("rms_after_m", &|x| x.rms_after_m.unwrap_or(f64::NAN)),
+        f("travel_rad", &|x| x.travel_rad),
+        f("theta_error_per_m", &|x| x.theta_error),
+        f("state_error_m", &|x| x.state_error_m),
+        f("wall_ms_per_s", &|x| x.cost_ms_per_s),
+    ])?)
+}
+
+/// The envelope table: every feedback run at every reported horizon.
+pub fn envelope_frame(study: &SteeringStudy) -> Result<DataFrame> {
+    let mut rows = Vec::new();
+    for e in &study.envelope {
+        for &t in &study.size.horizons_s {
+            if let Some(v) = e.displacement_m.get(t.round() as usize) {
+                rows.push((e.flow, e.x0_m, e.direction, e.cadence_s, t, *v));
+            }
+        }
+    }
+    Ok(DataFrame::new_infer_height(vec![
+        Column::new("flow".into(), rows.iter().map(|r| r.0.to_string()).collect::<Vec<_>>()),
+        Column::new("x0_m".into(), rows.iter().map(|r| r.1).collect::<Vec<_>>()),
+        Column::new("direction".into(), rows.iter().map(|r| r.2).collect::<Vec<_>>()),
+        Column::new("cadence_s".into(), rows.iter().map(|r| r.3).collect::<Vec<_>>()),
+        Column::new("horizon_s".into(), rows.iter().map(|r| r.4).collect::<Vec<_>>()),
+        Column::new("displacement_m".into(), rows.iter().map(|r| r.5).collect::<Vec<_>>()),
+    ])?)
+}
