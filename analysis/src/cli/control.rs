@@ -58,6 +58,9 @@ pub struct Cmd {
     /// Output track CSV.
     #[arg(long)]
     out: PathBuf,
+    /// Also draw the run (lateral position against time, the path, Θ̂(t)) into this SVG.
+    #[arg(long)]
+    figure: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -91,6 +94,13 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
     tables::check_table_name(&cmd.out, "--out")?;
     tables::check_writable(&cmd.out)?;
+    if let Some(f) = &cmd.figure {
+        refuse_overwriting_inputs(f, &cmd.scenario.scenario)?;
+        tables::check_writable(f)?;
+        if f == &cmd.out {
+            return Err(Error::invalid("--figure and --out name the same file"));
+        }
+    }
     // One task so far.
     let Task::Lane = cmd.task;
     for (v, flag) in [(cmd.target_x, "--target-x"), (cmd.band, "--band")] {
@@ -167,15 +177,39 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         frame.with_column(c)?;
     }
     write_track(&cmd.out, &mut frame)?;
+    let controller_name = match cmd.controller {
+        ControllerArg::Mpc => "mpc",
+        ControllerArg::Rule => "rule",
+    };
+    if let Some(f) = &cmd.figure {
+        use drifter_analysis::studies::steering::{
+            ControllerKind, Source, Task as LaneTask, Trace,
+        };
+        let trace = Trace {
+            controller: match cmd.controller {
+                ControllerArg::Mpc => ControllerKind::Mpc,
+                ControllerArg::Rule => ControllerKind::Rule,
+            },
+            source: match cmd.theta {
+                ThetaArg::Oracle => Source::Oracle,
+                ThetaArg::Fixed => Source::Fixed,
+                ThetaArg::Adaptive => Source::Adaptive,
+            },
+            theta_star: s.drifter().theta_star(),
+            run: r.clone(),
+        };
+        let task = LaneTask { x0_m: s.initial.position_m[0], target_m: cmd.target_x };
+        let title = format!("{}: lane {} m by {controller_name}", s.name, task.name());
+        tables::draw_atomically(f, |tmp| {
+            drifter_analysis::figures::steering_fig::draw_run(&trace, task, &title, tmp)
+        })?;
+    }
     let xs: Vec<f64> = r.truth.iter().map(|x| x[0]).collect();
     let inside = (0..xs.len()).find(|&k| xs[k..].iter().all(|x| (x - cmd.target_x).abs() <= 0.1));
     let end = xs.last().copied().unwrap_or(f64::NAN);
     one_line(&format!(
         "control ({}, Θ {}): x from {:.3} to {end:.3} m in {} s, target {} m: {}; {} ({:.1} s)",
-        match cmd.controller {
-            ControllerArg::Mpc => "mpc",
-            ControllerArg::Rule => "rule",
-        },
+        controller_name,
         match cmd.theta {
             ThetaArg::Oracle => "oracle".to_string(),
             ThetaArg::Fixed => "fixed at the grid corner".to_string(),

@@ -11,7 +11,9 @@ use super::common::{
     draw_legend, plot_err, BLUE, CYAN, FONT, GREEN, OLIVE, ORANGE, PALETTE, PURPLE, RED,
 };
 use crate::error::Result;
-use crate::studies::steering::{ControllerKind, Source, SteeringStudy, FLOWS, LANE_TOLERANCE_M};
+use crate::studies::steering::{
+    ControllerKind, Source, SteeringStudy, Task, Trace, FLOWS, LANE_TOLERANCE_M,
+};
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
 
@@ -133,15 +135,41 @@ pub fn draw_lanes(study: &SteeringStudy, out: &Path) -> Result<()> {
     .map_err(plot_err)?;
     let (top, bottom) = body.split_vertically(430);
     let (a, b) = top.split_horizontally(760);
-    lateral_panel(study, &a)?;
-    path_panel(study, &b)?;
-    theta_panel(study, &bottom)?;
+    lateral_panel(&study.traces, task, study.size.horizon_s, &a)?;
+    path_panel(&study.traces, &b)?;
+    let adaptive = study
+        .traces
+        .iter()
+        .find(|t| t.controller == ControllerKind::Mpc && t.source == Source::Adaptive);
+    if let Some(trace) = adaptive {
+        theta_panel(trace, study.size.horizon_s, "the adaptive MPC's loop", &bottom)?;
+    }
     root.present().map_err(plot_err)
 }
 
-fn lateral_panel(study: &SteeringStudy, area: &Area) -> Result<()> {
-    let task = study.figure_task;
-    let t_end = study.size.horizon_s;
+/// The figure of one `drifter control` run: lateral position, path, and `Θ̂(t)`.
+pub fn draw_run(trace: &Trace, task: Task, title: &str, out: &Path) -> Result<()> {
+    super::register_fonts();
+    let root = SVGBackend::new(out, (1200, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let (head, body) = root.split_vertically(40);
+    head.draw(&Text::new(
+        title.to_string(),
+        (20, 10),
+        (FONT, 16).into_font().style(FontStyle::Bold),
+    ))
+    .map_err(plot_err)?;
+    let horizon = trace.run.t.last().copied().unwrap_or(1.0);
+    let (top, bottom) = body.split_vertically(430);
+    let (a, b) = top.split_horizontally(760);
+    let traces = std::slice::from_ref(trace);
+    lateral_panel(traces, task, horizon, &a)?;
+    path_panel(traces, &b)?;
+    theta_panel(trace, horizon, "the loop", &bottom)?;
+    root.present().map_err(plot_err)
+}
+
+fn lateral_panel(traces: &[Trace], task: Task, t_end: f64, area: &Area) -> Result<()> {
     let lo = task.x0_m.min(task.target_m) - 0.4;
     let hi = task.x0_m.max(task.target_m) + 0.4;
     let mut c = ChartBuilder::on(area)
@@ -163,7 +191,7 @@ fn lateral_panel(study: &SteeringStudy, area: &Area) -> Result<()> {
         PURPLE.mix(0.12).filled(),
     )))
     .map_err(plot_err)?;
-    for trace in &study.traces {
+    for trace in traces {
         let (colour, name) = style(trace.controller, trace.source);
         let dash = trace.controller == ControllerKind::Rule;
         let points: Vec<(f64, f64)> =
@@ -180,9 +208,8 @@ fn lateral_panel(study: &SteeringStudy, area: &Area) -> Result<()> {
     Ok(())
 }
 
-fn path_panel(study: &SteeringStudy, area: &Area) -> Result<()> {
-    let y_end =
-        study.traces.iter().flat_map(|t| t.run.truth.iter().map(|x| x[1])).fold(1.0f64, f64::max);
+fn path_panel(traces: &[Trace], area: &Area) -> Result<()> {
+    let y_end = traces.iter().flat_map(|t| t.run.truth.iter().map(|x| x[1])).fold(1.0f64, f64::max);
     let mut c = ChartBuilder::on(area)
         .caption("paths in the river (banks at ±2 m)", (FONT, 15))
         .margin(12)
@@ -197,7 +224,7 @@ fn path_panel(study: &SteeringStudy, area: &Area) -> Result<()> {
         .axis_desc_style((FONT, 13))
         .draw()
         .map_err(plot_err)?;
-    for trace in &study.traces {
+    for trace in traces {
         let (colour, _) = style(trace.controller, trace.source);
         let width = if trace.controller == ControllerKind::Rule { 1 } else { 2 };
         c.draw_series(LineSeries::new(
@@ -209,19 +236,9 @@ fn path_panel(study: &SteeringStudy, area: &Area) -> Result<()> {
     Ok(())
 }
 
-fn theta_panel(study: &SteeringStudy, area: &Area) -> Result<()> {
-    let Some(trace) = study
-        .traces
-        .iter()
-        .find(|t| t.controller == ControllerKind::Mpc && t.source == Source::Adaptive)
-    else {
-        return Ok(());
-    };
+fn theta_panel(trace: &Trace, t_end: f64, whose: &str, area: &Area) -> Result<()> {
     let r = &trace.run;
-    let star = drifter::scenario::Scenario::paper(drifter::scenario::Case::ParabolicConstant)
-        .drifter()
-        .theta_star();
-    let t_end = study.size.horizon_s;
+    let star = trace.theta_star;
     let panels = area.split_evenly((1, 2));
     for (i, panel) in panels.iter().enumerate() {
         let value = |k: usize| if i == 0 { r.theta[k].x } else { r.theta[k].y };
@@ -232,7 +249,7 @@ fn theta_panel(study: &SteeringStudy, area: &Area) -> Result<()> {
         });
         let pad = 0.05 * (hi - lo).max(1e-6);
         let mut c = ChartBuilder::on(panel)
-            .caption(format!("β{} of the adaptive MPC's loop, ±1.96 σ", i + 1), (FONT, 15))
+            .caption(format!("β{} of {whose}, ±1.96 σ", i + 1), (FONT, 15))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)

@@ -227,6 +227,8 @@ pub struct Trace {
     pub controller: ControllerKind,
     pub source: Source,
     pub run: LoopRun,
+    /// The plant's own Θ, drawn beside Θ̂(t).
+    pub theta_star: V2,
 }
 
 /// The study.
@@ -461,6 +463,7 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
                 controller,
                 source,
                 run: r,
+                theta_star: star,
             });
             Ok((row, trace))
         })
