@@ -117,10 +117,19 @@ fn online_update((mut e, t, z): (Box<dyn Recursive>, f64, [f64; 6])) -> f64 {
     black_box(e.update(black_box(t), &z).unwrap().theta.x)
 }
 
+// One re-plan of the model-predictive controller (`common::warmed_mpc`).
+#[library_benchmark]
+#[bench::parabolic_constant(setup = common::warmed_mpc)]
+fn mpc_replan(
+    (mut mpc, point): (drifter::control::mpc::Mpc, drifter::control::prediction::Point),
+) -> f64 {
+    black_box(mpc.plan(black_box(20.0), point).1)
+}
+
 library_benchmark_group!(
     name = core;
     benchmarks = rhs_closed_loop_x1000, simulate_30s, superposition_basis_30s,
-        grid_evaluation_101x101, literal_point, fisher_30s, online_update
+        grid_evaluation_101x101, literal_point, fisher_30s, online_update, mpc_replan
 );
 
 main!(library_benchmark_groups = core);

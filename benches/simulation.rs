@@ -114,16 +114,7 @@ fn online_update(c: &mut Criterion) {
 /// drifter's computer does once a second.
 fn mpc_replan(c: &mut Criterion) {
     use criterion::BatchSize;
-    use drifter::control::closed_loop::{run, Servo, ThetaSource};
-    use drifter::control::mpc::{Mpc, MpcTuning};
-    use drifter::input::RudderInput;
-    let s = Scenario::paper(Case::ParabolicConstant);
-    let servo = Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: 1.0 };
-    let star = s.drifter().theta_star();
-    let mut mpc = Mpc::new(&s, servo, &star, 1.0, MpcTuning::DEFAULT).unwrap();
-    let start = [s.input.angle(0, 0.0), s.input.angle(1, 0.0)];
-    let r = run(&s, &mut mpc, servo, ThetaSource::Oracle, None, start, 20.0).unwrap();
-    let point = (*r.state.last().unwrap(), *r.angles.last().unwrap());
+    let (mpc, point) = common::warmed_mpc();
     let mut g = c.benchmark_group("control/one MPC re-plan");
     g.sampling_mode(SamplingMode::Flat).sample_size(20).measurement_time(Duration::from_secs(4));
     g.bench_function("parabolic-constant, 10 x 1 s", |b| {

@@ -68,3 +68,20 @@ pub fn warmed_estimator(
     }
     (e, record.t[n], record.z[n])
 }
+
+/// The model-predictive controller (default tuning, Θ known) 20 s into a lane change of 1 m from
+/// the centreline of the parabolic flow, and the point it re-plans from next: its warm start is
+/// the plan before.
+#[allow(dead_code)]
+pub fn warmed_mpc() -> (drifter::control::mpc::Mpc, drifter::control::prediction::Point) {
+    use drifter::control::closed_loop::{run, Servo, ThetaSource};
+    use drifter::control::mpc::{Mpc, MpcTuning};
+    use drifter::input::RudderInput;
+    let s = Scenario::paper(Case::ParabolicConstant);
+    let servo = Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: 1.0 };
+    let star = s.drifter().theta_star();
+    let mut mpc = Mpc::new(&s, servo, &star, 1.0, MpcTuning::DEFAULT).unwrap();
+    let start = [s.input.angle(0, 0.0), s.input.angle(1, 0.0)];
+    let r = run(&s, &mut mpc, servo, ThetaSource::Oracle, None, start, 20.0).unwrap();
+    (mpc, (*r.state.last().unwrap(), *r.angles.last().unwrap()))
+}
