@@ -19,7 +19,7 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use drifter::control::closed_loop::{run, LoopRun, Servo, ThetaSource};
+use drifter::control::closed_loop::{run, Controller, LoopRun, Servo, ThetaSource};
 use drifter::control::lateral::LaneRule;
 use drifter::control::mpc::{Mpc, MpcTuning};
 use drifter::control::reachable::{by_feedback, extreme, Family, Reach, Search};
@@ -400,22 +400,15 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
             let start_angles = [s.input.angle(0, 0.0), s.input.angle(1, 0.0)];
             let noise = seed.map(Sampled::gnss_imu);
             let began = Instant::now();
-            let r = match controller {
+            let mut controller_box: Box<dyn Controller> = match controller {
                 ControllerKind::Mpc => {
                     let theta0 = match source {
                         Source::Oracle => star,
                         _ => s.initial_estimate(),
                     };
-                    let mut c = Mpc::new(&s, servo(&s), &theta0, task.target_m, mpc)
-                        .ok_or_else(|| Error::invalid("the MPC's Θ is not physical"))?;
-                    run(
-                        &s,
-                        &mut c,
-                        servo(&s),
-                        source.theta(&s),
-                        noise,
-                        start_angles,
-                        size.horizon_s,
+                    Box::new(
+                        Mpc::new(&s, servo(&s), &theta0, task.target_m, mpc)
+                            .ok_or_else(|| Error::invalid("the MPC's Θ is not physical"))?,
                     )
                 }
                 ControllerKind::Rule => {
@@ -425,25 +418,21 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
                         .map(|(_, r)| *r)
                         .expect("a rule per start");
                     c.target_x_m = task.target_m;
-                    run(
-                        &s,
-                        &mut c,
-                        servo(&s),
-                        source.theta(&s),
-                        noise,
-                        start_angles,
-                        size.horizon_s,
-                    )
+                    Box::new(c)
                 }
-            }
-            .map_err(|e| {
-                Error::invalid(format!(
-                    "{} by {} ({}): {e}",
-                    task.name(),
-                    controller.name(),
-                    source.name()
-                ))
-            })?;
+            };
+            let theta = source.theta(&s);
+            let horizon = size.horizon_s;
+            let r =
+                run(&s, controller_box.as_mut(), servo(&s), theta, noise, start_angles, horizon)
+                    .map_err(|e| {
+                        Error::invalid(format!(
+                            "{} by {} ({}): {e}",
+                            task.name(),
+                            controller.name(),
+                            source.name()
+                        ))
+                    })?;
             let cost = began.elapsed().as_secs_f64() * 1e3 / size.horizon_s;
             let (time, rms, travel, theta_error, state_error) = metrics(&r, task.target_m, star);
             tick();
