@@ -126,3 +126,23 @@ proptest! {
         prop_assert!((shooting.cost(&v) - solution.cost).abs() <= 1e-12 * before.max(1.0));
     }
 }
+
+/// The same controller turns the drifter to a heading of 45° and holds it within 5° from 20 s to
+/// the end of a 40-s record, noise-free, in both flows.
+#[test]
+fn the_model_predictive_controller_turns_to_a_heading_and_holds_it() {
+    use drifter::control::mpc::{Mpc, MpcTuning};
+    use drifter::input::RudderInput;
+    for case in [Case::ParabolicConstant, Case::UniformConstant] {
+        let s = Scenario::paper(case);
+        let servo = Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: 1.0 };
+        let star = s.drifter().theta_star();
+        let mut mpc = Mpc::new(&s, servo, &star, 0.0, MpcTuning::DEFAULT).unwrap();
+        let target = std::f64::consts::FRAC_PI_4;
+        mpc.target_heading_rad = Some(target);
+        let start = [s.input.angle(0, 0.0), s.input.angle(1, 0.0)];
+        let r = run(&s, &mut mpc, servo, ThetaSource::Oracle, None, start, 40.0).unwrap();
+        let worst = r.truth[200..].iter().map(|x| (x[4] - target).abs()).fold(0.0, f64::max);
+        assert!(worst < 5f64.to_radians(), "{}: {worst} rad off after 20 s", s.name);
+    }
+}

@@ -1,4 +1,5 @@
-//! A nonlinear model-predictive controller for a cross-stream target: at every re-plan it takes
+//! A nonlinear model-predictive controller for a cross-stream target (or, with
+//! [`Mpc::target_heading_rad`], a heading): at every re-plan it takes
 //! the loop's state estimate and `Θ̂`, rolls the planning model ([`super::prediction`]) over a
 //! receding horizon of piecewise-constant commands, minimises
 //!
@@ -7,7 +8,8 @@
 //! ```
 //!
 //! (the lateral error averaged over the horizon `H`, the error at its end, and the change
-//! between consecutive commands, the first one against the rudders' present angles) within the
+//! between consecutive commands, the first one against the rudders' present angles; for a
+//! heading, `x − x*` is the heading error wrapped to `(−π, π]`, in rad) within the
 //! rudder limits by PANOC ([`super::shooting`]), and applies the first segment's command until
 //! the next re-plan. Each plan is warm-started from the previous one, read at the new segment
 //! times (its last segment extended). With `Θ̂` from an online estimator this is
@@ -68,6 +70,8 @@ impl MpcTuning {
 pub struct Mpc {
     /// Target cross-stream position, m.
     pub target_x_m: f64,
+    /// A heading to hold instead, rad (the lateral target is then ignored).
+    pub target_heading_rad: Option<f64>,
     /// Its tuning.
     pub tuning: MpcTuning,
     predictor: Predictor,
@@ -82,16 +86,30 @@ pub struct Mpc {
 /// `J` of one plan.
 struct Tracking {
     target: f64,
+    /// The tracked row of the plant state (`x` or the heading).
+    row: usize,
     steps: usize,
     terminal_weight: f64,
 }
 
+impl Tracking {
+    fn error(&self, p: &Point) -> f64 {
+        let e = p.0[self.row] - self.target;
+        if self.row == crate::model::row::HEADING {
+            // Wrapped to (−π, π]: a heading a full turn away is the same heading.
+            e - std::f64::consts::TAU * (e / std::f64::consts::TAU).round()
+        } else {
+            e
+        }
+    }
+}
+
 impl Objective for Tracking {
     fn stage(&self, _k: usize, p: &Point) -> f64 {
-        (p.0[0] - self.target).powi(2) / self.steps as f64
+        self.error(p).powi(2) / self.steps as f64
     }
     fn terminal(&self, p: &Point) -> f64 {
-        self.terminal_weight * (p.0[0] - self.target).powi(2)
+        self.terminal_weight * self.error(p).powi(2)
     }
 }
 
@@ -114,6 +132,7 @@ impl Mpc {
             plan: None,
             iterations: 0,
             from_measurement: false,
+            target_heading_rad: None,
         })
     }
 
@@ -139,8 +158,11 @@ impl Mpc {
                 .collect(),
             None => (0..tuning.segments).flat_map(|_| start.1).collect(),
         };
-        let objective =
-            Tracking { target: self.target_x_m, steps, terminal_weight: tuning.terminal_weight };
+        let (target, row) = match self.target_heading_rad {
+            Some(h) => (h, crate::model::row::HEADING),
+            None => (self.target_x_m, crate::model::row::POSITION_X),
+        };
+        let objective = Tracking { target, row, steps, terminal_weight: tuning.terminal_weight };
         let shooting = Shooting { predictor: &self.predictor, start, schedule, objective, steps };
         let changes = Changes { weight: tuning.change_weight, angles: start.1 };
         let solution =

@@ -198,7 +198,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             theta_star: s.drifter().theta_star(),
             run: r.clone(),
         };
-        let task = LaneTask { x0_m: s.initial.position_m[0], target_m: cmd.target_x };
+        let task = LaneTask::lane(s.initial.position_m[0], cmd.target_x);
         let title = format!("{}: lane {} m by {controller_name}", s.name, task.name());
         tables::draw_atomically(f, |tmp| {
             drifter_analysis::figures::steering_fig::draw_run(&trace, task, &title, tmp)

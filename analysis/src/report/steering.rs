@@ -2,8 +2,9 @@
 
 use crate::io::markdown::table;
 use crate::studies::steering::{
-    envelope_at, half_width_m, ControllerKind, RunRow, Source, SteeringStudy, Task, ADAPTIVE,
-    FLOWS, LANE_TOLERANCE_M, RULE_BAND_M, RULE_MAP_POINTS, SLEW_RAD_S, STARTS_M, TASKS,
+    controllers_of, envelope_at, half_width_m, ControllerKind, RunRow, Source, SteeringStudy, Task,
+    ADAPTIVE, FLOWS, HEADING_TARGET_RAD, HEADING_TOLERANCE_RAD, LANE_TOLERANCE_M, RULE_BAND_M,
+    RULE_MAP_POINTS, SLEW_RAD_S, STARTS_M, TASKS,
 };
 
 /// The median of `v` (NaN if empty).
@@ -199,17 +200,18 @@ pub fn report(s: &SteeringStudy) -> String {
     out.push_str(&table(&["flow", "largest: MPC / envelope", "smallest: MPC / envelope"], &rows));
     // Tasks.
     out.push_str(&format!(
-        "\n## Lane changes in the parabolic flow\n\nEach run starts from rest and holds the lane to the end of a {:.0}-s record; {} seeded runs per row at the default GNSS/IMU noise (seed stream `steering`, per task, controller and Θ source) and one noise-free run. *Time to lane*: the first time after which the true x stays within {LANE_TOLERANCE_M} m of the target (a run that never does counts as the record's length in the median). Every run is in `results/control.csv`.\n\n",
-        s.size.horizon_s, s.size.seeds
+        "\n## Lane changes and heading holds\n\nLane changes in the parabolic flow, and a turn to a heading of {:.0}° (from the presets' 0) held in each flow by the MPC (the rule steers across the stream only). Each run starts from rest and holds its target to the end of a {:.0}-s record; {} seeded runs per row at the default GNSS/IMU noise (seed stream `steering`, per task, controller and Θ source) and one noise-free run. *Time to target*: the first time after which the true x stays within {LANE_TOLERANCE_M} m of the lane, or the heading within {:.0}° of its target (a run that never does counts as the record's length in the median). Every run is in `results/control.csv`.\n\n",
+        HEADING_TARGET_RAD.to_degrees(), s.size.horizon_s, s.size.seeds, HEADING_TOLERANCE_RAD.to_degrees()
     ));
     let mut rows = Vec::new();
     for task in TASKS {
-        let reachable = {
+        let reachable = task.heading_rad.is_some() || {
             let ((hi, _), (lo, _)) = envelope_at(s, "parabolic", task.x0_m, s.size.horizon_s);
             let d = task.target_m - task.x0_m;
             d <= hi && d >= lo
         };
-        for controller in ControllerKind::ALL {
+        let unit = |v: f64| if task.heading_rad.is_some() { v.to_degrees() } else { v };
+        for &controller in controllers_of(&task) {
             for source in Source::ALL {
                 let (time, entered, n) = lane_time(s, task, controller, source);
                 let seeded: Vec<&RunRow> =
@@ -230,7 +232,7 @@ pub fn report(s: &SteeringStudy) -> String {
                     fmt_opt(time, 1),
                     free.and_then(|r| r.time_to_lane_s)
                         .map_or("never".into(), |t| format!("{t:.1}")),
-                    fmt_opt(med(&|r| r.rms_after_m), 3),
+                    fmt_opt(unit(med(&|r| r.rms_after_m)), 3),
                     fmt_opt(med(&|r| Some(r.travel_rad)), 0),
                     fmt_opt(med(&|r| Some(r.theta_error)), 3),
                     fmt_opt(med(&|r| Some(r.state_error_m)), 3),
@@ -245,9 +247,9 @@ pub fn report(s: &SteeringStudy) -> String {
             "controller",
             "Θ",
             "entered",
-            "median time to lane (s)",
+            "median time to target (s)",
             "noise-free (s)",
-            "median RMS after (m)",
+            "median RMS after (m; ° for a heading)",
             "median rudder travel (rad)",
             "median |Θ̂ − Θ*| at the end (1/m)",
             "median x̂ − x at the end (m)",
@@ -271,7 +273,7 @@ pub fn report(s: &SteeringStudy) -> String {
         ]);
     }
     out.push_str(&format!(
-        "\n**The estimate in the loop.** Median time to the lane of the MPC (at most 1.2 × the oracle's asked for the adaptive one; largest ratio here {worst_ratio:.2}, over {} seeds):\n\n",
+        "\n**The estimate in the loop.** Median time to the target of the MPC (at most 1.2 × the oracle's asked for the adaptive one; largest ratio here {worst_ratio:.2}, over {} seeds):\n\n",
         s.size.seeds
     ));
     out.push_str(&table(&["task (m)", "oracle (s)", "adaptive (s)", "fixed (s)"], &rows));
@@ -284,7 +286,7 @@ pub fn report(s: &SteeringStudy) -> String {
         .map(|r| r.state_error_m.abs())
         .collect();
     out.push_str(&format!(
-        "\nWith Θ fixed at the corner the loop's state filter believes a wrong model with no process noise, so its state estimate leaves the truth and the controller holds the lane it *thinks* it is in: the median |x̂ − x| at the end of the fixed-Θ MPC runs is {:.3} m (the oracle's and the adaptive's are in the table). That, not the plan, is why a non-adaptive controller misses: its error is invisible to it.\n",
+        "\nWith Θ fixed at the corner the loop's state filter believes a wrong model with no process noise, so its state estimate leaves the truth and the controller holds the lane it *thinks* it is in: the median |x̂ − x| at the end of the fixed-Θ MPC lane changes is {:.3} m (the oracle's and the adaptive's are in the table). That, not the plan, is why a non-adaptive controller misses: its error is invisible to it.\n",
         median(fixed_state)
     ));
     out

@@ -109,28 +109,79 @@ pub fn half_width_m(flow: &str) -> Option<f64> {
 /// Cross-stream starts of the envelope, m.
 pub const STARTS_M: [f64; 3] = [0.0, 0.5, 1.0];
 
-/// A lane change: from `x0_m` to `target_m`, held to the end of the record.
+/// A task: a lane change from `x0_m` to `target_m`, or (with `heading_rad`) a heading to turn
+/// to and hold from `x0_m`, each held to the end of the record, in the flow `flow`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Task {
+    pub flow: &'static str,
     pub x0_m: f64,
     pub target_m: f64,
+    pub heading_rad: Option<f64>,
 }
 
 impl Task {
-    /// Its name in tables: `0 → +0.5`.
+    /// A lane change in the parabolic flow.
+    pub const fn lane(x0_m: f64, target_m: f64) -> Task {
+        Task { flow: "parabolic", x0_m, target_m, heading_rad: None }
+    }
+
+    /// Its name in tables: `0 → +0.5` for a lane, `heading 45° (uniform)` for a heading.
     pub fn name(&self) -> String {
-        format!("{} → {:+}", self.x0_m, self.target_m)
+        match self.heading_rad {
+            None => format!("{} → {:+}", self.x0_m, self.target_m),
+            Some(h) => format!("heading {:.0}° ({})", h.to_degrees(), self.flow),
+        }
+    }
+
+    /// The tracked error at a state: `x − x*` in m, or the heading error wrapped to `(−π, π]`.
+    pub fn error(&self, x: &[f64; 6]) -> f64 {
+        match self.heading_rad {
+            None => x[0] - self.target_m,
+            Some(h) => {
+                let e = x[4] - h;
+                e - std::f64::consts::TAU * (e / std::f64::consts::TAU).round()
+            }
+        }
+    }
+
+    /// Within this of the target the task is met: [`LANE_TOLERANCE_M`] or
+    /// [`HEADING_TOLERANCE_RAD`].
+    pub fn tolerance(&self) -> f64 {
+        if self.heading_rad.is_some() {
+            HEADING_TOLERANCE_RAD
+        } else {
+            LANE_TOLERANCE_M
+        }
     }
 }
 
-/// The lane changes in the parabolic flow (half-width 2 m).
-pub const TASKS: [Task; 5] = [
-    Task { x0_m: 0.0, target_m: 0.5 },
-    Task { x0_m: 0.0, target_m: -0.5 },
-    Task { x0_m: 0.0, target_m: 1.0 },
-    Task { x0_m: 0.0, target_m: -1.0 },
-    Task { x0_m: 1.0, target_m: 0.0 },
+/// Within this of the heading asked for the heading is held, rad (the 5°).
+pub const HEADING_TOLERANCE_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// The heading to turn to and hold, rad: 45° from the presets' initial heading of 0 (the paper
+/// is silent; a quarter of the way to crosswise, well inside what the modes map turns to).
+pub const HEADING_TARGET_RAD: f64 = std::f64::consts::FRAC_PI_4;
+
+/// The tasks: lane changes in the parabolic flow (half-width 2 m), then a heading hold in each
+/// flow from the centreline.
+pub const TASKS: [Task; 7] = [
+    Task::lane(0.0, 0.5),
+    Task::lane(0.0, -0.5),
+    Task::lane(0.0, 1.0),
+    Task::lane(0.0, -1.0),
+    Task::lane(1.0, 0.0),
+    Task { flow: "parabolic", x0_m: 0.0, target_m: 0.0, heading_rad: Some(HEADING_TARGET_RAD) },
+    Task { flow: "uniform", x0_m: 0.0, target_m: 0.0, heading_rad: Some(HEADING_TARGET_RAD) },
 ];
+
+/// The controllers that take `task`: the rule steers across the stream only.
+pub fn controllers_of(task: &Task) -> &'static [ControllerKind] {
+    if task.heading_rad.is_some() {
+        &ControllerKind::ALL[..1]
+    } else {
+        &ControllerKind::ALL
+    }
+}
 
 /// A controller of the study.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -183,9 +234,9 @@ pub struct RunRow {
     pub source: Source,
     /// `None` for the noise-free run.
     pub seed: Option<u64>,
-    /// First time after which the true `x` stays within [`LANE_TOLERANCE_M`] of the target, s.
+    /// First time after which the tracked error stays within the task's tolerance, s.
     pub time_to_lane_s: Option<f64>,
-    /// RMS of `x − x*` from that time on, m.
+    /// RMS of the tracked error from that time on (m, or rad for a heading).
     pub rms_after_m: Option<f64>,
     /// Total rudder travel, rad.
     pub travel_rad: f64,
@@ -252,7 +303,7 @@ fn servo(s: &Scenario) -> Servo {
     Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: SLEW_RAD_S }
 }
 
-/// The paper scenario of the parabolic flow started at `x0`.
+/// The paper scenario of `case` started at `x0`.
 fn scenario_at(case: Case, x0: f64) -> Scenario {
     let mut s = Scenario::paper(case);
     s.initial.position_m[0] = x0;
@@ -268,12 +319,12 @@ pub fn job_count(size: &Size) -> usize {
     envelope + open_loop + runs
 }
 
-/// The metrics of one run toward `target`.
-fn metrics(r: &LoopRun, target: f64, star: V2) -> (Option<f64>, Option<f64>, f64, f64, f64) {
+/// The metrics of one run of `task`.
+fn metrics(r: &LoopRun, task: &Task, star: V2) -> (Option<f64>, Option<f64>, f64, f64, f64) {
     let n = r.t.len();
     let mut last_out = None;
     for k in 0..n {
-        if (r.truth[k][0] - target).abs() > LANE_TOLERANCE_M {
+        if task.error(&r.truth[k]).abs() > task.tolerance() {
             last_out = Some(k);
         }
     }
@@ -284,7 +335,7 @@ fn metrics(r: &LoopRun, target: f64, star: V2) -> (Option<f64>, Option<f64>, f64
     };
     let time = entered.map(|k| r.t[k]);
     let rms = entered.map(|k| {
-        let e: f64 = r.truth[k..].iter().map(|x| (x[0] - target).powi(2)).sum();
+        let e: f64 = r.truth[k..].iter().map(|x| task.error(x).powi(2)).sum();
         (e / (n - k) as f64).sqrt()
     });
     let travel =
@@ -377,7 +428,7 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
         .collect::<Result<Vec<_>>>()?;
     let mut jobs = Vec::new();
     for task in TASKS {
-        for controller in ControllerKind::ALL {
+        for &controller in controllers_of(&task) {
             for source in Source::ALL {
                 for k in 0..=size.seeds {
                     let seed = (k < size.seeds).then(|| {
@@ -395,7 +446,8 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
     let results = jobs
         .par_iter()
         .map(|&(task, controller, source, seed, first)| {
-            let s = scenario_at(Case::ParabolicConstant, task.x0_m);
+            let case = FLOWS.iter().find(|(f, _)| *f == task.flow).expect("a flow of the study").1;
+            let s = scenario_at(case, task.x0_m);
             let star = s.drifter().theta_star();
             let start_angles = [s.input.angle(0, 0.0), s.input.angle(1, 0.0)];
             let noise = seed.map(Sampled::gnss_imu);
@@ -406,10 +458,10 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
                         Source::Oracle => star,
                         _ => s.initial_estimate(),
                     };
-                    Box::new(
-                        Mpc::new(&s, servo(&s), &theta0, task.target_m, mpc)
-                            .ok_or_else(|| Error::invalid("the MPC's Θ is not physical"))?,
-                    )
+                    let mut c = Mpc::new(&s, servo(&s), &theta0, task.target_m, mpc)
+                        .ok_or_else(|| Error::invalid("the MPC's Θ is not physical"))?;
+                    c.target_heading_rad = task.heading_rad;
+                    Box::new(c)
                 }
                 ControllerKind::Rule => {
                     let mut c = rules
@@ -434,7 +486,7 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
                         ))
                     })?;
             let cost = began.elapsed().as_secs_f64() * 1e3 / size.horizon_s;
-            let (time, rms, travel, theta_error, state_error) = metrics(&r, task.target_m, star);
+            let (time, rms, travel, theta_error, state_error) = metrics(&r, &task, star);
             tick();
             let row = RunRow {
                 task,
@@ -507,8 +559,10 @@ pub fn frame(study: &SteeringStudy) -> Result<DataFrame> {
     };
     Ok(DataFrame::new_infer_height(vec![
         s("task", &|x| x.task.name()),
+        s("flow", &|x| x.task.flow.to_string()),
         f("x0_m", &|x| x.task.x0_m),
-        f("target_m", &|x| x.task.target_m),
+        f("target_m", &|x| if x.task.heading_rad.is_some() { f64::NAN } else { x.task.target_m }),
+        f("target_heading_rad", &|x| x.task.heading_rad.unwrap_or(f64::NAN)),
         s("controller", &|x| x.controller.name().into()),
         s("theta", &|x| x.source.name().into()),
         s("seed", &|x| x.seed.map_or("noise-free".into(), |v| v.to_string())),
