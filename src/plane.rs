@@ -28,3 +28,9 @@ pub fn symmetric_eigenvalues(m: &Matrix2<f64>) -> (f64, f64) {
     let r = (half_diff * half_diff + off * off).sqrt();
     (half_trace - r, half_trace + r)
 }
+
+/// `angle` wrapped to `(−π, π]` (up to rounding at the ends): a heading a whole number of turns
+/// away is the same heading.
+pub fn wrap_angle(angle: f64) -> f64 {
+    angle - std::f64::consts::TAU * (angle / std::f64::consts::TAU).round()
+}

@@ -138,20 +138,24 @@ impl ParametricSystem for ServoPlant<'_> {
         let w = ((t - self.span.0) / (self.span.1 - self.span.0)).clamp(0.0, 1.0);
         let (a, b) = self.angles;
         let phi = [a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1])];
-        let s = DrifterPlant::state(x);
-        let (p_ddot, theta_ddot, _) = self.drifter.two_rudder_dynamics(&s, self.flow, &phi);
-        dx.copy_from_slice(&[
-            s.velocity.x,
-            s.velocity.y,
-            p_ddot.x,
-            p_ddot.y,
-            s.angular_velocity,
-            theta_ddot,
-        ]);
+        dx.copy_from_slice(&plant_rhs(self.drifter, self.flow, x, &phi));
     }
     fn d_theta(&self, _t: f64, _x: &[f64]) -> DMatrix<f64> {
         DMatrix::zeros(6, 0)
     }
+}
+
+/// `ẋ = (ṗ, p̈, ω, θ̈)` of the two-rudder plant (eqs (2), (6), (9)) at the state `x = (p, ṗ, θ, ω)`
+/// and the angles `phi`: the right-hand side of the loop's truth and of the planning model.
+pub fn plant_rhs(
+    drifter: &Drifter,
+    flow: &crate::flow::FlowConfig,
+    x: &[f64],
+    phi: &[f64; 2],
+) -> [f64; 6] {
+    let s = DrifterPlant::state(x);
+    let (p_ddot, theta_ddot, _) = drifter.two_rudder_dynamics(&s, flow, phi);
+    [s.velocity.x, s.velocity.y, p_ddot.x, p_ddot.y, s.angular_velocity, theta_ddot]
 }
 
 /// The state one interval on, by the fixed-step integration of the estimators

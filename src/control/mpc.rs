@@ -79,8 +79,6 @@ pub struct Mpc {
     plan: Option<(f64, Vec<f64>)>,
     /// PANOC iterations of the last re-plan.
     pub iterations: usize,
-    /// Plan from the raw measurement instead of the loop's filtered state.
-    pub from_measurement: bool,
 }
 
 /// `J` of one plan.
@@ -96,8 +94,7 @@ impl Tracking {
     fn error(&self, p: &Point) -> f64 {
         let e = p.0[self.row] - self.target;
         if self.row == crate::model::row::HEADING {
-            // Wrapped to (−π, π]: a heading a full turn away is the same heading.
-            e - std::f64::consts::TAU * (e / std::f64::consts::TAU).round()
+            crate::plane::wrap_angle(e)
         } else {
             e
         }
@@ -131,7 +128,6 @@ impl Mpc {
             predictor,
             plan: None,
             iterations: 0,
-            from_measurement: false,
             target_heading_rad: None,
         })
     }
@@ -214,8 +210,7 @@ impl Controller for Mpc {
     fn command(&mut self, t: f64, observed: &Observation, estimate: &Estimate) -> [f64; 2] {
         // Certainty equivalence: plan with Θ̂ (kept as it was if it is not physical).
         self.predictor.set_theta(&estimate.theta);
-        let x = if self.from_measurement { observed.z } else { observed.state };
-        let (u, _) = self.plan(t, (x, observed.angles));
+        let (u, _) = self.plan(t, (observed.state, observed.angles));
         [u[0], u[1]]
     }
 }

@@ -10,7 +10,6 @@
 
 use super::closed_loop::Servo;
 use crate::flow::FlowConfig;
-use crate::identify::DrifterPlant;
 use crate::model::Drifter;
 use crate::plane::V2;
 use crate::scenario::Scenario;
@@ -55,9 +54,7 @@ impl Predictor {
     }
 
     fn rhs(&self, x: &[f64; 6], phi: &[f64; 2]) -> [f64; 6] {
-        let s = DrifterPlant::state(x);
-        let (p_ddot, theta_ddot, _) = self.drifter.two_rudder_dynamics(&s, &self.flow, phi);
-        [s.velocity.x, s.velocity.y, p_ddot.x, p_ddot.y, s.angular_velocity, theta_ddot]
+        super::closed_loop::plant_rhs(&self.drifter, &self.flow, x, phi)
     }
 
     /// One step toward `command`: the servo moves the angles, the plant is integrated with them

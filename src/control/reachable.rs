@@ -337,13 +337,12 @@ fn search<S: Schedule + Sync>(
             }
         }
     }
-    let best = (current.0, (), current.1);
     Extreme {
-        displacement_m: direction * best.0,
+        displacement_m: direction * current.0,
         per_start_m: solved.iter().map(|s| direction * s.0).collect(),
         converged: solved.iter().filter(|s| s.1.converged).count(),
         iterations,
-        commands: (0..shooting.steps).map(|k| shooting.schedule.command(&best.2, k)).collect(),
+        commands: (0..shooting.steps).map(|k| shooting.schedule.command(&current.1, k)).collect(),
         truth_m: f64::NAN,
     }
 }

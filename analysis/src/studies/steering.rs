@@ -137,10 +137,7 @@ impl Task {
     pub fn error(&self, x: &[f64; 6]) -> f64 {
         match self.heading_rad {
             None => x[0] - self.target_m,
-            Some(h) => {
-                let e = x[4] - h;
-                e - std::f64::consts::TAU * (e / std::f64::consts::TAU).round()
-            }
+            Some(h) => drifter::plane::wrap_angle(x[4] - h),
         }
     }
 
