@@ -1,26 +1,29 @@
-# drifter: build, test, benchmark and regenerate the paper's results.
+# drifter: build, test, benchmark and regenerate the paper's results. `make` alone prints this.
 #
-#   make test           core library and analysis crate tests (what CI runs)
+#   make figures        the paper's results: Figs 2-7 and their extras, the summary table with the
+#                       means, the spectra, the reproduction report (101 x 101 grids)
+#   make test           core library and analysis crate tests (the README's test command)
+#   make all            make figures and every study beyond the paper that CI checks byte for byte:
+#                       the estimator comparison, identifiability, experiment design, bench history
 #   make install        an optimised drifter on the PATH (cargo install --path analysis --locked)
-#   make figures        regenerate every figure and table of the paper (101 x 101 grids)
-#   make figures-quick  the same at 21 x 21 into results/quick/ (for review; not committed)
+#   make figures-quick  make figures at GRID=21 into results/quick/ (for review; not committed)
 #   make bench          criterion benchmarks
 #   make bench-check    instruction counts (valgrind) against benches/history.csv; fails on a rise > 3 %
 #   make bench-record   append instruction counts and criterion medians to benches/history.csv
 #   make reproduction   the reproduction study (analysis/REPRODUCTION.md; part of make figures)
-#   make repro-search   the joint search over every undisclosed choice (10^5 members, about 25 min
-#                       on 2 cores; not part of make figures, which reads its committed summary)
+#   make repro-search   the joint search over every undisclosed choice (10^5 members; not part of
+#                       make figures, which reads its committed summary)
 #   make repro-search-slurm  the same search's shards on a real single-node Slurm, compared
 #                       byte for byte with the local run of make repro-search
 #   make repro-search-check  re-runs every 499th member of the search against its committed rows
-#   make estimators     the estimator comparison (analysis/ESTIMATORS.md; part of make figures)
-#   make identifiability the limit under noise (analysis/IDENTIFIABILITY.md; part of make figures)
-#   make design         the experiment design (analysis/DESIGN.md; part of make figures)
+#   make estimators     the estimator comparison (analysis/ESTIMATORS.md; part of make all)
+#   make identifiability the limit under noise (analysis/IDENTIFIABILITY.md; part of make all)
+#   make design         the experiment design (analysis/DESIGN.md; part of make all)
 #   make validate       the held-out validation suite of drifter estimate (50 drifters x 4 records;
-#                       analysis/VALIDATION.md, results/validation.csv; not part of make figures)
+#                       analysis/VALIDATION.md, results/validation.csv)
 #   make validate-sample its first 6 drifters x 2 records into a scratch folder, checks enforced (CI)
 #   make online         every recursive estimator against the bound (analysis/ONLINE.md,
-#                       results/online.csv; 400/100 records per case; not part of make figures)
+#                       results/online.csv; 400/100 records per case)
 #   make online-sample  the same with 2 records per group and a 60-s long track, into a scratch folder (CI)
 #   make control        the motion modes under constant rudder angles, 61 x 61 pairs
 #                       (analysis/CONTROL.md, results/control-modes.csv, figures/control-modes-*.svg),
@@ -30,8 +33,11 @@
 #   make control-full   the steering study with 50 seeds per variant (analysis/STEERING-50.md,
 #                       results/control-50.csv; not part of make control)
 #   make control-sample both at a small size into a scratch folder (CI)
+#   make timings        a fresh clone's make figures, make test and build footprint, timed and
+#                       written into README.md and docs/timings.md (about 20 min)
 #   make check-engines  both sweep engines on every grid point, and the tolerance study
 #   make lint           rustfmt and clippy, as CI checks them
+#   make ci             what CI runs on a clean clone (.ci/run)
 #   make slurm-check    a small study on a real single-node Slurm (installs slurm and munge if missing)
 #   make studies        every study file of analysis/studies/ on this machine, into results/studies/
 #
@@ -40,7 +46,8 @@
 # data only; `drifter summary` writes results/summary.{csv,md} and the README's summary section.
 # Touching the core or the compute commands re-runs the compute stage; touching a figure module
 # re-draws only its figures. The figure rules follow the registry in analysis/src/figures/mod.rs
-# (`drifter registry`); a test checks that they agree.
+# (`drifter registry`, whose `part` column says whether make figures or make all draws a figure);
+# a test checks that they agree.
 
 CARGO ?= cargo
 GRID ?= 101
@@ -74,7 +81,7 @@ TRAJECTORIES := $(CASES:%=$(DATA)/trajectory-%.csv)
 # core's one list of laws) through a generated fragment; make builds it first and restarts.
 # Goals that draw nothing (test, lint, bench) do not need it.
 LAWS_MK ?= target/laws.mk
-ifneq ($(filter-out test lint install bench bench-instructions bench-check bench-record ci all build,$(or $(MAKECMDGOALS),all)),)
+ifneq ($(filter-out help test lint install bench bench-instructions bench-check bench-record ci build figures figures-quick reproduction timings,$(or $(MAKECMDGOALS),help)),)
 -include $(LAWS_MK)
 endif
 ESTIMATOR_MAPS := $(foreach l,$(LAWS),$(foreach c,$(CASES),estimators-$(l)-$(c)))
@@ -89,24 +96,27 @@ IDENTIFIABILITY_FIGURES := $(FIG)/identifiability-bound.svg $(FIG)/identifiabili
 FLOWS := parabolic uniform
 DESIGN_FIGURES := $(FIG)/design-bound.svg $(FLOWS:%=$(FIG)/design-schedule-%.svg) $(FLOWS:%=$(FIG)/design-map-%.svg)
 
-FIGURES := $(FIG)/fig2-flow-profile.svg \
+# The paper's figures (registry part `paper`) and those of the studies beyond it (part `beyond`).
+PAPER_FIGURES := $(FIG)/fig2-flow-profile.svg \
 	$(FIG)/fig3-parabolic-constant.svg $(FIG)/fig4-parabolic-sinusoidal.svg \
 	$(FIG)/fig5-uniform-constant.svg $(FIG)/fig6-uniform-sinusoidal.svg \
 	$(FIG)/fig7-spectra-phi22.svg $(FIG)/fig7-spectra-phi22-db.svg $(FIG)/fig7-spectra-all.svg \
 	$(CASES:%=$(FIG)/extra-trajectory-%.svg) \
 	$(FIG)/repro-sensitivity.svg $(CASES:%=$(FIG)/repro-trench-%.svg) \
-	$(FIG)/repro-search-pareto.svg $(FIG)/repro-search-sensitivity.svg \
-	$(IDENTIFIABILITY_FIGURES) \
+	$(FIG)/repro-search-pareto.svg $(FIG)/repro-search-sensitivity.svg
+BEYOND_FIGURES := $(IDENTIFIABILITY_FIGURES) \
 	$(DESIGN_FIGURES) \
 	$(ESTIMATOR_FIGURES) \
 	$(FIG)/bench-history.svg
 
-.PHONY: install all test figures figures-quick bench bench-instructions bench-check bench-record lint ci check-engines build reproduction \
+.PHONY: help install all test timings figures figures-quick bench bench-instructions bench-check bench-record lint ci check-engines build reproduction \
 	repro-search repro-search-slurm repro-search-check \
 	estimators identifiability design slurm-check studies study-files validate validate-sample \
 	online online-sample control control-full control-sample
 
-all: test
+.DEFAULT_GOAL := help
+help:
+	@awk '/^#/ { sub(/^# ?/, ""); print; next } { exit }' $(firstword $(MAKEFILE_LIST))
 
 test:
 	$(CARGO) test --workspace
@@ -158,11 +168,13 @@ bench-record: bench-instructions | build
 build:
 	$(CARGO) test --workspace --no-run
 
-figures: $(FIGURES) $(SUMMARY)/summary.csv $(REPORT) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) \
+figures: $(PAPER_FIGURES) $(SUMMARY)/summary.csv $(REPORT)
+
+all: figures $(BEYOND_FIGURES) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) \
 	$(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) $(DESIGN_CSV) $(DESIGN_REPORT)
 
 figures-quick:
-	$(MAKE) figures GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED= REPORT=results/quick/REPRODUCTION.md ESTIMATORS_REPORT=results/quick/ESTIMATORS.md NOISE_GRID=11 IDENTIFIABILITY_REPORT=results/quick/IDENTIFIABILITY.md DESIGN_REPORT=results/quick/DESIGN.md
+	$(MAKE) figures GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED= REPORT=results/quick/REPRODUCTION.md
 
 $(LAWS_MK): $(CORE_SRC) | build
 	@mkdir -p $(dir $@)
@@ -376,4 +388,11 @@ control-sample: build
 		--envelope-csv target/control-sample/control-envelope.csv \
 		--report target/control-sample/STEERING.md --figures target/control-sample
 
-ci: lint test
+ci:
+	bash .ci/run
+
+# A fresh clone of HEAD in a scratch folder: make figures, then make test, each timed, the build's
+# footprint and the binary's size; written into README.md (between its timings markers) and
+# docs/timings.md. Not part of CI (the times are this machine's).
+timings:
+	bash analysis/scripts/timings.sh

@@ -1,8 +1,11 @@
 //! The Makefile follows the figure registry: every registered figure has a rule that draws it
-//! with its own id, and `make figures` builds exactly the registered outputs.
+//! with its own id, `make figures` builds exactly the paper's part of the registry and `make all`
+//! every registered output.
 
 use std::path::Path;
 use std::process::Command;
+
+use drifter_analysis::figures::Part;
 
 /// `make` with `args`, its list of laws taken from this test's own binary (`drifter laws`), so
 /// that the dry run neither builds nor writes anything.
@@ -54,8 +57,8 @@ fn every_registered_figure_has_a_make_rule_that_draws_it() {
     }
 }
 
-#[test]
-fn make_figures_builds_exactly_the_registry() {
+/// The figures the dry run of `make GOAL` draws, sorted.
+fn planned_figures(goal: &str) -> Vec<String> {
     let plan = make(&[
         "-n",
         "-B",
@@ -63,16 +66,35 @@ fn make_figures_builds_exactly_the_registry() {
         "DATA=/nonexistent-data",
         "SUMMARY=/nonexistent-sum",
         "EMBED=",
-        "figures",
+        goal,
     ]);
-    let mut planned: Vec<&str> = plan
+    let mut planned: Vec<String> = plan
         .lines()
         .filter(|l| l.contains(" figure "))
         .filter_map(|l| l.split("--out /nonexistent-fig/").nth(1))
+        .map(String::from)
         .collect();
     planned.sort();
-    let mut registered: Vec<String> =
-        drifter_analysis::figures::registry().into_iter().map(|f| f.output).collect();
-    registered.sort();
-    assert_eq!(planned, registered);
+    planned
+}
+
+/// The registered figures of `part` (all of them for `None`), sorted.
+fn registered(part: Option<Part>) -> Vec<String> {
+    let mut names: Vec<String> = drifter_analysis::figures::registry()
+        .into_iter()
+        .filter(|f| part.is_none_or(|p| f.part == p))
+        .map(|f| f.output)
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn make_figures_builds_exactly_the_papers_part_of_the_registry() {
+    assert_eq!(planned_figures("figures"), registered(Some(Part::Paper)));
+}
+
+#[test]
+fn make_all_builds_exactly_the_registry() {
+    assert_eq!(planned_figures("all"), registered(None));
 }

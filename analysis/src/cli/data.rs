@@ -51,14 +51,15 @@ pub fn figure(cmd: Figure) -> Result<()> {
     figures::draw(&cmd.id, &cmd.data, &cmd.out)
 }
 
-/// Runs `registry`: id, paper figure, inputs, output, drawing module, tab-separated.
+/// Runs `registry`: id, paper figure, part, inputs, output, drawing module, tab-separated.
 pub fn registry() -> Result<()> {
-    let mut text = String::from("id\tpaper_figure\tinputs\toutput\tmodule\n");
+    let mut text = String::from("id\tpaper_figure\tpart\tinputs\toutput\tmodule\n");
     for f in figures::registry() {
         text.push_str(&format!(
-            "{}\t{}\t{}\t{}\t{}\n",
+            "{}\t{}\t{}\t{}\t{}\t{}\n",
             f.id,
             f.paper_figure.unwrap_or("-"),
+            f.part.name(),
             f.inputs.join(" "),
             f.output,
             f.module

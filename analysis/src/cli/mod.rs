@@ -66,7 +66,8 @@ enum Command {
     FlowProfile(data::FlowProfile),
     /// Draw one figure of the registry from the data folder.
     Figure(data::Figure),
-    /// List the figure registry: id, paper figure, inputs, output, drawing module.
+    /// List the figure registry: id, paper figure, part (`make figures` or `make all`), inputs,
+    /// output, drawing module.
     Registry,
     /// List the adaptation laws of the estimator comparison, one name a line.
     Laws,

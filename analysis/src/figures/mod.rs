@@ -2,8 +2,9 @@
 //!
 //! Each entry names the paper figure it reproduces (if any), the data files it reads (relative
 //! to the data folder, all written by the CLI's compute stages), the SVG it writes, and the
-//! module that draws it. The Makefile's figure rules follow this list; a test checks that they
-//! agree. Drawing code reads data only: it never integrates anything.
+//! module that draws it, and the part of the pipeline it belongs to ([`Part`]: `make figures`
+//! draws the paper's, `make all` every one). The Makefile's figure rules follow this list; a test
+//! checks that they agree. Drawing code reads data only: it never integrates anything.
 
 mod bench_fig;
 mod common;
@@ -35,6 +36,27 @@ pub use convergence_map::{draw_table as draw_map_table, scenario_title};
 /// How a figure is drawn: from the data folder to the output file.
 pub type Draw = fn(&FigureSpec, &Path, &Path) -> Result<()>;
 
+/// The two parts of the pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    /// The paper's results and their reproduction (`make figures`): Figs 2–7, the trajectories
+    /// behind Fig 7, and the reproduction report's figures, the joint search's included.
+    Paper,
+    /// The studies beyond the paper (`make all` adds them): the estimator comparison, the
+    /// identifiability study, the experiment design, the benchmark history.
+    Beyond,
+}
+
+impl Part {
+    /// The name `drifter registry` prints.
+    pub fn name(self) -> &'static str {
+        match self {
+            Part::Paper => "paper",
+            Part::Beyond => "beyond",
+        }
+    }
+}
+
 /// One figure of the pipeline.
 #[derive(Clone)]
 pub struct FigureSpec {
@@ -42,6 +64,8 @@ pub struct FigureSpec {
     pub id: String,
     /// The paper's figure it reproduces, if any.
     pub paper_figure: Option<&'static str>,
+    /// Which part of the pipeline draws it: `make figures` (the paper) or `make all`.
+    pub part: Part,
     /// Data files read, relative to the data folder.
     pub inputs: Vec<String>,
     /// SVG file written, relative to the figures folder.
@@ -59,6 +83,7 @@ pub fn registry() -> Vec<FigureSpec> {
     let mut figs = vec![FigureSpec {
         id: "fig2".into(),
         paper_figure: Some("2"),
+        part: Part::Paper,
         inputs: vec![FLOW_PROFILE_FILE.into()],
         output: "fig2-flow-profile.svg".into(),
         module: "analysis/src/figures/flow_profile.rs",
@@ -69,6 +94,7 @@ pub fn registry() -> Vec<FigureSpec> {
         figs.push(FigureSpec {
             id: format!("fig{}", case.paper_figure()),
             paper_figure: Some(["3", "4", "5", "6"][case.paper_figure() as usize - 3]),
+            part: Part::Paper,
             inputs: vec![sweep_file(case)],
             output: format!("fig{}-{}.svg", case.paper_figure(), case.name()),
             module: "analysis/src/figures/convergence_map.rs",
@@ -80,6 +106,7 @@ pub fn registry() -> Vec<FigureSpec> {
     figs.push(FigureSpec {
         id: "fig7".into(),
         paper_figure: Some("7"),
+        part: Part::Paper,
         inputs: trajectories.clone(),
         output: "fig7-spectra-phi22.svg".into(),
         module: "analysis/src/figures/spectra_fig.rs",
@@ -89,6 +116,7 @@ pub fn registry() -> Vec<FigureSpec> {
     figs.push(FigureSpec {
         id: "fig7-db".into(),
         paper_figure: Some("7 (dB)"),
+        part: Part::Paper,
         inputs: trajectories.clone(),
         output: "fig7-spectra-phi22-db.svg".into(),
         module: "analysis/src/figures/spectra_fig.rs",
@@ -98,6 +126,7 @@ pub fn registry() -> Vec<FigureSpec> {
     figs.push(FigureSpec {
         id: "fig7-all".into(),
         paper_figure: Some("7 (all elements)"),
+        part: Part::Paper,
         inputs: trajectories,
         output: "fig7-spectra-all.svg".into(),
         module: "analysis/src/figures/spectra_fig.rs",
@@ -108,6 +137,7 @@ pub fn registry() -> Vec<FigureSpec> {
         figs.push(FigureSpec {
             id: format!("trajectory-{}", case.name()),
             paper_figure: None,
+            part: Part::Paper,
             inputs: vec![trajectory_file(case)],
             output: format!("extra-trajectory-{}.svg", case.name()),
             module: "analysis/src/figures/trajectory_fig.rs",
@@ -118,6 +148,7 @@ pub fn registry() -> Vec<FigureSpec> {
     figs.push(FigureSpec {
         id: "repro-sensitivity".into(),
         paper_figure: None,
+        part: Part::Paper,
         inputs: vec![SENSITIVITY_FILE.into()],
         output: "repro-sensitivity.svg".into(),
         module: "analysis/src/figures/sensitivity_fig.rs",
@@ -128,6 +159,7 @@ pub fn registry() -> Vec<FigureSpec> {
         figs.push(FigureSpec {
             id: format!("repro-trench-{}", case.name()),
             paper_figure: Some(["3", "4", "5", "6"][case.paper_figure() as usize - 3]),
+            part: Part::Paper,
             inputs: vec![sweep_file(case)],
             output: format!("repro-trench-{}.svg", case.name()),
             module: "analysis/src/figures/convergence_map.rs",
@@ -148,6 +180,7 @@ fn estimator_figures(figs: &mut Vec<FigureSpec>) {
             figs.push(FigureSpec {
                 id: format!("estimators-{law}-{}", case.name()),
                 paper_figure: None,
+                part: Part::Beyond,
                 inputs: vec![paths::estimator_map_file(&law, case)],
                 output: format!("estimators-{law}-{}.svg", case.name()),
                 module: "analysis/src/figures/convergence_map.rs",
@@ -159,6 +192,7 @@ fn estimator_figures(figs: &mut Vec<FigureSpec>) {
     figs.push(FigureSpec {
         id: "estimators-summary".into(),
         paper_figure: None,
+        part: Part::Beyond,
         inputs: vec![paths::ESTIMATORS_SUMMARY_FILE.into()],
         output: "estimators-summary.svg".into(),
         module: "analysis/src/figures/estimators_fig.rs",
@@ -169,6 +203,7 @@ fn estimator_figures(figs: &mut Vec<FigureSpec>) {
         figs.push(FigureSpec {
             id: format!("estimators-conditioning-{}", case.name()),
             paper_figure: None,
+            part: Part::Beyond,
             inputs: vec![paths::conditioning_file(case)],
             output: format!("estimators-conditioning-{}.svg", case.name()),
             module: "analysis/src/figures/estimators_fig.rs",
@@ -188,6 +223,7 @@ fn identification_figures(figs: &mut Vec<FigureSpec>) {
         figs.push(FigureSpec {
             id: format!("identifiability-{id}"),
             paper_figure: None,
+            part: Part::Beyond,
             inputs: vec![paths::IDENTIFIABILITY_FILE.into()],
             output: format!("identifiability-{id}.svg"),
             module: "analysis/src/figures/identifiability_fig.rs",
@@ -199,6 +235,7 @@ fn identification_figures(figs: &mut Vec<FigureSpec>) {
         figs.push(FigureSpec {
             id: format!("identifiability-ellipses-{}", case.name()),
             paper_figure: Some(["3", "4", "5", "6"][case.paper_figure() as usize - 3]),
+            part: Part::Beyond,
             inputs: vec![sweep_file(case), paths::IDENTIFIABILITY_ELLIPSES_FILE.into()],
             output: format!("identifiability-ellipses-{}.svg", case.name()),
             module: "analysis/src/figures/identifiability_fig.rs",
@@ -209,6 +246,7 @@ fn identification_figures(figs: &mut Vec<FigureSpec>) {
     figs.push(FigureSpec {
         id: "design-bound".into(),
         paper_figure: None,
+        part: Part::Beyond,
         inputs: vec![paths::DESIGN_FILE.into()],
         output: "design-bound.svg".into(),
         module: "analysis/src/figures/design_fig.rs",
@@ -219,6 +257,7 @@ fn identification_figures(figs: &mut Vec<FigureSpec>) {
         figs.push(FigureSpec {
             id: format!("design-schedule-{flow}"),
             paper_figure: None,
+            part: Part::Beyond,
             inputs: vec![paths::DESIGN_SCHEDULES_FILE.into()],
             output: format!("design-schedule-{flow}.svg"),
             module: "analysis/src/figures/design_fig.rs",
@@ -228,6 +267,7 @@ fn identification_figures(figs: &mut Vec<FigureSpec>) {
         figs.push(FigureSpec {
             id: format!("design-map-{flow}"),
             paper_figure: None,
+            part: Part::Beyond,
             inputs: vec![paths::design_map_file(flow)],
             output: format!("design-map-{flow}.svg"),
             module: "analysis/src/figures/design_fig.rs",
@@ -243,6 +283,7 @@ fn pipeline_figures(figs: &mut Vec<FigureSpec>) {
     figs.push(FigureSpec {
         id: "repro-search-pareto".into(),
         paper_figure: None,
+        part: Part::Paper,
         inputs: vec![search_tables::HELD_OUT_DATA_FILE.into()],
         output: "repro-search-pareto.svg".into(),
         module: "analysis/src/figures/search_fig.rs",
@@ -252,6 +293,7 @@ fn pipeline_figures(figs: &mut Vec<FigureSpec>) {
     figs.push(FigureSpec {
         id: "repro-search-sensitivity".into(),
         paper_figure: None,
+        part: Part::Paper,
         inputs: vec![search_tables::SENSITIVITY_DATA_FILE.into()],
         output: "repro-search-sensitivity.svg".into(),
         module: "analysis/src/figures/search_fig.rs",
@@ -261,6 +303,7 @@ fn pipeline_figures(figs: &mut Vec<FigureSpec>) {
     figs.push(FigureSpec {
         id: "bench-history".into(),
         paper_figure: None,
+        part: Part::Beyond,
         inputs: vec![paths::BENCH_HISTORY_FILE.into()],
         output: "bench-history.svg".into(),
         module: "analysis/src/figures/bench_fig.rs",
