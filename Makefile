@@ -7,6 +7,7 @@
 #                       the estimator comparison, identifiability, experiment design, bench history
 #   make install        an optimised drifter on the PATH (cargo install --path analysis --locked)
 #   make figures-quick  make figures at GRID=21 into results/quick/ (for review; not committed)
+#   make all-quick      make all at GRID=21 SEEDS=4 into results/quick/ (for review; not committed)
 #   make bench          criterion benchmarks
 #   make bench-check    instruction counts (valgrind) against benches/history.csv; fails on a rise > 3 %
 #   make bench-record   append instruction counts and criterion medians to benches/history.csv
@@ -50,11 +51,16 @@
 # a test checks that they agree.
 
 CARGO ?= cargo
+# Points per side of every map, and (when set) a cap on the seed counts of the Monte Carlo
+# studies (identifiability, experiment design, steering); unset, the committed sizes.
 GRID ?= 101
+SEEDS ?=
+SEEDS_FLAG = $(if $(SEEDS),--seeds $(SEEDS))
 DATA ?= results/data
 FIG ?= figures
 SUMMARY ?= results
 EMBED ?= --embed-into README.md
+BENCH_EMBED ?= --embed-into docs/performance.md
 REPORT ?= analysis/REPRODUCTION.md
 ESTIMATORS_REPORT ?= analysis/ESTIMATORS.md
 NOISE_GRID ?= 21
@@ -109,7 +115,7 @@ BEYOND_FIGURES := $(IDENTIFIABILITY_FIGURES) \
 	$(ESTIMATOR_FIGURES) \
 	$(FIG)/bench-history.svg
 
-.PHONY: help install all test timings figures figures-quick bench bench-instructions bench-check bench-record lint ci check-engines build reproduction \
+.PHONY: help install all all-quick test timings figures figures-quick bench bench-instructions bench-check bench-record lint ci check-engines build reproduction \
 	repro-search repro-search-slurm repro-search-check \
 	estimators identifiability design slurm-check studies study-files validate validate-sample \
 	online online-sample control control-full control-sample
@@ -173,8 +179,15 @@ figures: $(PAPER_FIGURES) $(SUMMARY)/summary.csv $(REPORT)
 all: figures $(BEYOND_FIGURES) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) \
 	$(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) $(DESIGN_CSV) $(DESIGN_REPORT)
 
+QUICK := GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED= \
+	REPORT=results/quick/REPRODUCTION.md ESTIMATORS_REPORT=results/quick/ESTIMATORS.md NOISE_GRID=11 \
+	IDENTIFIABILITY_REPORT=results/quick/IDENTIFIABILITY.md DESIGN_REPORT=results/quick/DESIGN.md BENCH_EMBED=
+
 figures-quick:
-	$(MAKE) figures GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED= REPORT=results/quick/REPRODUCTION.md
+	$(MAKE) figures $(QUICK)
+
+all-quick:
+	$(MAKE) all $(QUICK) SEEDS=4
 
 $(LAWS_MK): $(CORE_SRC) | build
 	@mkdir -p $(dir $@)
@@ -240,14 +253,14 @@ $(ESTIMATOR_DATA) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) &: $(CORE_SRC) 
 identifiability: $(IDENTIFIABILITY_REPORT) $(IDENTIFIABILITY_FIGURES)
 
 $(DATA)/identifiability.csv $(DATA)/identifiability-ellipses.csv $(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/identifiability/*.rs) $(wildcard analysis/src/report/identifiability/*.rs) analysis/src/report/templates/identifiability.md | build
-	$(DRIFTER) identifiability --data $(DATA) --csv $(IDENTIFIABILITY_CSV) --report $(IDENTIFIABILITY_REPORT)
+	$(DRIFTER) identifiability --grid $(GRID) $(SEEDS_FLAG) --data $(DATA) --csv $(IDENTIFIABILITY_CSV) --report $(IDENTIFIABILITY_REPORT)
 
 # The experiment design (385 s there): A-optimal schedules of two families against
 # the paper's inputs, both flows, two sensors, 10/30/60 s; Monte Carlo on the best design.
 design: $(DESIGN_REPORT) $(DESIGN_FIGURES)
 
 $(DATA)/design.csv $(DATA)/design-schedules.csv $(FLOWS:%=$(DATA)/design-map-%.csv) $(DESIGN_CSV) $(DESIGN_REPORT) &: $(CORE_SRC) $(COMPUTE_SRC) $(wildcard analysis/src/studies/design/*.rs) analysis/src/studies/identifiability/monte_carlo.rs analysis/src/report/design.rs analysis/src/report/templates/design.md | build
-	$(DRIFTER) design-study --data $(DATA) --csv $(DESIGN_CSV) --report $(DESIGN_REPORT)
+	$(DRIFTER) design-study --grid $(GRID) $(SEEDS_FLAG) --data $(DATA) --csv $(DESIGN_CSV) --report $(DESIGN_REPORT)
 
 # ---- draw stage: one rule per registry entry
 $(FIG)/fig2-flow-profile.svg: $(DATA)/flow-profile.csv analysis/src/figures/flow_profile.rs $(DRAW_COMMON) | build
@@ -296,7 +309,7 @@ $(FIG)/identifiability-%.svg: $(DATA)/identifiability.csv analysis/src/figures/i
 	$(DRIFTER) figure identifiability-$* --data $(DATA) --out $@
 
 $(DATA)/bench-history.csv: benches/history.csv $(COMPUTE_SRC) | build
-	$(DRIFTER) bench export --history benches/history.csv --out $@
+	$(DRIFTER) bench export --history benches/history.csv --out $@ $(BENCH_EMBED)
 
 $(FIG)/bench-history.svg: $(DATA)/bench-history.csv analysis/src/figures/bench_fig.rs analysis/src/io/bench_history.rs $(DRAW_COMMON) | build
 	$(DRIFTER) figure bench-history --data $(DATA) --out $@
@@ -369,7 +382,7 @@ online-sample: build
 # Then the steering study: the reachable set by feedback and lane changes, 4 seeds per variant.
 control: build
 	$(DRIFTER) control-study --csv $(SUMMARY)/control-modes.csv --report analysis/CONTROL.md --figures $(FIG)
-	$(DRIFTER) steering-study --csv $(SUMMARY)/control.csv --envelope-csv $(SUMMARY)/control-envelope.csv \
+	$(DRIFTER) steering-study $(SEEDS_FLAG) --csv $(SUMMARY)/control.csv --envelope-csv $(SUMMARY)/control-envelope.csv \
 		--report analysis/STEERING.md --figures $(FIG)
 
 # The steering study with 50 seeds per variant (its figures go to a scratch folder; the

@@ -46,9 +46,9 @@ CARGO_INSTALL_ROOT="$scratch/root" CARGO_TARGET_DIR="$scratch/install-target" ma
 install_s=$(seconds "$start")
 installed=$(stat -c %s "$scratch/root/bin/drifter")
 rm -rf "$scratch/install-target"
-start=$(date +%s)
+start=$(date +%s%N)
 (cd "$scratch" && PATH="$scratch/root/bin:$PATH" drifter --quiet map --case parabolic-constant --out m.svg)
-map_s=$(seconds "$start")
+map_s=$(awk -v n="$(( $(date +%s%N) - start ))" 'BEGIN { printf "%.2f", n / 1e9 }')
 test -s "$scratch/m.svg"
 
 gb() { awk -v b="$1" 'BEGIN { printf "%.1f GB", b / 1e9 }'; }

@@ -10,10 +10,8 @@ mod cli;
 
 use std::process::ExitCode;
 
-use clap::Parser;
-
 fn main() -> ExitCode {
-    let parsed = match cli::Cli::try_parse() {
+    let parsed = match cli::try_parse() {
         Ok(parsed) => parsed,
         Err(e) => {
             use clap::error::ErrorKind;

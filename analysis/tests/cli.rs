@@ -314,3 +314,29 @@ fn estimate_warns_of_a_biasing_rudder_reading_and_reads_the_scenario_input_on_re
     assert_eq!(v["rudder_input"].as_str(), Some("scenario"));
     assert!(v.get("rudder_reading_bias").is_none() && !err.contains("warning"), "{err}");
 }
+
+/// `drifter --help` lists the user's commands first, in the README's order, and the pipeline's
+/// own after them under their own heading; `drifter help COMMAND` still describes a hidden one.
+#[test]
+fn help_lists_the_users_commands_before_the_pipelines() {
+    let out = drifter(&["--help"], &[]);
+    assert!(out.status.success());
+    let help = String::from_utf8(out.stdout).unwrap();
+    let (users, pipeline) = help.split_once("Pipeline commands").expect("a pipeline heading");
+    let listed = |text: &str, name: &str| {
+        text.lines().any(|l| l.trim_start().starts_with(&format!("{name} ")))
+    };
+    let story = ["scenario", "map", "simulate", "estimate", "crlb", "design", "control"];
+    let at: Vec<usize> = story
+        .iter()
+        .map(|c| users.find(&format!("\n  {c} ")).unwrap_or_else(|| panic!("{c} not listed")))
+        .collect();
+    assert!(at.windows(2).all(|w| w[0] < w[1]), "not in the story's order:\n{users}");
+    for c in ["reproduce", "registry", "summary", "bench", "design-study", "steering-study"] {
+        assert!(!listed(users, c), "{c} among the user's commands");
+        assert!(listed(pipeline, c), "{c} not under the pipeline heading:\n{pipeline}");
+    }
+    let one = drifter(&["help", "reproduce"], &[]);
+    assert!(one.status.success());
+    assert!(String::from_utf8(one.stdout).unwrap().contains("--scan-out"));
+}

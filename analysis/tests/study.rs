@@ -148,7 +148,7 @@ fn bad_study_files_are_rejected_naming_the_axis_and_field() {
 }
 
 /// The study files of `analysis/studies/` that mirror built-in studies must hold the same
-/// content (same fingerprint), so that running them on a cluster reproduces `make figures`.
+/// content (same fingerprint), so that running them on a cluster reproduces `make all`.
 #[test]
 fn committed_study_files_match_the_studies_the_pipeline_builds() {
     use drifter::model::Convention;

@@ -5,9 +5,10 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand};
 use drifter_analysis::bench_check::{compare, report, Verdict, DEFAULT_THRESHOLD};
 use drifter_analysis::io::bench_history::{
-    append_history, machine, read_criterion_medians, read_history, read_instruction_counts,
+    append_history, latest, machine, read_criterion_medians, read_history, read_instruction_counts,
     HistoryRow,
 };
+use drifter_analysis::io::markdown;
 use drifter_analysis::{Error, Result};
 
 use super::output::{self, note, one_line};
@@ -88,6 +89,10 @@ pub struct Export {
     /// Where the draw stage reads it (e.g. `results/data/bench-history.csv`).
     #[arg(long)]
     out: PathBuf,
+    /// Also write the latest row of every benchmark and profile, as a Markdown table, between
+    /// the `bench` markers of this document (`docs/performance.md`).
+    #[arg(long)]
+    embed_into: Option<PathBuf>,
 }
 
 /// Runs `bench`.
@@ -154,8 +159,52 @@ fn export(e: Export) -> Result<()> {
     let bytes = std::fs::read(&e.history)
         .map_err(|source| Error::Read { path: e.history.clone(), source })?;
     drifter_analysis::io::tables::write(&e.out, &bytes)?;
+    if let Some(doc) = &e.embed_into {
+        let text = std::fs::read_to_string(doc)
+            .map_err(|source| Error::Read { path: doc.clone(), source })?;
+        let new = markdown::embed(&text, "bench", &latest_table(&rows))
+            .map_err(|err| err.in_file(doc))?;
+        drifter_analysis::io::tables::write(doc, new.as_bytes())?;
+    }
     one_line(&format!("{} history rows → {}", rows.len(), e.out.display()));
     Ok(())
+}
+
+/// The latest row of every benchmark, per profile (profiles in the order they first appear):
+/// its instruction count and, where one was timed with it, the criterion median.
+fn latest_table(rows: &[HistoryRow]) -> String {
+    let mut profiles: Vec<&str> = Vec::new();
+    for r in rows {
+        if !profiles.contains(&r.profile.as_str()) {
+            profiles.push(&r.profile);
+        }
+    }
+    let mut text = String::from(
+        "| benchmark | profile | recorded | instructions | criterion benchmark | median |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    for profile in profiles.iter().rev() {
+        for (bench, r) in latest(rows, profile) {
+            let median = r.criterion_ns.map_or("–".to_string(), |[m, _, _]| duration(m));
+            let crit = if r.criterion_id.is_empty() { "–" } else { &r.criterion_id };
+            text.push_str(&format!(
+                "| `{bench}` | {profile} | {} {} | {} | {crit} | {median} |\n",
+                r.commit, r.date, r.instructions
+            ));
+        }
+    }
+    text
+}
+
+/// A duration in ns, in the unit that gives it three or four significant digits.
+fn duration(ns: f64) -> String {
+    if ns >= 1e6 {
+        format!("{:.2} ms", ns / 1e6)
+    } else if ns >= 1e3 {
+        format!("{:.2} µs", ns / 1e3)
+    } else {
+        format!("{ns:.0} ns")
+    }
 }
 
 fn check(c: Check) -> Result<()> {

@@ -13,7 +13,7 @@ use drifter_analysis::report;
 use drifter_analysis::studies::estimators::{self as est, conditioning};
 use drifter_analysis::studies::reproduction;
 use drifter_analysis::studies::reproduction::search_tables::read_search;
-use drifter_analysis::{paths, Result};
+use drifter_analysis::{paths, Error, Result};
 use polars::prelude::DataFrame;
 
 use super::output::{check_grid, emit_table, grid_text, one_line, Progress};
@@ -183,14 +183,29 @@ pub fn estimators(cmd: Estimators) -> Result<()> {
 pub struct Identifiability {
     #[command(flatten)]
     out: StudyOutputs,
+    /// Cap every seed count of the study at this many records (the committed study: 200 per
+    /// case at the default noise, 10 at the other levels, 50 with the start unknown, 20 per
+    /// regression; unset, those).
+    #[arg(long)]
+    seeds: Option<u64>,
+    /// Points per side of the regression comparison's maps (the committed study: 101).
+    #[arg(long, default_value_t = drifter_analysis::studies::identifiability::Size::FULL.grid)]
+    grid: usize,
 }
 
 /// Runs `identifiability`.
 pub fn identifiability(cmd: Identifiability) -> Result<()> {
     use drifter_analysis::studies::identifiability as ident;
-    let bar = Progress::new(ident::job_count(), "jobs", "identifiability Monte Carlo");
+    if let Some(n) = cmd.seeds.filter(|&n| n < 2) {
+        return Err(Error::invalid(format!("--seeds: {n} (at least 2, for an interval)")));
+    }
+    if cmd.grid < 2 {
+        return Err(Error::invalid(format!("--grid: {} (at least 2 points per side)", cmd.grid)));
+    }
+    let size = ident::Size::capped(cmd.seeds.unwrap_or(u64::MAX), cmd.grid);
+    let bar = Progress::new(ident::job_count(&size), "jobs", "identifiability Monte Carlo");
     let start = Instant::now();
-    let study = ident::run(&|done, _| bar.set(done))?;
+    let study = ident::run(&size, &|done, _| bar.set(done))?;
     bar.finish();
     let mut frame = ident::results_frame(&study)?;
     let prov = tables::provenance(
@@ -199,8 +214,8 @@ pub fn identifiability(cmd: Identifiability) -> Result<()> {
             "study",
             format!(
                 "identifiability: Cramér–Rao bound and Monte Carlo ({} seeds per case at the default noise, {} at 0.001–0.1 ×)",
-                ident::monte_carlo::DEFAULT_SEEDS,
-                ident::monte_carlo::OTHER_SEEDS
+                size.default_seeds,
+                size.other_seeds
             ),
         )],
     );
@@ -239,7 +254,7 @@ pub fn identifiability(cmd: Identifiability) -> Result<()> {
         summary.join("; "),
         cmd.out.report.display(),
         start.elapsed().as_secs_f64(),
-        ident::record_count(),
+        ident::record_count(&size),
         study.monte_carlo_wall_s
     ));
     Ok(())
@@ -250,15 +265,39 @@ pub fn identifiability(cmd: Identifiability) -> Result<()> {
 pub struct DesignStudy {
     #[command(flatten)]
     out: StudyOutputs,
+    /// Monte Carlo records per flow, sensor and input (the committed study: 100).
+    #[arg(long, default_value_t = drifter_analysis::studies::design::study::Size::FULL.mc_seeds)]
+    seeds: u64,
+    /// Nelder–Mead iterations per start (the committed study: 250).
+    #[arg(long, default_value_t = drifter_analysis::studies::design::study::Size::FULL.iterations)]
+    iterations: u64,
+    /// Points per side of the convergence maps under the designed schedules (the committed
+    /// study: 101).
+    #[arg(long, default_value_t = drifter_analysis::studies::design::study::Size::FULL.grid)]
+    grid: usize,
 }
 
 /// Runs `design-study`.
 pub fn design_study(cmd: DesignStudy) -> Result<()> {
     use drifter_analysis::studies::design::study as ds;
-    let bar = Progress::new(ds::job_count(), "jobs", "experiment design");
+    let size = ds::Size { mc_seeds: cmd.seeds, iterations: cmd.iterations, grid: cmd.grid };
+    if size.mc_seeds < 2 {
+        return Err(Error::invalid(format!(
+            "--seeds: {} (at least 2, for an interval)",
+            size.mc_seeds
+        )));
+    }
+    if size.iterations == 0 {
+        return Err(Error::invalid("--iterations: 0 (at least 1)"));
+    }
+    if size.grid < 2 {
+        return Err(Error::invalid(format!("--grid: {} (at least 2 points per side)", size.grid)));
+    }
+    let bar = Progress::new(ds::job_count(&size), "jobs", "experiment design");
     let done = std::sync::atomic::AtomicUsize::new(0);
     let start = Instant::now();
-    let study = ds::run(&|| bar.set(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1))?;
+    let study =
+        ds::run(&size, &|| bar.set(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1))?;
     bar.finish();
     let prov = tables::provenance(
         &ds::base(Case::ParabolicConstant),
@@ -267,9 +306,9 @@ pub fn design_study(cmd: DesignStudy) -> Result<()> {
             format!(
                 "experiment design: A-optimal schedules, {} starts of {} Nelder–Mead iterations (seed {}), Monte Carlo of {} seeds",
                 ds::STARTS,
-                ds::ITERATIONS,
+                size.iterations,
                 ds::SEED,
-                ds::MC_SEEDS
+                size.mc_seeds
             ),
         )],
     );

@@ -47,7 +47,7 @@ pub enum Action {
         #[arg(required = true)]
         shards: Vec<PathBuf>,
     },
-    /// Write a built-in study of `make figures` (repro-sensitivity, repro-calibration,
+    /// Write a built-in study of `make all` (repro-sensitivity, repro-calibration,
     /// estimators-noise) as a study file, to run it with `study run` or on a cluster.
     Export {
         /// The built-in study's name.
@@ -124,7 +124,7 @@ pub fn exec(action: Action) -> Result<()> {
         Action::Export { name, out } => {
             let st = drifter_analysis::studies::builtin(&name)?;
             let text = format!(
-                "# The built-in study `{name}` of `make figures`, written by `drifter study export {name}`\n\
+                "# The built-in study `{name}` of `make all`, written by `drifter study export {name}`\n\
                  # (`make study-files`); do not edit: the pipeline builds this study in code, and a test\n\
                  # checks that this file still matches it. Run it with `drifter study run` or on Slurm.\n{}",
                 st.to_toml()?

@@ -9,7 +9,7 @@ use crate::error::Result;
 use crate::io::markdown::table;
 use crate::studies::design::study::{
     best_design, families, flow_name, sensors, DesignStudy, Row, DESIGN_LIMITS, FLOWS, GOAL,
-    HORIZONS_S, ITERATIONS, LONGEST_S, MC_SEEDS, ORACLE, SEED, STARTS,
+    HORIZONS_S, LONGEST_S, ORACLE, SEED, STARTS,
 };
 
 const TEMPLATE: &str = include_str!("templates/design.md");
@@ -162,8 +162,8 @@ fn mc_section(s: &DesignStudy) -> (String, String) {
             m.bound.map_or("–".into(), |b| format!("{b:.2e}")),
             m.rms.as_ref().map_or("no estimate".into(), |r| {
                 format!(
-                    "{:.2e} [{:.2e}, {:.2e}] ({} of {MC_SEEDS} seeds)",
-                    r.rms, r.interval.0, r.interval.1, r.seeds
+                    "{:.2e} [{:.2e}, {:.2e}] ({} of {} seeds)",
+                    r.rms, r.interval.0, r.interval.1, r.seeds, s.size.mc_seeds
                 )
             }),
             eff.map_or("–".into(), |e| format!("{e:.2}")),
@@ -457,11 +457,12 @@ pub fn report(s: &DesignStudy) -> Result<String> {
             ("max_frequency", format!("{max_frequency}")),
             ("starts", STARTS.to_string()),
             ("criteria_starts", crate::studies::design::study::CRITERIA_STARTS.to_string()),
-            ("iterations", ITERATIONS.to_string()),
+            ("iterations", s.size.iterations.to_string()),
             ("seed", SEED.to_string()),
             ("goal", format!("{GOAL}")),
             ("longest", format!("{LONGEST_S}")),
-            ("mc_seeds", MC_SEEDS.to_string()),
+            ("mc_seeds", s.size.mc_seeds.to_string()),
+            ("grid", s.size.grid.to_string()),
             ("good_fit", format!("{}", crate::studies::design::study::GOOD_FIT_RESIDUAL)),
             ("bound_table", bound_table),
             ("bound_finding", bound_finding),

@@ -15,7 +15,7 @@ pub mod validation;
 use crate::error::{Error, Result};
 use crate::study::Study;
 
-/// The studies `make figures` runs, by name, for writing out as study files (to run them on a
+/// The studies `make all` runs, by name, for writing out as study files (to run them on a
 /// cluster): `repro-sensitivity`, `repro-calibration` (the coarse stage, rigid-body),
 /// `estimators-noise`, each on its default grid, and `repro-search` (`make repro-search`).
 pub fn builtin(name: &str) -> Result<Study> {

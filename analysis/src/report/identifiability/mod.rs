@@ -13,10 +13,7 @@ use crate::io::markdown::table;
 use crate::studies::identifiability::bound::{
     BoundRow, GOALS, LONG_HORIZON_S, NOISE_LEVELS, RATES_HZ, START_UNKNOWN,
 };
-use crate::studies::identifiability::monte_carlo::{
-    estimator_names, DEFAULT_SEEDS, NUISANCE_SEEDS, OTHER_SEEDS, REPORT_TIMES_S,
-};
-use crate::studies::identifiability::regression::{GRID, SEEDS};
+use crate::studies::identifiability::monte_carlo::{estimator_names, REPORT_TIMES_S};
 use crate::studies::identifiability::{Identifiability, McRow};
 
 const TEMPLATE: &str = include_str!("../templates/identifiability.md");
@@ -528,8 +525,8 @@ pub fn report(study: &Identifiability) -> Result<String> {
                 "theta_star_norm",
                 format!("{:.2}", Scenario::paper(Case::ParabolicConstant).theta_star().norm()),
             ),
-            ("default_seeds", DEFAULT_SEEDS.to_string()),
-            ("other_seeds", OTHER_SEEDS.to_string()),
+            ("default_seeds", study.size.default_seeds.to_string()),
+            ("other_seeds", study.size.other_seeds.to_string()),
             ("long_horizon", format!("{LONG_HORIZON_S}")),
             ("bound_table", bound_table(study)),
             ("record_table", record_table(study)),
@@ -543,11 +540,11 @@ pub fn report(study: &Identifiability) -> Result<String> {
             ("goal_table", goal_table),
             ("goal_finding", goal_finding),
             ("levels_table", levels_table(study)),
-            ("nuisance_seeds", NUISANCE_SEEDS.to_string()),
+            ("nuisance_seeds", study.size.nuisance_seeds.to_string()),
             ("nuisance_table", nuisance_table),
             ("nuisance_finding", nuisance_finding),
-            ("regression_grid", format!("{GRID}")),
-            ("regression_seeds", SEEDS.to_string()),
+            ("regression_grid", study.size.grid.to_string()),
+            ("regression_seeds", study.size.regression_seeds.to_string()),
             ("regression_maps", regression_maps),
             ("regression_noise", regression_noise),
             ("regression_finding", regression_finding),

@@ -32,10 +32,27 @@ pub const HORIZONS_S: [f64; 3] = [10.0, 30.0, 60.0];
 pub const STARTS: usize = 4;
 /// Seed of the first start.
 pub const SEED: u64 = 1;
-/// Nelder–Mead iterations per start.
+/// Nelder–Mead iterations per start, in the committed study.
 pub const ITERATIONS: u64 = 250;
-/// Monte Carlo seeds per (flow, sensor, input).
+/// Monte Carlo seeds per (flow, sensor, input), in the committed study.
 pub const MC_SEEDS: u64 = 100;
+
+/// How large the study is: the committed one is [`Size::FULL`]; `drifter design-study --seeds
+/// --iterations --grid` (the Makefile's `SEEDS` and `GRID`) make a smaller one for review.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Size {
+    /// Monte Carlo seeds per (flow, sensor, input).
+    pub mc_seeds: u64,
+    /// Nelder–Mead iterations per start.
+    pub iterations: u64,
+    /// Points per side of the convergence maps under the designed schedule.
+    pub grid: usize,
+}
+
+impl Size {
+    /// The committed study.
+    pub const FULL: Size = Size { mc_seeds: MC_SEEDS, iterations: ITERATIONS, grid: 101 };
+}
 /// The goal on the bound.
 pub const GOAL: f64 = 0.01;
 /// Longest record searched for the record length to [`GOAL`], s.
@@ -179,6 +196,8 @@ pub struct DesignStudy {
     pub paper_maps: Vec<(Case, drifter::sweep::Summary)>,
     /// Wall time of the designs, the Monte Carlo and the maps, s (not in any committed output).
     pub wall_s: [f64; 3],
+    /// The size it was run at.
+    pub size: Size,
 }
 
 fn paper_inputs() -> [(&'static str, InputConfig); 2] {
@@ -218,9 +237,9 @@ pub fn best_design<'a>(
 
 /// Number of jobs [`run`] reports on: designs (the A designs, then the D and E ones at 30 s),
 /// then Monte Carlo seeds.
-pub fn job_count() -> usize {
+pub fn job_count(size: &Size) -> usize {
     let designs = FLOWS.len() * sensors().len() * (families().len() * HORIZONS_S.len() + 2);
-    designs + FLOWS.len() * sensors().len() * 3 * MC_SEEDS as usize
+    designs + FLOWS.len() * sensors().len() * 3 * size.mc_seeds as usize
 }
 
 /// The paper's inputs (eqs (26), (28)) scored like the designs, per flow, sensor and horizon.
@@ -252,8 +271,8 @@ fn paper_rows() -> Result<Vec<Row>> {
     Ok(rows)
 }
 
-/// Runs the study; `progress()` once per finished job.
-pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
+/// Runs the study at `size`; `progress()` once per finished job.
+pub fn run(size: &Size, progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
     let mut jobs = Vec::new();
     for flow in FLOWS {
         for sensor in sensors() {
@@ -277,7 +296,7 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
                 measured: sensor.measured,
                 starts: STARTS,
                 seed: SEED,
-                iterations: ITERATIONS,
+                iterations: size.iterations,
             };
             let d = design(&s, &settings, &|| ())?;
             let mut ds = s.clone();
@@ -298,9 +317,9 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
         .collect::<Result<_>>()?;
     let mut rows = paper_rows()?;
     rows.extend(designed);
-    let criteria = criteria(&rows, progress)?;
+    let criteria = criteria(&rows, size, progress)?;
     let t_designs = clock.elapsed().as_secs_f64();
-    let monte_carlo = monte_carlo(&rows, progress)?;
+    let monte_carlo = monte_carlo(&rows, size, progress)?;
     let t_mc = clock.elapsed().as_secs_f64() - t_designs;
     let maps = FLOWS
         .iter()
@@ -313,7 +332,7 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
             let mut s = base(flow);
             s.name = format!("design/{}-designed", flow_name(flow));
             s.input = schedule;
-            let m = sweep(&s, &Grid::paper(101), Engine::Superposition, &|_| ())
+            let m = sweep(&s, &Grid::paper(size.grid), Engine::Superposition, &|_| ())
                 .map_err(Error::of(s.name.clone()))?;
             Ok((flow, s, m))
         })
@@ -322,7 +341,7 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
         .par_iter()
         .map(|&flow| {
             let s = base(flow);
-            let m = sweep(&s, &Grid::paper(101), Engine::Superposition, &|_| ())
+            let m = sweep(&s, &Grid::paper(size.grid), Engine::Superposition, &|_| ())
                 .map_err(Error::of(s.name.clone()))?;
             Ok((flow, m.summary()))
         })
@@ -335,6 +354,7 @@ pub fn run(progress: &(dyn Fn() + Sync)) -> Result<DesignStudy> {
         maps,
         paper_maps,
         wall_s: [t_designs, t_mc, t_maps],
+        size: *size,
     })
 }
 
@@ -347,7 +367,7 @@ pub const CRITERIA_STARTS: usize = 2;
 /// the A design on its own criterion. Without that start, the E criterion (a minimum of two
 /// eigenvalues, with a ridge where they cross) stalled at a fifth of the A design's `λ_min` in
 /// every flow and sensor.
-fn criteria(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<CriterionRow>> {
+fn criteria(rows: &[Row], size: &Size, progress: &(dyn Fn() + Sync)) -> Result<Vec<CriterionRow>> {
     let mut jobs = Vec::new();
     for flow in FLOWS {
         for sensor in sensors() {
@@ -374,7 +394,7 @@ fn criteria(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<CriterionR
                     measured: sensor.measured,
                     starts: CRITERIA_STARTS,
                     seed: SEED,
-                    iterations: ITERATIONS,
+                    iterations: size.iterations,
                 };
                 let d = design_from(&base(flow), &settings, std::slice::from_ref(&best.p), &|| ())?;
                 progress();
@@ -452,7 +472,7 @@ pub fn mc_law() -> EstimatorConfig {
         .expect("the Kreisselmeier law is in the list")
 }
 
-fn monte_carlo(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>> {
+fn monte_carlo(rows: &[Row], size: &Size, progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>> {
     // Per (flow, sensor): eq26, eq28 and the best design at 30 s.
     let mut inputs = Vec::new();
     for flow in FLOWS {
@@ -466,7 +486,7 @@ fn monte_carlo(rows: &[Row], progress: &(dyn Fn() + Sync)) -> Result<Vec<McRow>>
         }
     }
     let jobs: Vec<(usize, u64)> =
-        (0..inputs.len()).flat_map(|i| (0..MC_SEEDS).map(move |k| (i, k))).collect();
+        (0..inputs.len()).flat_map(|i| (0..size.mc_seeds).map(move |k| (i, k))).collect();
     let law = mc_law();
     // Per job: errors of mle, ekf, law (law only with the full sensor).
     let results: Vec<[Option<f64>; 4]> = jobs

@@ -21,6 +21,57 @@ use crate::error::Result;
 use bound::{BoundRow, Directions, RecordLength, NOISE_LEVELS, RATES_HZ};
 use monte_carlo::{Rms, Run, DEFAULT_SEEDS, NUISANCE_SEEDS, OTHER_SEEDS};
 
+/// How large the study is: the committed one is [`Size::FULL`]; `drifter identifiability
+/// --seeds --grid` (the Makefile's `SEEDS` and `GRID`) make a smaller one for review.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Size {
+    /// Records per case at the default noise.
+    pub default_seeds: u64,
+    /// Records per case at every other noise level.
+    pub other_seeds: u64,
+    /// Records per case of the MLE with the initial velocity and heading unknown.
+    pub nuisance_seeds: u64,
+    /// Records per case and regression of the laws on the angular and stacked regressions.
+    pub regression_seeds: u64,
+    /// Points per side of the regression comparison's maps.
+    pub grid: usize,
+}
+
+impl Size {
+    /// The committed study.
+    pub const FULL: Size = Size {
+        default_seeds: DEFAULT_SEEDS,
+        other_seeds: OTHER_SEEDS,
+        nuisance_seeds: NUISANCE_SEEDS,
+        regression_seeds: regression::SEEDS,
+        grid: regression::GRID,
+    };
+
+    /// The committed study with every seed count capped at `seeds` and maps of `grid` points a
+    /// side.
+    pub fn capped(seeds: u64, grid: usize) -> Size {
+        let f = Size::FULL;
+        Size {
+            default_seeds: f.default_seeds.min(seeds),
+            other_seeds: f.other_seeds.min(seeds),
+            nuisance_seeds: f.nuisance_seeds.min(seeds),
+            regression_seeds: f.regression_seeds.min(seeds),
+            grid,
+        }
+    }
+
+    /// Seeds at noise level `factor`: one noise-free record at 0 (the laws only).
+    pub fn seeds_at(&self, factor: f64) -> u64 {
+        if factor == 0.0 {
+            1
+        } else if factor == 1.0 {
+            self.default_seeds
+        } else {
+            self.other_seeds
+        }
+    }
+}
+
 /// One estimator's RMS error at one time, beside the bound.
 #[derive(Debug, Clone, PartialEq)]
 pub struct McRow {
@@ -78,32 +129,23 @@ pub struct Identifiability {
     /// Wall time of the Monte Carlo (the seeded records and the nuisance MLE), s; not part of
     /// any committed output.
     pub monte_carlo_wall_s: f64,
-}
-
-/// Seeds at noise level `factor`: one noise-free record at 0 (the laws only).
-pub fn seeds_at(factor: f64) -> u64 {
-    if factor == 0.0 {
-        1
-    } else if factor == 1.0 {
-        DEFAULT_SEEDS
-    } else {
-        OTHER_SEEDS
-    }
+    /// The size it was run at.
+    pub size: Size,
 }
 
 /// Number of Monte Carlo records (case × noise level × seed) of [`run`].
-pub fn record_count() -> usize {
-    Case::ALL.len() * NOISE_LEVELS.iter().map(|&f| seeds_at(f) as usize).sum::<usize>()
+pub fn record_count(size: &Size) -> usize {
+    Case::ALL.len() * NOISE_LEVELS.iter().map(|&f| size.seeds_at(f) as usize).sum::<usize>()
 }
 
 /// Number of jobs [`run`] reports progress on: the Monte Carlo records, then the jobs of the
 /// regression comparison ([`regression::job_count`]).
-pub fn job_count() -> usize {
-    record_count() + regression::job_count()
+pub fn job_count(size: &Size) -> usize {
+    record_count(size) + regression::job_count(size.regression_seeds)
 }
 
-/// Runs the study; `progress(done, total)` is called as Monte Carlo jobs finish.
-pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> {
+/// Runs the study at `size`; `progress(done, total)` is called as Monte Carlo jobs finish.
+pub fn run(size: &Size, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> {
     type PerCase = (Vec<BoundRow>, Vec<BoundRow>, Directions, Vec<bound::EllipseRow>);
     let per_case: Vec<PerCase> = Case::ALL
         .par_iter()
@@ -140,7 +182,7 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> 
     let jobs: Vec<(Case, f64, u64)> = Case::ALL
         .iter()
         .flat_map(|&c| {
-            NOISE_LEVELS.iter().flat_map(move |&f| (0..seeds_at(f)).map(move |k| (c, f, k)))
+            NOISE_LEVELS.iter().flat_map(move |&f| (0..size.seeds_at(f)).map(move |k| (c, f, k)))
         })
         .collect();
     let done = AtomicUsize::new(0);
@@ -149,7 +191,7 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> 
         .par_iter()
         .map(|&(c, f, k)| {
             let r = monte_carlo::runs(c, f, monte_carlo::seed(c, f, k));
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, job_count());
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, job_count(size));
             r
         })
         .collect::<Result<_>>()?;
@@ -161,14 +203,14 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> 
         .into_iter()
         .collect();
     let nuisance_jobs: Vec<(Case, u64)> =
-        Case::ALL.iter().flat_map(|&c| (0..NUISANCE_SEEDS).map(move |k| (c, k))).collect();
+        Case::ALL.iter().flat_map(|&c| (0..size.nuisance_seeds).map(move |k| (c, k))).collect();
     let nuisance_runs: Vec<Option<(f64, bool)>> = nuisance_jobs
         .par_iter()
         .map(|&(c, k)| monte_carlo::nuisance_run(c, monte_carlo::nuisance_seed(c, k)))
         .collect::<Result<_>>()?;
     let monte_carlo_wall_s = mc_start.elapsed().as_secs_f64();
-    let regression = regression::run(&|| {
-        progress(done.fetch_add(1, Ordering::Relaxed) + 1, job_count());
+    let regression = regression::run(size.regression_seeds, size.grid, &|| {
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1, job_count(size));
     });
     let mut nuisance_mle = BTreeMap::new();
     for case in Case::ALL {
@@ -195,6 +237,7 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Identifiability> 
         coverage,
         regression,
         monte_carlo_wall_s,
+        size: *size,
     })
 }
 
@@ -301,7 +344,7 @@ pub fn results_frame(study: &Identifiability) -> Result<DataFrame> {
                 noise_factor: 1.0,
                 estimator: Kind::Mle.name().into(),
                 time_s: bound::HORIZON_S,
-                seeds: NUISANCE_SEEDS as usize,
+                seeds: study.size.nuisance_seeds as usize,
                 rms: rms.clone(),
                 bound: both,
             });

@@ -41,19 +41,21 @@ pub struct RegressionRow {
 /// 30 s (seeded job; `None` if the law gave no basis).
 type LawResult = (String, Option<Summary>, Option<Option<f64>>);
 
-/// Number of (case, regression, seed) jobs of [`run`], for progress.
-pub fn job_count() -> usize {
-    Case::ALL.len() * Outputs::ALL.len() * (SEEDS as usize + 1)
+/// Number of (case, regression, seed) jobs of [`run`] with `seeds` seeds, for progress.
+pub fn job_count(seeds: u64) -> usize {
+    Case::ALL.len() * Outputs::ALL.len() * (seeds as usize + 1)
 }
 
-/// Runs the comparison; `progress()` is called once per finished job.
-pub fn run(progress: &(dyn Fn() + Sync)) -> Vec<RegressionRow> {
-    let grid = Grid::paper(GRID);
+/// Runs the comparison with `seeds` seeded records per case and regression and maps of
+/// `grid_points` a side (the committed study: [`SEEDS`], [`GRID`]); `progress()` is called
+/// once per finished job.
+pub fn run(seeds: u64, grid_points: usize, progress: &(dyn Fn() + Sync)) -> Vec<RegressionRow> {
+    let grid = Grid::paper(grid_points);
     let jobs: Vec<(Case, Outputs, Option<u64>)> = Case::ALL
         .iter()
         .flat_map(|&c| {
             Outputs::ALL.iter().flat_map(move |&o| {
-                std::iter::once((c, o, None)).chain((0..SEEDS).map(move |k| (c, o, Some(k))))
+                std::iter::once((c, o, None)).chain((0..seeds).map(move |k| (c, o, Some(k))))
             })
         })
         .collect();
