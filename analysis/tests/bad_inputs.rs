@@ -1,7 +1,7 @@
 //! Bad inputs as a careful user would try them: every one ends with a documented exit code, a
 //! message that names the field, flag or file, and no output written or changed.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn drifter(args: &[&str]) -> Output {
@@ -206,6 +206,40 @@ fn runs_too_large_for_memory_are_refused_before_they_start() {
     let out_dir = dir.join("study-out");
     let args = ["study", "run", study.to_str().unwrap(), "--out-dir", out_dir.to_str().unwrap()];
     refused(&args, 1, &["GiB", "member 1"], &out_dir.join("long.csv"));
+    // The commands that fit or bound a record count its rows: a limit far below one record's
+    // needs is refused by the flag, before the work, with nothing written.
+    let o = out.to_str().unwrap();
+    let tiny = ["--max-memory-gb", "1e-9"];
+    let crlb = [&["crlb", "--case", "parabolic-constant", "--out", o][..], &tiny].concat();
+    refused(&crlb, 1, &["GiB", "record rows", "--max-memory-gb"], &out);
+    let toml = dir.join("design.toml");
+    let design = [
+        &["design", "--case", "parabolic-constant", "--family", "piecewise", "--segments", "2"][..],
+        &["--criterion", "a", "--horizon", "10", "--out", toml.to_str().unwrap()],
+        &tiny,
+    ]
+    .concat();
+    refused(&design, 1, &["GiB", "record rows", "--max-memory-gb"], &toml);
+    let track = dir.join("t.csv");
+    let sim = drifter(&[
+        "simulate",
+        "--case",
+        "parabolic-constant",
+        "--measured",
+        "--horizon",
+        "10",
+        "--out",
+        track.to_str().unwrap(),
+    ]);
+    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    let result = dir.join("r.toml");
+    let estimate = [
+        &["estimate", "--track", track.to_str().unwrap(), "--case", "parabolic-constant"][..],
+        &["--out", result.to_str().unwrap()],
+        &tiny,
+    ]
+    .concat();
+    refused(&estimate, 1, &["GiB", "record rows", "--max-memory-gb"], &result);
 }
 
 #[test]
@@ -435,4 +469,137 @@ fn tables_are_named_csv_noise_is_positive_and_a_figure_can_go_to_standard_output
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(o.stdout.starts_with(b"<svg"), "the figure went to standard output");
     assert!(!scratch.path().join("-").exists(), "no file named `-`");
+}
+
+/// One command's path flags for the spelling test: its fixed arguments and, per path flag,
+/// whether it is read or written and the extension it takes.
+struct PathCommand {
+    args: &'static [&'static str],
+    paths: &'static [(&'static str, bool, &'static str)],
+}
+
+/// Every command with two or more path arguments, and every pair of them: the second named as
+/// any spelling of the first (the same name relative to the working folder, absolute, `./`,
+/// through `sub/..`, a symlink, a hard link) is refused before any work, and every file is left
+/// byte for byte as it was. The space is small enough to run whole (15 pairs × 6 spellings),
+/// so every case of it runs rather than a random sample.
+#[test]
+fn no_command_writes_over_a_path_it_was_given_however_spelled() {
+    const READ: bool = false;
+    const WRITE: bool = true;
+    let commands = [
+        PathCommand {
+            args: &["simulate"],
+            paths: &[("--scenario", READ, "toml"), ("--out", WRITE, "csv")],
+        },
+        PathCommand {
+            args: &["sweep", "--grid", "3"],
+            paths: &[("--scenario", READ, "toml"), ("--out", WRITE, "csv")],
+        },
+        PathCommand {
+            args: &["map", "--grid", "3"],
+            paths: &[
+                ("--scenario", READ, "toml"),
+                ("--out", WRITE, "svg"),
+                ("--data", WRITE, "csv"),
+            ],
+        },
+        PathCommand {
+            args: &["crlb"],
+            paths: &[("--scenario", READ, "toml"), ("--out", WRITE, "csv")],
+        },
+        PathCommand {
+            args: &["design", "--family", "piecewise", "--segments", "2", "--criterion", "a"],
+            paths: &[
+                ("--scenario", READ, "toml"),
+                ("--out", WRITE, "toml"),
+                ("--csv", WRITE, "csv"),
+            ],
+        },
+        PathCommand {
+            args: &["control", "--target-x", "0.2", "--horizon", "5"],
+            paths: &[
+                ("--scenario", READ, "toml"),
+                ("--out", WRITE, "csv"),
+                ("--figure", WRITE, "svg"),
+            ],
+        },
+    ];
+    let scratch = folder("spellings");
+    let dir = scratch.path().canonicalize().unwrap();
+    std::fs::create_dir(dir.join("sub")).unwrap();
+    let mut cases = 0;
+    for (c, cmd) in commands.iter().enumerate() {
+        for (i, &(_, _, ext_i)) in cmd.paths.iter().enumerate() {
+            for (j, &(flag_j, writes_j, ext_j)) in cmd.paths.iter().enumerate() {
+                if i == j || !writes_j {
+                    continue;
+                }
+                for spelling in 0..6 {
+                    // Fresh files for every case: the inputs as they should be, every output
+                    // already there with content of its own, so that a write shows.
+                    let files: Vec<PathBuf> = cmd
+                        .paths
+                        .iter()
+                        .enumerate()
+                        .map(|(k, (_, _, ext))| dir.join(format!("c{c}-p{k}.{ext}")))
+                        .collect();
+                    for (k, f) in files.iter().enumerate() {
+                        let _ = std::fs::remove_file(f);
+                        let text = if cmd.paths[k].1 {
+                            format!("earlier output {k}\n")
+                        } else {
+                            paper_toml()
+                        };
+                        std::fs::write(f, text).unwrap();
+                    }
+                    let target = &files[i];
+                    let name = target.file_name().unwrap().to_str().unwrap().to_string();
+                    let link = dir.join(format!("link-{c}-{i}-{j}.{ext_j}"));
+                    let _ = std::fs::remove_file(&link);
+                    let spelled = match spelling {
+                        0 => name.clone(),
+                        1 => target.to_str().unwrap().to_string(),
+                        2 => format!("./{name}"),
+                        3 => format!("sub/../{name}"),
+                        4 => {
+                            std::os::unix::fs::symlink(target, &link).unwrap();
+                            link.to_str().unwrap().to_string()
+                        }
+                        _ => {
+                            std::fs::hard_link(target, &link).unwrap();
+                            link.to_str().unwrap().to_string()
+                        }
+                    };
+                    let mut args: Vec<String> = cmd.args.iter().map(|a| a.to_string()).collect();
+                    for (k, (flag, _, _)) in cmd.paths.iter().enumerate() {
+                        args.push(flag.to_string());
+                        args.push(if k == j {
+                            spelled.clone()
+                        } else {
+                            files[k].to_str().unwrap().to_string()
+                        });
+                    }
+                    let before: Vec<Vec<u8>> =
+                        files.iter().map(|f| std::fs::read(f).unwrap()).collect();
+                    let o = Command::new(env!("CARGO_BIN_EXE_drifter"))
+                        .current_dir(&dir)
+                        .arg("--quiet")
+                        .args(&args)
+                        .output()
+                        .unwrap();
+                    let err = String::from_utf8_lossy(&o.stderr);
+                    let what = format!("{args:?} ({flag_j} as {} of {}, .{ext_i})", spelling, name);
+                    assert!(!o.status.success(), "{what}: accepted");
+                    assert!(!err.contains("panicked"), "{what}: {err}");
+                    for (f, b) in files.iter().zip(&before) {
+                        assert_eq!(&std::fs::read(f).unwrap(), b, "{what} changed {}", f.display());
+                    }
+                    let _ = std::fs::remove_file(&link);
+                    cases += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(cases, 15 * 6);
 }

@@ -17,7 +17,7 @@ use drifter_analysis::tools::estimation::sensor_of;
 use drifter_analysis::{Error, Result};
 use polars::prelude::Column;
 
-use super::output::{one_line, refuse_overwriting_inputs, ScenarioArgs};
+use super::output::{one_line, refuse_overwriting_inputs, refuse_shared_outputs, ScenarioArgs};
 
 /// Steer the drifter to a cross-stream lane in the closed loop (controller, slew-limited servo,
 /// sampled noisy measurement, the estimator of the loop); writes the run as a track CSV.
@@ -97,9 +97,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     if let Some(f) = &cmd.figure {
         refuse_overwriting_inputs(f, &cmd.scenario.scenario)?;
         tables::check_writable(f)?;
-        if f == &cmd.out {
-            return Err(Error::invalid("--figure and --out name the same file"));
-        }
+        refuse_shared_outputs(&[("--out", &cmd.out), ("--figure", f)])?;
     }
     // One task so far.
     let Task::Lane = cmd.task;

@@ -8,7 +8,10 @@ use drifter_analysis::io::tables;
 use drifter_analysis::{Error, Result};
 use polars::prelude::{Column, DataFrame};
 
-use super::output::{emit_table, one_line, refuse_overwriting_inputs, ScenarioArgs, SensorArgs};
+use super::output::{
+    check_memory, emit_table, one_line, record_memory, refuse_overwriting_inputs, ScenarioArgs,
+    SensorArgs,
+};
 
 /// The Cramér–Rao bound on Θ against record length: Fisher information of the sampled, noisy
 /// measurement from the forward sensitivities of the plant (src/identify/).
@@ -46,6 +49,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             1.0 / noise.rate_hz
         )));
     }
+    check_memory(&record_memory((horizon * noise.rate_hz).ceil(), 1), cmd.scenario.max_memory_gb)?;
     let rec = fisher(&s, &noise, which, horizon).map_err(Error::of(s.name.clone()))?;
     if rec.information.last().and_then(sqrt_trace_crlb).is_none() {
         return Err(Error::invalid(format!(

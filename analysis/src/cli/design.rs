@@ -14,7 +14,10 @@ use polars::prelude::{Column, DataFrame};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-use super::output::{one_line, refuse_overwriting_inputs, Progress, ScenarioArgs, SensorArgs};
+use super::output::{
+    check_memory, one_line, record_memory, refuse_overwriting_inputs, Progress, ScenarioArgs,
+    SensorArgs,
+};
 
 /// A schedule family on the command line.
 #[derive(Clone, Copy, ValueEnum)]
@@ -312,6 +315,11 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             1.0 / noise.rate_hz
         )));
     }
+    // The starts are scored in parallel, one record each.
+    check_memory(
+        &record_memory((cmd.horizon * noise.rate_hz).ceil(), rayon::current_num_threads()),
+        cmd.scenario.max_memory_gb,
+    )?;
     let settings = Settings {
         family,
         criterion,

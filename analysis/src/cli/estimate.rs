@@ -12,18 +12,24 @@ use drifter::plane::V2;
 use drifter_analysis::io::tables;
 use drifter_analysis::io::track::{read_track, HeadingConvention, TrackOptions};
 use drifter_analysis::tools::estimation::{
-    estimate, reading_error, record_of, residuals, sensor_of, verdict_of, Method, ReadingError,
-    RudderInterpolation, RudderSource, READING_TOLERANCE,
+    estimate_with_progress, reading_error, record_of, residuals, sensor_of, stage_count,
+    verdict_of, Method, ReadingError, RudderInterpolation, RudderSource, READING_TOLERANCE,
 };
 use drifter_analysis::tools::measured::{measured_coverage, MeasuredCoverage};
 use drifter_analysis::tools::rudders::scenario_mismatch;
 use drifter_analysis::{Error, Result};
 use serde::Serialize;
 
-use super::output::{one_line, refuse_overwriting_inputs, same_file, ScenarioArgs};
+use super::output::{
+    check_memory, one_line, record_memory, refuse_overwriting_inputs, same_file, Progress,
+    ScenarioArgs,
+};
+
+/// Rows above which a record gets a progress bar even when it is estimated in one stage.
+const LONG_RECORD_ROWS: usize = 10_000;
 
 /// Estimate Θ (the two rudders' drag parameters β1, β2 of eq (7)) with its covariance and 95 %
-/// interval from a recorded track (CSV or Parquet; columns in the README) by maximum likelihood
+/// interval from a recorded track (CSV or Parquet; columns in docs/estimation.md) by maximum likelihood
 /// or the EKF; writes a TOML result.
 #[derive(Args)]
 pub struct Cmd {
@@ -224,6 +230,9 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         ignore_columns: cmd.ignore_columns,
     };
     let mut track = read_track(&cmd.track, &options)?;
+    // The global search fits its starts one after another; the recursive estimators keep one
+    // window. One fit of the whole record at a time is the peak.
+    check_memory(&record_memory(track.t.len() as f64, 1), cmd.scenario.max_memory_gb)?;
     let offset = place(&cmd, &s, &mut track)?;
     let theta0 = match cmd.theta0.as_deref() {
         None => s.initial_estimate(),
@@ -238,7 +247,18 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     let (model_scenario, record) = record_of(&s, &track, &noise, offset, source)?;
     let global = GlobalSearch::default();
     let search = (cmd.search == SearchArg::Global).then_some(&global);
-    let est = estimate(&model_scenario, &record, &theta0, method, free, search)?;
+    let stages = stage_count(&record, method, search);
+    let bar = if stages > 1 || record.t.len() > LONG_RECORD_ROWS {
+        Progress::new(stages, "stages", &format!("{} on {} rows", cmd.method, record.t.len()))
+    } else {
+        Progress::none()
+    };
+    let est =
+        estimate_with_progress(&model_scenario, &record, &theta0, method, free, search, &|done| {
+            bar.set(done)
+        });
+    bar.finish();
+    let est = est?;
     let (model, rms) = residuals(&model_scenario, &record, &est, free)?.unwrap_or_default();
     let check = verdict_of(&model_scenario, &record, &est, free);
     let warnings = input_warnings(&cmd, &model_scenario, &track, &record, &est, free);

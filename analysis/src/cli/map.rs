@@ -13,7 +13,7 @@ use drifter_analysis::{Error, Result};
 
 use super::output::{
     check_grid, check_memory, emit_table, grid_text, one_line, refuse_overwriting_inputs,
-    run_memory, Progress, ScenarioArgs,
+    refuse_shared_outputs, run_memory, Progress, ScenarioArgs,
 };
 use super::sweep::EngineArg;
 
@@ -64,6 +64,9 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     for out in std::iter::once(&cmd.out).chain(&cmd.data) {
         refuse_overwriting_inputs(out, &cmd.scenario.scenario)?;
         tables::check_writable(out)?;
+    }
+    if let Some(data) = &cmd.data {
+        refuse_shared_outputs(&[("--out", &cmd.out), ("--data", data)])?;
     }
     let engine = cmd.engine.engine();
     let concurrent = if engine == Engine::Literal { rayon::current_num_threads() } else { 1 };

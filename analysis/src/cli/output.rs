@@ -236,6 +236,19 @@ pub const DEFAULT_MAX_MEMORY_GB: f64 = 8.0;
 /// (time and up to 160 states), the superposition basis sample and the recorded sample.
 pub const BYTES_PER_SAMPLE: f64 = 1536.0;
 
+/// Bytes a fit or bound keeps per record row, an upper bound: the record, the model's track and
+/// its sensitivities, the residuals and their Jacobian. The MLE of a 10⁶-row track held about
+/// 850 MB at its peak.
+pub const BYTES_PER_ROW: f64 = 1024.0;
+
+/// Estimated bytes of `concurrent` fits or bounds of a record of `rows` rows at once.
+pub fn record_memory(rows: f64, concurrent: usize) -> (f64, String) {
+    (
+        rows * BYTES_PER_ROW * concurrent as f64,
+        format!("{rows:.0} record rows × {BYTES_PER_ROW} B × {concurrent} at once"),
+    )
+}
+
 /// Output samples of one integration of `s` (its horizon over its output interval).
 pub fn samples(s: &Scenario) -> f64 {
     (s.convergence.horizon_s / s.integrator.output_interval_s).ceil() + 2.0
@@ -279,7 +292,7 @@ pub fn check_memory(estimate: &(f64, String), limit_gb: f64) -> Result<()> {
     }
     if gib > limit_gb {
         return Err(Error::invalid(format!(
-            "this run needs an estimated {gib:.1} GiB ({}), above the limit of {limit_gb} GiB; shorten convergence.horizon_s, coarsen integrator.output_interval_s, or raise the limit with --max-memory-gb",
+            "this run needs an estimated {gib:.1} GiB ({}), above the limit of {limit_gb} GiB; shorten the record (convergence.horizon_s, --horizon, the track), coarsen integrator.output_interval_s, or raise the limit with --max-memory-gb",
             estimate.1
         )));
     }
@@ -375,6 +388,23 @@ pub fn refuse_overwriting_inputs<'a>(
                 "the output {} is also an input; choose another output path",
                 out.display()
             )));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses two outputs of one command that name the same file, however spelled (`-`, standard
+/// output, may repeat); each output is `(flag, path)`.
+pub fn refuse_shared_outputs(outputs: &[(&str, &Path)]) -> Result<()> {
+    for (k, (flag_a, a)) in outputs.iter().enumerate() {
+        for (flag_b, b) in &outputs[k + 1..] {
+            if a.as_os_str() != "-" && same_file(a, b) {
+                return Err(Error::invalid(format!(
+                    "{flag_a} and {flag_b} name the same file ({} and {}); give each its own path",
+                    a.display(),
+                    b.display()
+                )));
+            }
         }
     }
     Ok(())

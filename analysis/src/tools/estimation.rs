@@ -330,6 +330,41 @@ pub fn estimate(
     nuisance: Nuisance,
     search: Option<&GlobalSearch>,
 ) -> Result<Estimate> {
+    estimate_with_progress(scenario, record, theta0, method, nuisance, search, &|_| ())
+}
+
+/// The stages [`estimate_with_progress`] reports for `method` on `record`: for the MLE the
+/// global search (when there is one), each prefix of a long record and the whole record; one
+/// for any other method.
+pub fn stage_count(record: &Record, method: Method, search: Option<&GlobalSearch>) -> usize {
+    if method != Method::Mle {
+        return 1;
+    }
+    let end = record.t.last().copied().unwrap_or(0.0);
+    let mut n = usize::from(search.is_some()) + 1;
+    let mut prefix = PREFIX_S;
+    while end > 2.0 * prefix {
+        n += 1;
+        prefix *= 10.0;
+    }
+    n
+}
+
+/// [`estimate`], calling `progress(done)` as each of its [`stage_count`] stages ends.
+pub fn estimate_with_progress(
+    scenario: &Scenario,
+    record: &Record,
+    theta0: &V2,
+    method: Method,
+    nuisance: Nuisance,
+    search: Option<&GlobalSearch>,
+    progress: &dyn Fn(usize),
+) -> Result<Estimate> {
+    let mut done = 0;
+    let mut stage_done = || {
+        done += 1;
+        progress(done);
+    };
     let fail =
         |e: drifter::identify::IdentifyError| Error::study(scenario.name.clone(), e.to_string());
     match method {
@@ -357,6 +392,7 @@ pub fn estimate(
                 let found = verdict::fit_global(&from, head, g, nuisance).map_err(fail)?;
                 second = found.second.as_ref().map(|m| m.fit.theta).zip(found.delta_chi2());
                 start = found.best.fit.theta;
+                stage_done();
             }
             let mut prefix = PREFIX_S;
             while end > 2.0 * prefix {
@@ -367,6 +403,7 @@ pub fn estimate(
                     start = f.theta;
                 }
                 prefix *= 10.0;
+                stage_done();
             }
             let f = if end > 2.0 * PREFIX_S {
                 mle::fit_with_tolerance(scenario, record, &start, nuisance, LONG_TOL)
@@ -374,6 +411,7 @@ pub fn estimate(
                 mle::fit_with_nuisance(scenario, record, &start, nuisance)
             }
             .map_err(fail)?;
+            stage_done();
             Ok(Estimate {
                 method,
                 theta: f.theta,
@@ -390,6 +428,7 @@ pub fn estimate(
                 return Err(Error::invalid(format!("--estimate: the {} takes the initial state as known; nuisance parameters are an option of --method mle", kind.name())));
             }
             let tr = kind.run(scenario, record, theta0).map_err(fail)?;
+            stage_done();
             let theta = *tr.theta.last().ok_or_else(|| Error::invalid("empty record"))?;
             Ok(Estimate {
                 method,
@@ -402,7 +441,11 @@ pub fn estimate(
                 second: None,
             })
         }
-        Method::Law(law) => replay_law(scenario, record, theta0, law, nuisance, method),
+        Method::Law(law) => {
+            let e = replay_law(scenario, record, theta0, law, nuisance, method);
+            stage_done();
+            e
+        }
     }
 }
 
