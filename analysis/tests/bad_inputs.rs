@@ -481,7 +481,7 @@ struct PathCommand {
 /// Every command with two or more path arguments, and every pair of them: the second named as
 /// any spelling of the first (the same name relative to the working folder, absolute, `./`,
 /// through `sub/..`, a symlink, a hard link) is refused before any work, and every file is left
-/// byte for byte as it was. The space is small enough to run whole (15 pairs × 6 spellings),
+/// byte for byte as it was. The space is small enough to run whole (27 pairs × 6 spellings),
 /// so every case of it runs rather than a random sample.
 #[test]
 fn no_command_writes_over_a_path_it_was_given_however_spelled() {
@@ -517,6 +517,16 @@ fn no_command_writes_over_a_path_it_was_given_however_spelled() {
             ],
         },
         PathCommand {
+            args: &["estimate", "--method", "ekf"],
+            paths: &[
+                ("--track", READ, "csv"),
+                ("--scenario", READ, "toml"),
+                ("--out", WRITE, "toml"),
+                ("--figure", WRITE, "svg"),
+                ("--online", WRITE, "csv"),
+            ],
+        },
+        PathCommand {
             args: &["control", "--target-x", "0.2", "--horizon", "5"],
             paths: &[
                 ("--scenario", READ, "toml"),
@@ -528,6 +538,20 @@ fn no_command_writes_over_a_path_it_was_given_however_spelled() {
     let scratch = folder("spellings");
     let dir = scratch.path().canonicalize().unwrap();
     std::fs::create_dir(dir.join("sub")).unwrap();
+    // Real inputs, so that a case the command failed to refuse would run and succeed.
+    let track_file = dir.join("track.csv");
+    let sim = drifter(&[
+        "simulate",
+        "--case",
+        "parabolic-constant",
+        "--measured",
+        "--horizon",
+        "10",
+        "--out",
+        track_file.to_str().unwrap(),
+    ]);
+    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    let track = std::fs::read(&track_file).unwrap();
     let mut cases = 0;
     for (c, cmd) in commands.iter().enumerate() {
         for (i, &(_, _, ext_i)) in cmd.paths.iter().enumerate() {
@@ -546,10 +570,10 @@ fn no_command_writes_over_a_path_it_was_given_however_spelled() {
                         .collect();
                     for (k, f) in files.iter().enumerate() {
                         let _ = std::fs::remove_file(f);
-                        let text = if cmd.paths[k].1 {
-                            format!("earlier output {k}\n")
-                        } else {
-                            paper_toml()
+                        let text = match cmd.paths[k] {
+                            (_, true, _) => format!("earlier output {k}\n").into_bytes(),
+                            ("--track", _, _) => track.clone(),
+                            _ => paper_toml().into_bytes(),
                         };
                         std::fs::write(f, text).unwrap();
                     }
@@ -601,5 +625,5 @@ fn no_command_writes_over_a_path_it_was_given_however_spelled() {
             }
         }
     }
-    assert_eq!(cases, 15 * 6);
+    assert_eq!(cases, 27 * 6);
 }
