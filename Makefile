@@ -4,7 +4,8 @@
 #                       means, the spectra, the reproduction report (101 x 101 grids)
 #   make test           core library and analysis crate tests (the README's test command)
 #   make all            make figures and every study beyond the paper that CI checks byte for byte:
-#                       the estimator comparison, identifiability, experiment design, bench history
+#                       the estimator comparison, identifiability, experiment design, the motion
+#                       modes and steering (make control), the bench history
 #   make install        an optimised drifter on the PATH (cargo install --path analysis --locked)
 #   make figures-quick  make figures at GRID=21 into results/quick/ (for review; not committed)
 #   make all-quick      make all at GRID=21 SEEDS=4 into results/quick/ (for review; not committed)
@@ -26,7 +27,7 @@
 #   make online         every recursive estimator against the bound (analysis/ONLINE.md,
 #                       results/online.csv; 400/100 records per case)
 #   make online-sample  the same with 2 records per group and a 60-s long track, into a scratch folder (CI)
-#   make control        the motion modes under constant rudder angles, 61 x 61 pairs
+#   make control        (part of make all) the motion modes under constant rudder angles, 61 x 61 pairs
 #                       (analysis/CONTROL.md, results/control-modes.csv, figures/control-modes-*.svg),
 #                       then the reachable set and lane changes under feedback, 4 seeds per variant
 #                       (analysis/STEERING.md, results/control.csv, results/control-envelope.csv,
@@ -68,6 +69,8 @@ IDENTIFIABILITY_REPORT ?= analysis/IDENTIFIABILITY.md
 IDENTIFIABILITY_CSV ?= $(SUMMARY)/identifiability.csv
 DESIGN_REPORT ?= analysis/DESIGN.md
 DESIGN_CSV ?= $(SUMMARY)/design.csv
+CONTROL_REPORT ?= analysis/CONTROL.md
+STEERING_REPORT ?= analysis/STEERING.md
 # The joint search: its committed summary, and the full table (not committed, about 60 MB).
 SEARCH ?= results/repro-search
 SEARCH_TABLES := $(addprefix $(SEARCH)/,held-out.csv refined.csv sensitivity.csv summary.csv check-rows.csv)
@@ -177,11 +180,13 @@ build:
 figures: $(PAPER_FIGURES) $(SUMMARY)/summary.csv $(REPORT)
 
 all: figures $(BEYOND_FIGURES) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) \
-	$(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) $(DESIGN_CSV) $(DESIGN_REPORT)
+	$(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) $(DESIGN_CSV) $(DESIGN_REPORT) \
+	$(CONTROL_OUTPUTS) $(STEERING_OUTPUTS)
 
 QUICK := GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED= \
 	REPORT=results/quick/REPRODUCTION.md ESTIMATORS_REPORT=results/quick/ESTIMATORS.md NOISE_GRID=11 \
-	IDENTIFIABILITY_REPORT=results/quick/IDENTIFIABILITY.md DESIGN_REPORT=results/quick/DESIGN.md BENCH_EMBED=
+	IDENTIFIABILITY_REPORT=results/quick/IDENTIFIABILITY.md DESIGN_REPORT=results/quick/DESIGN.md BENCH_EMBED= \
+	CONTROL_REPORT=results/quick/CONTROL.md STEERING_REPORT=results/quick/STEERING.md
 
 figures-quick:
 	$(MAKE) figures $(QUICK)
@@ -378,12 +383,24 @@ online-sample: build
 		--csv target/online-sample/online.csv --report target/online-sample/ONLINE.md
 
 # The motion modes: 61 x 61 constant rudder pairs, both flows, three cross-stream starts in the
-# parabolic flow and one in the uniform.
-# Then the steering study: the reachable set by feedback and lane changes, 4 seeds per variant.
-control: build
-	$(DRIFTER) control-study --csv $(SUMMARY)/control-modes.csv --report analysis/CONTROL.md --figures $(FIG)
+# parabolic flow and one in the uniform. Then the steering study: the reachable set by feedback
+# and lane changes and heading holds, 4 seeds per variant. Both are part of make all. Their
+# outputs are all committed, so a stamp in the (uncommitted) data folder makes a fresh clone run
+# them, as every other study of make all runs there.
+CONTROL_OUTPUTS := $(SUMMARY)/control-modes.csv $(CONTROL_REPORT) $(FLOWS:%=$(FIG)/control-modes-%.svg) \
+	$(DATA)/control-modes.stamp
+STEERING_OUTPUTS := $(SUMMARY)/control.csv $(SUMMARY)/control-envelope.csv $(STEERING_REPORT) \
+	$(FIG)/control-envelope.svg $(FIG)/control-lanes.svg $(DATA)/steering.stamp
+control: $(CONTROL_OUTPUTS) $(STEERING_OUTPUTS)
+
+$(CONTROL_OUTPUTS) &: $(CORE_SRC) $(COMPUTE_SRC) analysis/src/studies/control.rs analysis/src/report/control.rs analysis/src/figures/control_fig.rs | build
+	$(DRIFTER) control-study --csv $(SUMMARY)/control-modes.csv --report $(CONTROL_REPORT) --figures $(FIG)
+	@mkdir -p $(DATA) && touch $(DATA)/control-modes.stamp
+
+$(STEERING_OUTPUTS) &: $(CORE_SRC) $(COMPUTE_SRC) analysis/src/studies/steering.rs analysis/src/report/steering.rs analysis/src/figures/steering_fig.rs | build
 	$(DRIFTER) steering-study $(SEEDS_FLAG) --csv $(SUMMARY)/control.csv --envelope-csv $(SUMMARY)/control-envelope.csv \
-		--report analysis/STEERING.md --figures $(FIG)
+		--report $(STEERING_REPORT) --figures $(FIG)
+	@mkdir -p $(DATA) && touch $(DATA)/steering.stamp
 
 # The steering study with 50 seeds per variant (its figures go to a scratch folder; the
 # pipeline's are make control's).

@@ -548,8 +548,13 @@ pub fn steering_study(cmd: SteeringStudy) -> Result<()> {
     let t = size.open_loop_horizon_s;
     let ((hi, _), (lo, _)) = steering::envelope_at(&study, "parabolic", 0.0, t);
     one_line(&format!(
-        "steering: reachable from the centreline in {t:.0} s {lo:+.2} to {hi:+.2} m; {} closed-loop runs; report {} ({:.0} s)",
+        "steering: reachable from the centreline in {t:.0} s {lo:+.2} to {hi:+.2} m; {} closed-loop runs, median {:.0} ms of wall time per second of record; report {} ({:.0} s)",
         study.rows.len(),
+        {
+            let mut c: Vec<f64> = study.rows.iter().map(|r| r.cost_ms_per_s).collect();
+            c.sort_by(f64::total_cmp);
+            c.get(c.len() / 2).copied().unwrap_or(f64::NAN)
+        },
         cmd.report.display(),
         study.wall_s
     ));

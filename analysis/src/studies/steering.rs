@@ -568,7 +568,6 @@ pub fn frame(study: &SteeringStudy) -> Result<DataFrame> {
         f("travel_rad", &|x| x.travel_rad),
         f("theta_error_per_m", &|x| x.theta_error),
         f("state_error_m", &|x| x.state_error_m),
-        f("wall_ms_per_s", &|x| x.cost_ms_per_s),
     ])?)
 }
 
