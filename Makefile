@@ -179,9 +179,10 @@ build:
 
 figures: $(PAPER_FIGURES) $(SUMMARY)/summary.csv $(REPORT)
 
+# (control: its outputs are defined with its rules below; a variable in a prerequisite list is
+# expanded where the rule is read, so the target is named instead.)
 all: figures $(BEYOND_FIGURES) $(SUMMARY)/estimators.csv $(ESTIMATORS_REPORT) \
-	$(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) $(DESIGN_CSV) $(DESIGN_REPORT) \
-	$(CONTROL_OUTPUTS) $(STEERING_OUTPUTS)
+	$(IDENTIFIABILITY_CSV) $(IDENTIFIABILITY_REPORT) $(DESIGN_CSV) $(DESIGN_REPORT) control
 
 QUICK := GRID=21 DATA=results/quick/data FIG=results/quick/figures SUMMARY=results/quick EMBED= \
 	REPORT=results/quick/REPRODUCTION.md ESTIMATORS_REPORT=results/quick/ESTIMATORS.md NOISE_GRID=11 \
