@@ -98,3 +98,31 @@ fn make_figures_builds_exactly_the_papers_part_of_the_registry() {
 fn make_all_builds_exactly_the_registry() {
     assert_eq!(planned_figures("all"), registered(None));
 }
+
+/// `make all` runs every study whose outputs CI checks byte for byte, and `make figures` only
+/// the paper's.
+#[test]
+fn make_all_runs_every_study_and_make_figures_the_papers_only() {
+    let plan = |goal: &str| {
+        make(&[
+            "-n",
+            "-B",
+            "FIG=/nonexistent-fig",
+            "DATA=/nonexistent-data",
+            "SUMMARY=/nonexistent-sum",
+            "EMBED=",
+            goal,
+        ])
+    };
+    let all = plan("all");
+    let figures = plan("figures");
+    for study in ["reproduce", "summary"] {
+        assert!(figures.contains(&format!("drifter {study} ")), "make figures lacks {study}");
+    }
+    for study in
+        ["estimators", "identifiability", "design-study", "control-study", "steering-study"]
+    {
+        assert!(all.contains(&format!("drifter {study} ")), "make all lacks {study}");
+        assert!(!figures.contains(&format!("drifter {study} ")), "make figures runs {study}");
+    }
+}
