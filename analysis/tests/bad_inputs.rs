@@ -16,6 +16,17 @@ fn folder(test: &str) -> tempfile::TempDir {
     tempfile::Builder::new().prefix(&format!("drifter-bad-{test}-")).tempdir().unwrap()
 }
 
+/// A 10-s measured track of the parabolic-constant preset at `path`.
+fn measured_track(path: &Path) {
+    let sim = Command::new(env!("CARGO_BIN_EXE_drifter"))
+        .args(["simulate", "--case", "parabolic-constant", "--measured", "--horizon", "10"])
+        .arg("--out")
+        .arg(path)
+        .output()
+        .unwrap();
+    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+}
+
 fn paper_toml() -> String {
     let args = ["scenario", "--case", "parabolic-constant", "--name", "test-drifter"];
     String::from_utf8(drifter(&args).stdout).unwrap()
@@ -221,17 +232,7 @@ fn runs_too_large_for_memory_are_refused_before_they_start() {
     .concat();
     refused(&design, 1, &["GiB", "record rows", "--max-memory-gb"], &toml);
     let track = dir.join("t.csv");
-    let sim = drifter(&[
-        "simulate",
-        "--case",
-        "parabolic-constant",
-        "--measured",
-        "--horizon",
-        "10",
-        "--out",
-        track.to_str().unwrap(),
-    ]);
-    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    measured_track(&track);
     let result = dir.join("r.toml");
     let estimate = [
         &["estimate", "--track", track.to_str().unwrap(), "--case", "parabolic-constant"][..],
@@ -368,13 +369,7 @@ fn estimate_refuses_every_spelling_of_an_input_as_an_output() {
     let scratch = tempfile::tempdir().unwrap();
     let dir = scratch.path();
     let track = dir.join("t.csv");
-    let sim = Command::new(env!("CARGO_BIN_EXE_drifter"))
-        .args(["simulate", "--case", "parabolic-constant", "--measured", "--horizon", "10"])
-        .arg("--out")
-        .arg(&track)
-        .output()
-        .unwrap();
-    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    measured_track(&track);
     let before = std::fs::read(&track).unwrap();
     std::os::unix::fs::symlink(&track, dir.join("link.csv")).unwrap();
     std::fs::hard_link(&track, dir.join("hard.csv")).unwrap();
@@ -540,17 +535,7 @@ fn no_command_writes_over_a_path_it_was_given_however_spelled() {
     std::fs::create_dir(dir.join("sub")).unwrap();
     // Real inputs, so that a case the command failed to refuse would run and succeed.
     let track_file = dir.join("track.csv");
-    let sim = drifter(&[
-        "simulate",
-        "--case",
-        "parabolic-constant",
-        "--measured",
-        "--horizon",
-        "10",
-        "--out",
-        track_file.to_str().unwrap(),
-    ]);
-    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    measured_track(&track_file);
     let track = std::fs::read(&track_file).unwrap();
     let mut cases = 0;
     for (c, cmd) in commands.iter().enumerate() {

@@ -57,9 +57,9 @@ fn every_registered_figure_has_a_make_rule_that_draws_it() {
     }
 }
 
-/// The figures the dry run of `make GOAL` draws, sorted.
-fn planned_figures(goal: &str) -> Vec<String> {
-    let plan = make(&[
+/// The dry run of `make GOAL` with every output folder elsewhere.
+fn plan(goal: &str) -> String {
+    make(&[
         "-n",
         "-B",
         "FIG=/nonexistent-fig",
@@ -67,7 +67,12 @@ fn planned_figures(goal: &str) -> Vec<String> {
         "SUMMARY=/nonexistent-sum",
         "EMBED=",
         goal,
-    ]);
+    ])
+}
+
+/// The figures the dry run of `make GOAL` draws, sorted.
+fn planned_figures(goal: &str) -> Vec<String> {
+    let plan = plan(goal);
     let mut planned: Vec<String> = plan
         .lines()
         .filter(|l| l.contains(" figure "))
@@ -103,17 +108,6 @@ fn make_all_builds_exactly_the_registry() {
 /// the paper's.
 #[test]
 fn make_all_runs_every_study_and_make_figures_the_papers_only() {
-    let plan = |goal: &str| {
-        make(&[
-            "-n",
-            "-B",
-            "FIG=/nonexistent-fig",
-            "DATA=/nonexistent-data",
-            "SUMMARY=/nonexistent-sum",
-            "EMBED=",
-            goal,
-        ])
-    };
     let all = plan("all");
     let figures = plan("figures");
     for study in ["reproduce", "summary"] {
