@@ -269,9 +269,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     if let Some(csv) = &cmd.csv {
         tables::check_table_name(csv, "--csv")?;
         refuse_overwriting_inputs(csv, &cmd.scenario.scenario)?;
-        if super::output::same_file(csv, &cmd.out) {
-            return Err(Error::invalid("--csv and --out name the same file"));
-        }
+        super::output::refuse_shared_outputs(&[("--out", &cmd.out), ("--csv", csv)])?;
         tables::check_writable(csv)?;
     }
     if let Some(l) = &cmd.limits {

@@ -21,8 +21,8 @@ use drifter_analysis::{Error, Result};
 use serde::Serialize;
 
 use super::output::{
-    check_memory, one_line, record_memory, refuse_overwriting_inputs, same_file, Progress,
-    ScenarioArgs,
+    check_memory, one_line, record_memory, refuse_overwriting_inputs, refuse_shared_outputs,
+    Progress, ScenarioArgs,
 };
 
 /// Rows above which a record gets a progress bar even when it is estimated in one stage.
@@ -184,17 +184,15 @@ fn check_paths(cmd: &Cmd) -> Result<()> {
     tables::check_writable(&cmd.out)?;
     if let Some(figure) = &cmd.figure {
         refuse_overwriting_inputs(figure, inputs.iter().copied())?;
-        if same_file(figure, &cmd.out) {
-            return Err(Error::invalid("--figure and --out name the same file"));
-        }
+        refuse_shared_outputs(&[("--out", &cmd.out), ("--figure", figure)])?;
         tables::check_writable(figure)?;
     }
     if let Some(online) = &cmd.online {
         tables::check_table_name(online, "--online")?;
         refuse_overwriting_inputs(online, inputs.iter().copied())?;
-        if same_file(online, &cmd.out) || cmd.figure.as_ref().is_some_and(|f| same_file(online, f))
-        {
-            return Err(Error::invalid("--online names the same file as --out or --figure"));
+        refuse_shared_outputs(&[("--out", &cmd.out), ("--online", online)])?;
+        if let Some(figure) = &cmd.figure {
+            refuse_shared_outputs(&[("--figure", figure), ("--online", online)])?;
         }
         tables::check_writable(online)?;
     }
