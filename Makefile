@@ -21,9 +21,9 @@
 #   make estimators     the estimator comparison (analysis/ESTIMATORS.md; part of make all)
 #   make identifiability the limit under noise (analysis/IDENTIFIABILITY.md; part of make all)
 #   make design         the experiment design (analysis/DESIGN.md; part of make all)
-#   make validate       the held-out validation suite of drifter estimate (50 drifters x 4 records;
-#                       analysis/VALIDATION.md, results/validation.csv)
-#   make validate-sample its first 6 drifters x 2 records into a scratch folder, checks enforced (CI)
+#   make validate       the held-out validation suite of drifter estimate (50 drifters x 4 records,
+#                       and the paper's 4 cases x 400 records; analysis/VALIDATION.md, results/validation.csv)
+#   make validate-sample its first 6 drifters x 2 records and 5 per paper case into a scratch folder (CI)
 #   make online         every recursive estimator against the bound (analysis/ONLINE.md,
 #                       results/online.csv; 400/100 records per case)
 #   make online-sample  the same with 2 records per group and a 60-s long track, into a scratch folder (CI)
@@ -368,7 +368,7 @@ validate: build
 
 validate-sample: build
 	@scratch=$$(mktemp -d); \
-	$(DRIFTER) validate --members 6 --records 2 --csv $$scratch/validation.csv \
+	$(DRIFTER) validate --members 6 --records 2 --paper-records 5 --csv $$scratch/validation.csv \
 		--report $$scratch/VALIDATION.md --check; status=$$?; rm -rf $$scratch; exit $$status
 
 # The online-estimation study: the EKF, iterated EKF, unscented KF and moving-horizon MLE on

@@ -39,7 +39,11 @@ pub fn finite(field: &str, v: f64) -> Result<(), FieldError> {
 
 /// Every entry of `v` must be finite; the error names the entry, e.g. `input.angles_rad[1]`.
 pub fn all_finite(field: &str, v: &[f64]) -> Result<(), FieldError> {
-    v.iter().enumerate().try_for_each(|(k, x)| finite(&format!("{field}[{k}]"), *x))
+    // The entry's name is formatted only for the error: a logged rudder table holds thousands.
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(k) => finite(&format!("{field}[{k}]"), v[k]),
+        None => Ok(()),
+    }
 }
 
 /// `v` must be finite and positive.

@@ -72,6 +72,85 @@ fn a_design_repeats_bit_for_bit_and_its_schedule_reads_back_as_an_input() {
     assert!(String::from_utf8_lossy(&read.stdout).contains("kind = \"table\""));
 }
 
+/// The value of `key` in the first line that starts with it after `section`.
+fn toml_value(text: &str, section: &str, key: &str) -> f64 {
+    let at = text.find(section).unwrap_or(0);
+    let line = text[at..].lines().find(|l| l.starts_with(key)).unwrap();
+    line.split('=').nth(1).unwrap().trim().parse().unwrap()
+}
+
+#[test]
+fn a_schedule_designed_for_a_1_hz_sensor_reads_back_with_the_bound_it_was_designed_for() {
+    // Why: the CSV is what a controller and `scenario --input-csv` take; written at the sensor's
+    // rate, a 1-Hz design's slews became second-long ramps and its √tr CRLB moved by 7 %.
+    let dir = tempfile::tempdir().unwrap();
+    let (out, csv) = (dir.path().join("d.toml"), dir.path().join("d.csv"));
+    let run = drifter(&[
+        "--quiet",
+        "design",
+        "--case",
+        "uniform-constant",
+        "--family",
+        "piecewise",
+        "--segments",
+        "3",
+        "--criterion",
+        "d",
+        "--horizon",
+        "20",
+        "--rate-hz",
+        "1",
+        "--starts",
+        "2",
+        "--iterations",
+        "30",
+        "--seed",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let designed =
+        toml_value(&std::fs::read_to_string(&out).unwrap(), "[design.values]", "sqrt_trace_crlb");
+    let scenario = dir.path().join("s.toml");
+    let read = drifter(&[
+        "scenario",
+        "--case",
+        "uniform-constant",
+        "--name",
+        "round-trip",
+        "--input-csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(read.status.success(), "{}", String::from_utf8_lossy(&read.stderr));
+    std::fs::write(&scenario, &read.stdout).unwrap();
+    let table = dir.path().join("c.csv");
+    let bound = drifter(&[
+        "--quiet",
+        "crlb",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--rate-hz",
+        "1",
+        "--horizon",
+        "20",
+        "--out",
+        table.to_str().unwrap(),
+    ]);
+    assert!(bound.status.success(), "{}", String::from_utf8_lossy(&bound.stderr));
+    let text = std::fs::read_to_string(&table).unwrap();
+    let mut rows = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col =
+        header.iter().position(|h| *h == "sqrt_trace_crlb").expect("a sqrt_trace_crlb column");
+    let last: Vec<&str> = rows.next_back().unwrap().split(',').collect();
+    let read_back: f64 = last[col].parse().unwrap();
+    let rel = (read_back - designed).abs() / designed;
+    assert!(rel < 1e-4, "designed √tr CRLB {designed}, read back {read_back} ({rel:.1e} apart)");
+}
+
 fn refused(args: &[&str], expect: &[&str], out: &Path) {
     let run = drifter(args);
     let err = String::from_utf8_lossy(&run.stderr);

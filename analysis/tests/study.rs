@@ -227,3 +227,39 @@ fn bad_design_axes_are_rejected_naming_the_axis() {
     let e = bad("\"second-axis\"]", "\"upside-down\"]");
     assert!(e.contains("input.angle_reference") && e.contains("upside-down"), "{e}");
 }
+
+#[test]
+fn a_noise_stream_gives_each_case_its_own_draws_and_each_index_its_own() {
+    // Why: a noise axis crossed with several cases would otherwise give every case the same
+    // records, and one lucky draw would move every case's row together.
+    let text = r#"
+name = "stream-study"
+cases = ["parabolic-constant", "uniform-sinusoidal"]
+grid = 3
+
+[[axis]]
+name = "noise"
+fields = ["measurement", "measurement.seed_stream"]
+values = [
+    [{ model = "sampled", rate_hz = 10.0, position_sigma_m = 0.02, velocity_sigma_m_s = 0.05, heading_sigma_rad = 0.01, angular_velocity_sigma_rad_s = 0.005, seed = 0 }, 0],
+    [{ model = "sampled", rate_hz = 10.0, position_sigma_m = 0.02, velocity_sigma_m_s = 0.05, heading_sigma_rad = 0.01, angular_velocity_sigma_rad_s = 0.005, seed = 0 }, 1],
+]
+"#;
+    let s = Study::from_toml(text, Path::new(".")).unwrap();
+    let seed = |m: usize, case: &str| match s.member_scenario(m, case).unwrap().0.measurement {
+        drifter::measurement::Measurement::Sampled(n) => n.seed,
+        other => panic!("{other:?}"),
+    };
+    let (a0, b0) = (seed(0, "parabolic-constant"), seed(0, "uniform-sinusoidal"));
+    let a1 = seed(1, "parabolic-constant");
+    assert_ne!(a0, b0, "two cases share a draw");
+    assert_ne!(a0, a1, "two indices share a draw");
+    assert_eq!(
+        a0,
+        drifter_analysis::seeds::Stream::new("stream-study").case("parabolic-constant").seed(0)
+    );
+    let bad = text.replace("}, 1]", "}, -1]");
+    let err = Study::from_toml(&bad, Path::new("."))
+        .and_then(|s| s.member_scenario(1, "parabolic-constant").map(|_| ()));
+    assert!(err.unwrap_err().to_string().contains("measurement.seed_stream"));
+}

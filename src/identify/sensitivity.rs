@@ -223,6 +223,61 @@ pub fn sensitivities_at<P: ParametricSystem>(
 /// Longest step of [`sensitivities_at_fixed_step`], s.
 pub const FIXED_STEP_S: f64 = 0.01;
 
+/// The state alone at each of `times` (ascending, all after the start at `t = 0` with `x0`), by
+/// the classical fourth-order Runge–Kutta method with each interval between samples cut into
+/// the fewest equal steps of at most `max_step` s, as [`sensitivities_at_fixed_step`] does
+/// with [`FIXED_STEP_S`], but without the sensitivities and with the state on the stack: the
+/// cheapest model output, for mapping a cost over many `Θ` (the global search's grid). `N` is
+/// the system's number of states.
+pub fn states_at_fixed_step<P: ParametricSystem, const N: usize>(
+    sys: &P,
+    x0: &[f64; N],
+    times: &[f64],
+    max_step: f64,
+) -> Result<Vec<[f64; N]>, IdentifyError> {
+    assert_eq!(sys.states(), N, "states_at_fixed_step: N must be the system's state count");
+    let mut out = Vec::with_capacity(times.len());
+    let (mut t0, mut x) = (0.0, *x0);
+    let (mut k1, mut k2, mut k3, mut k4, mut y) =
+        ([0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N]);
+    for &t1 in times {
+        let span = t1 - t0;
+        if span.is_nan() || span <= 0.0 {
+            return Err(IdentifyError::SampleTimes { time_s: t1, previous_s: t0 });
+        }
+        let steps = (span / max_step).ceil().max(1.0);
+        let h = span / steps;
+        for k in 0..steps as usize {
+            let t = t0 + k as f64 * h;
+            sys.rhs(t, &x, &mut k1);
+            for i in 0..N {
+                y[i] = x[i] + 0.5 * h * k1[i];
+            }
+            sys.rhs(t + 0.5 * h, &y, &mut k2);
+            for i in 0..N {
+                y[i] = x[i] + 0.5 * h * k2[i];
+            }
+            sys.rhs(t + 0.5 * h, &y, &mut k3);
+            for i in 0..N {
+                y[i] = x[i] + h * k3[i];
+            }
+            sys.rhs(t + h, &y, &mut k4);
+            for i in 0..N {
+                x[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            }
+        }
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(IdentifyError::Integration {
+                time_s: t1,
+                reason: "non-finite value".into(),
+            });
+        }
+        out.push(x);
+        t0 = t1;
+    }
+    Ok(out)
+}
+
 /// `(x, S)` at each of `times` by the classical fourth-order Runge–Kutta method with fixed
 /// steps: each interval between samples is cut into the fewest equal steps of at most
 /// [`FIXED_STEP_S`]. Unlike adaptive step control, whose step sequence changes with `Θ`, this

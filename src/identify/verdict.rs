@@ -24,10 +24,12 @@ use serde::{Deserialize, Serialize};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 use super::error::IdentifyError;
-use super::mle::{fit_with_nuisance, with_theta, Fit};
+use levenberg_marquardt::LevenbergMarquardt;
+
+use super::mle::{fit_with_nuisance, fit_with_optimiser, with_theta, Fit};
 use super::plant::{DrifterPlant, Nuisance};
 use super::record::{quantity_name, Record};
-use super::sensitivity::{sensitivities_at_fixed_step, ParametricSystem};
+use super::sensitivity::{sensitivities_at_fixed_step, states_at_fixed_step, FIXED_STEP_S};
 use crate::model::row;
 use crate::plane::V2;
 use crate::scenario::Scenario;
@@ -44,22 +46,50 @@ pub const LJUNG_BOX_LAGS: usize = 20;
 /// `Δχ² = 2 (V₂ − V₁)` below which two minima are not told apart: χ²₂ at 99.9 %, `−2 ln 0.001`.
 pub const AMBIGUITY_CHI2: f64 = 13.815_510_557_964_274;
 
-/// The global search's settings.
+/// Longest integration step of the grid's cost map, s: five times [`FIXED_STEP_S`]. The grid only
+/// ranks cells to start local fits from (each fit then integrates at [`FIXED_STEP_S`]); on the
+/// 30-s, 10-Hz records of the paper's cases this step moves a cell's cost by at most about
+/// 10⁻³ of itself, far less than the cost differs between neighbouring cells, at a fifth of the
+/// work. A cell whose model does not stay finite at this step is evaluated again at
+/// [`FIXED_STEP_S`].
+pub const GRID_STEP_S: f64 = 0.05;
+
+/// Largest relative second-order remainder of the model's whitened output over one grid cell
+/// (see [`grid_cells`]): the cost is within about 10 % of its quadratic model across a cell.
+pub const CELL_NONLINEARITY: f64 = 0.1;
+
+/// The global search's settings. The paper is silent on all of them (its estimates start from
+/// one initial estimate; it has no search).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GlobalSearch {
-    /// The box reaches `box_factor` times the scenario's rudder areas (the paper is silent; 3
-    /// covers rudders up to three times the size the scenario believes).
+    /// The box reaches `box_factor` times the scenario's rudder areas (3 covers rudders up to
+    /// three times the size the scenario believes).
     pub box_factor: f64,
-    /// Cells per axis of the grid over the box.
-    pub cells: usize,
+    /// Fewest cells per axis of the grid over the box, whatever the record.
+    pub min_cells: usize,
+    /// Most cells per axis: the grid's cost is bounded even where the record's model is
+    /// strongly nonlinear (see [`grid_cells`]).
+    pub max_cells: usize,
     /// Local fits started from the lowest cells that are minima among their neighbours.
     pub starts: usize,
+    /// Patience of each start's local fit, in the optimiser's unit (at most `patience × (p + 1)`
+    /// evaluations for `p` parameters): a start that has not converged by then is creeping along
+    /// a valley of the cost and is not a minimum. A start from a cell in a basin converges in
+    /// about ten evaluations on the paper's records. If no start converges, the lowest is
+    /// continued at the optimiser's default patience.
+    pub start_patience: usize,
 }
 
 impl Default for GlobalSearch {
     fn default() -> Self {
-        GlobalSearch { box_factor: 3.0, cells: 24, starts: 4 }
+        GlobalSearch {
+            box_factor: 3.0,
+            min_cells: 16,
+            max_cells: 48,
+            starts: 4,
+            start_patience: 10,
+        }
     }
 }
 
@@ -92,24 +122,6 @@ impl GlobalFit {
     }
 }
 
-/// The plant alone (no sensitivities): the cheapest model output for the grid.
-struct PlantOnly<'a>(DrifterPlant<'a>);
-
-impl ParametricSystem for PlantOnly<'_> {
-    fn states(&self) -> usize {
-        row::COUNT
-    }
-    fn parameters(&self) -> usize {
-        0
-    }
-    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        self.0.rhs(t, x, dx);
-    }
-    fn d_theta(&self, _t: f64, _x: &[f64]) -> nalgebra::DMatrix<f64> {
-        nalgebra::DMatrix::zeros(row::COUNT, 0)
-    }
-}
-
 /// The whitened residuals `(z − h(x(t_k; Θ)))/σ` of each measured row at `Θ` (the rest of
 /// `scenario` as it is), in the order of [`super::Measured::rows`]; `None` where the model does
 /// not exist (a non-positive area) or cannot be integrated.
@@ -118,16 +130,24 @@ pub fn whitened_residuals(
     record: &Record,
     theta: &V2,
 ) -> Option<Vec<Vec<f64>>> {
+    whitened_residuals_at_step(scenario, record, theta, FIXED_STEP_S)
+}
+
+/// [`whitened_residuals`] with the model integrated in steps of at most `max_step` s.
+pub fn whitened_residuals_at_step(
+    scenario: &Scenario,
+    record: &Record,
+    theta: &V2,
+    max_step: f64,
+) -> Option<Vec<Vec<f64>>> {
     let s = with_theta(scenario, theta)?;
-    let plant = PlantOnly(DrifterPlant::new(&s).ok()?);
-    let x0 = plant.0.initial_state();
-    let s0 = nalgebra::DMatrix::zeros(row::COUNT, 0);
-    let samples = sensitivities_at_fixed_step(&plant, &x0, &s0, &record.t).ok()?;
+    let plant = DrifterPlant::new(&s).ok()?;
+    let samples = states_at_fixed_step(&plant, &plant.initial_state(), &record.t, max_step).ok()?;
     let rows = record.measured.rows(&record.noise);
     Some(
         rows.iter()
             .map(|&(r, sigma)| {
-                record.z.iter().zip(&samples).map(|(z, x)| (z[r] - x.x[r]) / sigma).collect()
+                record.z.iter().zip(&samples).map(|(z, x)| (z[r] - x[r]) / sigma).collect()
             })
             .collect(),
     )
@@ -135,6 +155,67 @@ pub fn whitened_residuals(
 
 fn cost_of(residuals: &[Vec<f64>]) -> f64 {
     0.5 * residuals.iter().flatten().map(|r| r * r).sum::<f64>()
+}
+
+/// Cells per axis of the grid over the box `corner` (one corner at `Θ = 0`), chosen from the
+/// record's own model: at the scenario's initial estimate `Θ₀` (or the box's centre, if `Θ₀` is
+/// no physical drag), a step of one cell `h` along each axis is taken both ways, and the
+/// remainder of the whitened output's change beyond its first-order part `S h` (the
+/// sensitivities of [`super::sensitivity`]) is compared with that part. The remainder grows
+/// about as `h`, so the cells are as many as make it [`CELL_NONLINEARITY`] of the first-order
+/// change: over one cell the cost is close to its quadratic model, and a basin, which needs a
+/// ridge to end, spans several cells. Longer records and faster dynamics give more cells;
+/// the count is clamped to `[min_cells, max_cells]`, and is `max_cells` where the probe fails.
+pub fn grid_cells(
+    scenario: &Scenario,
+    record: &Record,
+    corner: &V2,
+    search: &GlobalSearch,
+) -> [usize; 2] {
+    let (lo, hi) = (search.min_cells.max(2), search.max_cells.max(search.min_cells.max(2)));
+    let probe = |axis: usize| -> Option<usize> {
+        let centre = *corner * 0.5;
+        let theta0 = Some(scenario.initial_estimate())
+            .filter(|t| t.iter().zip(corner.iter()).all(|(v, c)| v / c > 0.0 && v / c < 1.0))
+            .unwrap_or(centre);
+        let s = with_theta(scenario, &theta0)?;
+        let plant = DrifterPlant::new(&s).ok()?;
+        let x0 = plant.initial_state();
+        let s0 = nalgebra::DMatrix::zeros(row::COUNT, 2);
+        let sens = sensitivities_at_fixed_step(&plant, &x0, &s0, &record.t).ok()?;
+        let r0 = whitened_residuals(scenario, record, &theta0)?;
+        let rows = record.measured.rows(&record.noise);
+        let n_probe = lo as f64;
+        let h = corner[axis] / n_probe;
+        let mut worst = 0.0_f64;
+        for sign in [1.0, -1.0] {
+            let mut theta = theta0;
+            theta[axis] += sign * h;
+            let r1 = whitened_residuals(scenario, record, &theta)?;
+            let (mut remainder, mut first) = (0.0, 0.0);
+            for (q, &(r, sigma)) in rows.iter().enumerate() {
+                for (k, x) in sens.iter().enumerate() {
+                    // The residual falls as the output rises.
+                    let linear = -x.s[(r, axis)] * sign * h / sigma;
+                    remainder += (r1[q][k] - r0[q][k] - linear).powi(2);
+                    first += linear * linear;
+                }
+            }
+            worst = worst.max((remainder / first).sqrt());
+        }
+        let cells = (n_probe * worst / CELL_NONLINEARITY).ceil();
+        cells.is_finite().then(|| (cells as usize).clamp(lo, hi))
+    };
+    [probe(0).unwrap_or(hi), probe(1).unwrap_or(hi)]
+}
+
+/// The cost of one grid cell: at [`GRID_STEP_S`], or at [`FIXED_STEP_S`] where the coarser step
+/// does not stay finite; infinite where the model does not exist.
+fn cell_cost(scenario: &Scenario, record: &Record, theta: &V2) -> f64 {
+    [GRID_STEP_S, FIXED_STEP_S]
+        .iter()
+        .find_map(|&step| whitened_residuals_at_step(scenario, record, theta, step))
+        .map_or(f64::INFINITY, |r| cost_of(&r))
 }
 
 /// Maps the cost over the physical box, fits from the lowest local minima of the grid and keeps
@@ -147,37 +228,52 @@ pub fn fit_global(
 ) -> Result<GlobalFit, IdentifyError> {
     record.measured.checked_rows(&record.noise)?;
     record.check()?;
-    let n = search.cells.max(2);
     let corner = scenario.theta_star() * search.box_factor;
+    let [ni, nj] = grid_cells(scenario, record, &corner, search);
     let centre = |i: usize, j: usize| {
-        V2::new(corner.x * (i as f64 + 0.5) / n as f64, corner.y * (j as f64 + 0.5) / n as f64)
+        V2::new(corner.x * (i as f64 + 0.5) / ni as f64, corner.y * (j as f64 + 0.5) / nj as f64)
     };
-    let costs: Vec<f64> = (0..n * n)
+    let costs: Vec<f64> = (0..ni * nj)
         .into_par_iter()
-        .map(|k| {
-            whitened_residuals(scenario, record, &centre(k / n, k % n))
-                .map_or(f64::INFINITY, |r| cost_of(&r))
-        })
+        .map(|k| cell_cost(scenario, record, &centre(k / nj, k % nj)))
         .collect();
-    let at = |i: usize, j: usize| costs[i * n + j];
-    let mut starts: Vec<(f64, V2)> = (0..n * n)
+    let at = |i: usize, j: usize| costs[i * nj + j];
+    let mut starts: Vec<(f64, V2)> = (0..ni * nj)
         .filter(|&k| {
-            let (i, j) = (k / n, k % n);
+            let (i, j) = (k / nj, k % nj);
             let c = costs[k];
             c.is_finite()
-                && (i.saturating_sub(1)..=(i + 1).min(n - 1))
-                    .all(|a| (j.saturating_sub(1)..=(j + 1).min(n - 1)).all(|b| at(a, b) >= c))
+                && (i.saturating_sub(1)..=(i + 1).min(ni - 1))
+                    .all(|a| (j.saturating_sub(1)..=(j + 1).min(nj - 1)).all(|b| at(a, b) >= c))
         })
-        .map(|k| (costs[k], centre(k / n, k % n)))
+        .map(|k| (costs[k], centre(k / nj, k % nj)))
         .collect();
     starts.sort_by(|a, b| a.0.total_cmp(&b.0));
     starts.truncate(search.starts.max(1));
     // The scenario's own initial estimate is always one of the starts.
     starts.push((f64::NAN, scenario.initial_estimate()));
-    let fits: Vec<Fit> = starts
+    let patient = LevenbergMarquardt::new().with_patience(search.start_patience.max(1));
+    let mut fits: Vec<Fit> = starts
         .par_iter()
-        .filter_map(|(_, theta0)| fit_with_nuisance(scenario, record, theta0, nuisance).ok())
+        .filter_map(|(_, theta0)| {
+            fit_with_optimiser(scenario, record, theta0, nuisance, patient).ok()
+        })
         .collect();
+    if !fits.iter().any(Fit::converged) {
+        // No start converged within its patience: the lowest goes on at the default patience.
+        if let Some(lowest) = fits
+            .iter()
+            .filter(|f| f.residual_rms.is_finite())
+            .min_by(|a, b| a.residual_rms.total_cmp(&b.residual_rms))
+        {
+            let from = lowest.theta;
+            let before = lowest.evaluations;
+            if let Ok(mut f) = fit_with_nuisance(scenario, record, &from, nuisance) {
+                f.evaluations += before;
+                fits.push(f);
+            }
+        }
+    }
     let evaluations = fits.iter().map(|f| f.evaluations).sum();
     let mut minima: Vec<Minimum> = fits
         .into_iter()
@@ -201,7 +297,7 @@ pub fn fit_global(
         time_s: 0.0,
     })?;
     let second = it.find(|m| m.fit.converged());
-    Ok(GlobalFit { best, second, cells: n * n, evaluations })
+    Ok(GlobalFit { best, second, cells: ni * nj, evaluations })
 }
 
 /// Residuals in the record (samples × measured rows).
@@ -271,12 +367,60 @@ pub struct Check {
     pub tests: Vec<Test>,
     /// The level each test is held to (Bonferroni: [`SIGNIFICANCE`] over the number of tests).
     pub level: f64,
+    /// A bias of `Θ̂` estimated outside the fit, if one was given ([`Check::with_bias`]).
+    pub bias: Option<Bias>,
+}
+
+/// `d² = bᵀ P⁻¹ b` of a bias `b` of `Θ̂` above which the fit is inconsistent. A bias leaves the
+/// residuals white when the model errs in a way the fit absorbs into `Θ̂` (angles read between
+/// the rows of a log, say), so the residual tests cannot see it; the 95 % ellipse of a fit
+/// biased by `d²` covers the truth with the probability of the noncentral χ²₂ with
+/// noncentrality `d²` below 5.99: 94.2 % at `d²` = 0.1, 92.7 % at 0.3, 91.0 % at 0.5 and
+/// 86.7 % at 1. At 0.3 it is still within the 92.5–97.5 % a 95 % interval is held to.
+pub const BIAS_D2_LIMIT: f64 = 0.3;
+
+/// A bias of `Θ̂` estimated outside the fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bias {
+    /// What biases the fit, in words (e.g. `reading the rudder angles between rows`).
+    pub source: &'static str,
+    /// The bias, 1/m.
+    pub bias: V2,
+    /// `bᵀ P⁻¹ b` with the fit's covariance `P`.
+    pub d2: f64,
+}
+
+impl Bias {
+    /// Whether the bias is large enough to make the fit inconsistent ([`BIAS_D2_LIMIT`]).
+    pub fn fails(&self) -> bool {
+        self.d2.is_nan() || self.d2 > BIAS_D2_LIMIT
+    }
 }
 
 impl Check {
     /// The tests that failed.
     pub fn failed(&self) -> impl Iterator<Item = &Test> {
         self.tests.iter().filter(|t| t.p_value < self.level)
+    }
+
+    /// The check with a bias `bias` of `Θ̂` from `source`, estimated outside the fit, whose
+    /// covariance is `covariance`: above [`BIAS_D2_LIMIT`] the verdict is
+    /// [`Verdict::Inconsistent`] whatever the residuals say.
+    pub fn with_bias(
+        mut self,
+        source: &'static str,
+        bias: V2,
+        covariance: &nalgebra::Matrix2<f64>,
+    ) -> Check {
+        let d2 = covariance
+            .try_inverse()
+            .map_or(f64::INFINITY, |info| (bias.transpose() * info * bias)[(0, 0)]);
+        let b = Bias { source, bias, d2 };
+        if b.fails() {
+            self.verdict = Verdict::Inconsistent;
+        }
+        self.bias = Some(b);
+        self
     }
 }
 
@@ -360,5 +504,5 @@ pub fn check(
     } else {
         Verdict::Consistent
     };
-    Check { verdict, tests, level }
+    Check { verdict, tests, level, bias: None }
 }

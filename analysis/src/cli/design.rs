@@ -79,7 +79,7 @@ pub struct Cmd {
     /// Output TOML: the schedule as a scenario `[input]` and its criterion values in `[design]`.
     #[arg(long)]
     out: PathBuf,
-    /// Also write the schedule as CSV (t_s, phi1_rad, phi2_rad at the measurement's rate), for
+    /// Also write the schedule as CSV (t_s, phi1_rad, phi2_rad every 0.01 s, the model's step), for
     /// a drifter's controller.
     #[arg(long)]
     csv: Option<PathBuf>,
@@ -194,18 +194,25 @@ fn paper_inputs(
     paper
 }
 
-/// The designed schedule sampled at the sensor's rate over the horizon, as a CSV table that
-/// `drifter scenario --input-csv` reads back.
+/// Row interval of the schedule CSV, s: the model's fixed integration step
+/// (`drifter::identify::FIXED_STEP_S`), whatever the sensor's rate. Read back linearly by
+/// `drifter scenario --input-csv`, the schedule then differs from the designed one by at most
+/// `h²/8 · max|φ̈|` between rows, and not at all at the integrator's own step points; rows at
+/// the sensor's rate (1 Hz, say) would cut the slews and sinusoids to straight lines a second
+/// long (`analysis/tests/design.rs` measures the round trip's `√tr CRLB`).
+pub const SCHEDULE_INTERVAL_S: f64 = drifter::identify::FIXED_STEP_S;
+
+/// The designed schedule sampled every [`SCHEDULE_INTERVAL_S`] over the horizon, as a CSV
+/// table that `drifter scenario --input-csv` reads back.
 fn write_schedule(
     csv: &std::path::Path,
     s: &drifter::scenario::Scenario,
     input: &InputConfig,
     horizon_s: f64,
-    rate_hz: f64,
     label: String,
 ) -> Result<()> {
-    let n = (horizon_s * rate_hz).round() as usize;
-    let t: Vec<f64> = (0..=n).map(|k| k as f64 / rate_hz).collect();
+    let n = (horizon_s / SCHEDULE_INTERVAL_S).round() as usize;
+    let t: Vec<f64> = (0..=n).map(|k| k as f64 * SCHEDULE_INTERVAL_S).collect();
     let phi = |i: usize| t.iter().map(|&x| input.angle(i, x)).collect::<Vec<_>>();
     let mut frame = DataFrame::new_infer_height(vec![
         Column::new("t_s".into(), t.clone()),
@@ -356,7 +363,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             criterion.name().to_uppercase(),
             cmd.horizon
         );
-        write_schedule(csv, &s, &d.input, cmd.horizon, noise.rate_hz, label)?;
+        write_schedule(csv, &s, &d.input, cmd.horizon, label)?;
     }
     one_line(&format!(
         "design: {} {}-optimal over {} s: √tr CRLB {} (cost {:.4e}); {} ({:.1} s, {} evaluations)",

@@ -258,8 +258,8 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     bar.finish();
     let est = est?;
     let (model, rms) = residuals(&model_scenario, &record, &est, free)?.unwrap_or_default();
-    let check = verdict_of(&model_scenario, &record, &est, free);
     let warnings = input_warnings(&cmd, &model_scenario, &track, &record, &est, free);
+    let check = verdict_of(&model_scenario, &record, &est, free, warnings.reading.as_ref());
     let checks = Checks { residual_rms: &rms, verdict: check.as_ref(), warnings: &warnings };
     let text = result_toml(&cmd, &est, &record, &s, free, &checks)?;
     tables::write(&cmd.out, text.as_bytes())?;
@@ -312,9 +312,15 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     } else {
         "no interval (singular information)"
     };
+    let verdict = check.as_ref().map(|c| c.verdict);
+    // An interval is a 95 % region of the truth only if the fit passed its own tests.
+    let label = match verdict {
+        Some(Verdict::Inconsistent | Verdict::Ambiguous) => "(not a 95 % interval of the truth)",
+        _ => "(95 %)",
+    };
     let interval = est
         .half_width_95()
-        .map_or(none.into(), |h| format!("± ({:.2e}, {:.2e}) (95 %)", h[0], h[1]));
+        .map_or(none.into(), |h| format!("± ({:.2e}, {:.2e}) {label}", h[0], h[1]));
     let measured = measured_of(&est).map_or(String::new(), |(c, _)| {
         format!(
             "; its 95 % ellipse covered Θ* in {:.1} % of {} simulated records{}",
@@ -337,7 +343,9 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         est.theta.x,
         est.theta.y,
         if est.converged() {
-            "converged".to_string()
+            // The verdict, never `converged` alone; a recursive estimate has no test.
+            verdict
+                .map_or("no verdict (only an MLE fit is tested)".to_string(), |v| v.word().into())
         } else {
             format!("NOT converged ({})", est.end.word())
         },
@@ -353,7 +361,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     match check.as_ref().map(|c| c.verdict) {
         Some(Verdict::Inconsistent) => {
             let c = check.as_ref().expect("a verdict");
-            let reason: Vec<String> = c.failed().map(failure_text).collect();
+            let reason = failures(c);
             Err(Error::Untrusted { verdict: "inconsistent", reason: reason.join(", ") })
         }
         Some(Verdict::Ambiguous) => Err(Error::Untrusted {
@@ -427,6 +435,21 @@ fn interpolation_word(i: RudderInterpolation) -> String {
 /// A failed test in words: quantity, test, statistic over its degrees of freedom, p-value.
 fn failure_text(t: &drifter::identify::verdict::Test) -> String {
     format!("{} {} {:.1}/{} (p = {:.1e})", t.quantity, t.test, t.statistic, t.dof, t.p_value)
+}
+
+/// Every reason the verdict is `inconsistent`: the failed tests, then a bias above
+/// [`drifter::identify::verdict::BIAS_D2_LIMIT`].
+fn failures(c: &Check) -> Vec<String> {
+    let mut out: Vec<String> = c.failed().map(failure_text).collect();
+    if let Some(b) = c.bias.filter(|b| b.fails()) {
+        out.push(format!(
+            "{} bias d² = {:.2} (limit {})",
+            b.source,
+            b.d2,
+            drifter::identify::verdict::BIAS_D2_LIMIT
+        ));
+    }
+    out
 }
 
 /// The result file, as serde writes it (a leading comment line says what Θ is, or that the
@@ -533,7 +556,7 @@ fn result_toml(
         measured: record.measured.name(),
         theta: [est.theta.x, est.theta.y],
         verdict: check.map(|c| c.verdict.word()),
-        failed_tests: check.map_or(vec![], |c| c.failed().map(failure_text).collect()),
+        failed_tests: check.map_or(vec![], failures),
         second_minimum: est.second.map(|(t, _)| [t.x, t.y]),
         second_delta_chi2: est.second.map(|(_, d)| d),
         covariance: est.covariance.map(|c| [[c[(0, 0)], c[(0, 1)]], [c[(1, 0)], c[(1, 1)]]]),

@@ -2,6 +2,7 @@
 
 use super::wilson;
 use crate::io::markdown::table;
+use crate::studies::validation::paper::{self, CaseSummary};
 use crate::studies::validation::{
     MemberResult, Ranges, Summary, BASIN_GOAL, CONSISTENT_OUTSIDE_LIMIT,
 };
@@ -14,8 +15,14 @@ fn share(k: usize, n: usize) -> String {
     )
 }
 
-/// The report of a suite run of `results` drawn from `ranges`.
-pub fn report(results: &[MemberResult], ranges: &Ranges, records_per_member: usize) -> String {
+/// The report of a suite run of `results` drawn from `ranges`, and of the paper's cases `cases`
+/// (none, if they were not run).
+pub fn report(
+    results: &[MemberResult],
+    ranges: &Ranges,
+    records_per_member: usize,
+    cases: &[CaseSummary],
+) -> String {
     let s = Summary::of(results);
     let r = ranges;
     let mut out = String::from("# Held-out validation of `drifter estimate`\n\n");
@@ -40,6 +47,10 @@ pub fn report(results: &[MemberResult], ranges: &Ranges, records_per_member: usi
             vec!["verdict consistent".into(), share(s.verdicts[0], ok)],
             vec!["verdict inconsistent".into(), share(s.verdicts[1], ok)],
             vec!["verdict ambiguous".into(), share(s.verdicts[2], ok)],
+            vec![
+                "Θ* in the 95 % ellipse of a record called consistent".into(),
+                share(s.consistent_covered_95, s.verdicts[0]),
+            ],
             vec!["Θ* outside the 99.9 % ellipse".into(), share(s.outside_999, ok)],
             vec![
                 "… of which flagged inconsistent or ambiguous".into(),
@@ -50,10 +61,6 @@ pub fn report(results: &[MemberResult], ranges: &Ranges, records_per_member: usi
                 share(s.consistent_outside_999, s.records),
             ],
             vec!["rudder-reading warning (bias > 0.1 √tr P)".into(), share(s.warned, ok)],
-            vec![
-                "consistent, not warned, Θ* outside the 99.9 % ellipse".into(),
-                share(s.unflagged_outside_999, s.records),
-            ],
             vec![
                 "warned, then `--input scenario`: consistent with Θ* outside 99.9 %".into(),
                 share(s.remedied_unflagged_outside_999, s.warned),
@@ -67,11 +74,15 @@ pub fn report(results: &[MemberResult], ranges: &Ranges, records_per_member: usi
     ));
     let failures = s.failures();
     out.push_str(&format!(
-        "\nA record is flagged when its verdict is not `consistent` or when `drifter estimate` warns that reading the logged rudder angles between rows biases Θ̂ by more than a tenth of `√tr P`; a warned record is estimated again as the warning advises for a known program, with `--input scenario`, and that is the answer kept.\n\n**Checks.** Θ* outside the 99.9 % ellipse of an answer called `consistent` and not warned (or warned and, after the remedy, called `consistent`) in at most {:.1} % of records, and the basin of Θ* found in at least {:.0} %: {}.\n\n",
+        "\nA record is flagged when its verdict is not `consistent`. The verdict is `inconsistent` when a residual test fails, or when the bias that reading the logged rudder angles between rows gives Θ̂ (estimated by `drifter estimate` from a second fit with every other row's angles) has `d² = bᵀ P⁻¹ b` above {}, where the 95 % ellipse would cover Θ* in less than about 92.7 % of records; a 1-Hz position log cannot show that bias in its residuals. `drifter estimate` warns of the reading above a tenth of `√tr P`; a warned record is estimated again as the warning advises for a known program, with `--input scenario`, and that is the answer kept.\n\n**Checks.** Θ* outside the 99.9 % ellipse of an answer called `consistent` (as estimated, or after the remedy of a warned record) in at most {:.1} % of records, and the basin of Θ* found in at least {:.0} %: {}.\n\n",
+        drifter::identify::verdict::BIAS_D2_LIMIT,
         100.0 * CONSISTENT_OUTSIDE_LIMIT,
         100.0 * BASIN_GOAL,
         if failures.is_empty() { "both hold".to_string() } else { format!("**not met**: {}", failures.join("; ")) }
     ));
+    if !cases.is_empty() {
+        out.push_str(&paper_section(cases));
+    }
     out.push_str("## Per member\n\n`√tr CRLB` at the member's length and sensor, RMS error over its records, efficiency RMS / `√tr CRLB` (with a few records per member, a member's efficiency is itself uncertain by tens of percent), and the counts.\n\n");
     let rows: Vec<Vec<String>> = results
         .iter()
@@ -124,6 +135,72 @@ pub fn report(results: &[MemberResult], ranges: &Ranges, records_per_member: usi
             "kept in 95 %",
         ],
         &rows,
+    ));
+    out
+}
+
+/// The paper's four cases through the track path.
+fn paper_section(cases: &[CaseSummary]) -> String {
+    let n = cases[0].records;
+    let held = n >= paper::RECORDS;
+    let mut out = format!(
+        "## The paper's four cases through the track path\n\n{n} records of each preset, {} s at the default noise with every quantity at 10 Hz, from the `validation` stream's `paper` seeds (one stream per case): each simulated, written as a track CSV, read back with cubic rudder angles and estimated with the preset as the scenario, from its initial estimate, by the global search. Efficiency is RMS error over `√tr CRLB` at {} s; its interval is the RMS's (the normal interval of the mean squared error, square-rooted) over the same bound. Coverage is the share of records with Θ* in the reported 95 % ellipse, with Wilson's interval.\n\n",
+        paper::LENGTH_S,
+        paper::LENGTH_S
+    );
+    let rows: Vec<Vec<String>> = cases
+        .iter()
+        .map(|c| {
+            let (e, (lo, hi)) = c.efficiency();
+            let (clo, chi) = wilson(c.covered_95, c.rms.seeds);
+            vec![
+                c.case.to_string(),
+                c.records.to_string(),
+                c.rms.failures.to_string(),
+                format!("{:.3e}", c.bound),
+                format!("{:.3e}", c.rms.rms),
+                format!("{e:.3} [{lo:.3}, {hi:.3}]"),
+                format!("{:.1} % [{clo:.1}, {chi:.1}]", 100.0 * c.coverage()),
+                format!("{}/{}/{}", c.verdicts[0], c.verdicts[1], c.verdicts[2]),
+            ]
+        })
+        .collect();
+    out.push_str(&table(
+        &[
+            "case",
+            "records",
+            "failed",
+            "√tr CRLB",
+            "RMS",
+            "efficiency [95 %]",
+            "coverage [95 %]",
+            "verdicts c/i/a",
+        ],
+        &rows,
+    ));
+    let below: Vec<&str> =
+        cases.iter().filter(|c| c.efficiency().1 .1 < 1.0).map(|c| c.case).collect();
+    if !below.is_empty() {
+        out.push_str(&format!(
+            "\nThe efficiency's interval lies wholly below 1 in {}: an estimator this close to unbiased cannot beat the bound except by chance, so the records are a lucky draw or the bound is computed for a different record.\n",
+            below.join(", ")
+        ));
+    }
+    let failures: Vec<String> = cases.iter().flat_map(CaseSummary::failures).collect();
+    out.push_str(&format!(
+        "\n**Goals.** Efficiency {}–{} and coverage {:.1}–{:.1} % in every case, from {} records per case on: {}.\n\n",
+        paper::EFFICIENCY_GOAL.0,
+        paper::EFFICIENCY_GOAL.1,
+        100.0 * paper::COVERAGE_GOAL.0,
+        100.0 * paper::COVERAGE_GOAL.1,
+        paper::RECORDS,
+        if !held {
+            format!("not assessed at {n} records")
+        } else if failures.is_empty() {
+            "they hold".to_string()
+        } else {
+            format!("**not met**: {}", failures.join("; "))
+        }
     ));
     out
 }

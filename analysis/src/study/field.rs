@@ -3,7 +3,8 @@
 //! A field is either a plain scenario key, given as a dotted path and set in the scenario's
 //! TOML (checked when the study is planned), or one of the concepts that are not plain keys: the
 //! grid size, a label column, the rudder pair ([`RudderPair`]), the reference direction of the
-//! rudder angles ([`AngleReference`]) and the finite-time post-processor's gate.
+//! rudder angles ([`AngleReference`]), the finite-time post-processor's gate and the noise seed's
+//! stream ([`Field::NoiseStream`]).
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -32,6 +33,11 @@ pub enum Field {
     PostProcessorGate,
     /// How the input's angles are read (`input.angle_reference`, see [`AngleReference`]).
     AngleReference,
+    /// The measurement noise's seed drawn from the study's own stream for the member's base
+    /// (`measurement.seed_stream`, an index `k ≥ 0`): `crate::seeds::Stream::new(study)
+    /// .case(base).seed(k)`. An axis that sets the measurement crosses every base, so a seed in
+    /// its value would give every case the same draw; this gives each case its own.
+    NoiseStream,
 }
 
 /// The parameters of a [`RudderPair`] an axis can set.
@@ -61,6 +67,7 @@ impl Field {
             "geometry.centre_body_m.0" => Field::RudderPair(PairField::CentreX),
             "geometry.centre_body_m.1" => Field::RudderPair(PairField::CentreY),
             "input.angle_reference" => Field::AngleReference,
+            "measurement.seed_stream" => Field::NoiseStream,
             t if t.starts_with("geometry.") => {
                 return Err(Error::invalid(format!(
                     "unknown field `{t}`; geometry fields are geometry.spacing_m, geometry.angle_deg, geometry.centre_body_m (or its entry .0 or .1)"
@@ -92,6 +99,7 @@ impl Field {
             Field::RudderPair(PairField::CentreY) => "geometry.centre_body_m.1".into(),
             Field::PostProcessorGate => "post.finite_time_gate".into(),
             Field::AngleReference => "input.angle_reference".into(),
+            Field::NoiseStream => "measurement.seed_stream".into(),
         }
     }
 }

@@ -32,7 +32,9 @@
 //! ([`AngleReference`]); `label.NAME`,
 //! which sets nothing and only names the value in the table (e.g. a placement's name); and
 //! `post.finite_time_gate`, which applies the finite-time post-processor
-//! ([`drifter::sweep::Basis::finite_time_post_processed`]) with that gate (0: off). Axes apply
+//! ([`drifter::sweep::Basis::finite_time_post_processed`]) with that gate (0: off); and
+//! `measurement.seed_stream`, a record index `k` that makes the noise seed the `k`-th of the
+//! study's stream for the member's base ([`Field::NoiseStream`]). Axes apply
 //! in file order; members are numbered in row-major order over the axes (the last axis varies
 //! fastest).
 //!

@@ -256,6 +256,7 @@ impl Study {
         let mut grid = self.grid;
         let mut pair: Vec<(&Field, &toml::Value)> = Vec::new();
         let mut reference: Option<AngleReference> = None;
+        let mut noise_stream: Option<u64> = None;
         for (a, &v) in self.axes.iter().zip(&self.member_indices(m)) {
             for (field, x) in a.fields.iter().zip(&a.values[v]) {
                 let at = |e: Error| {
@@ -275,6 +276,14 @@ impl Study {
                         gate(x).map_err(at)?;
                     }
                     Field::Path(p) => set_path(&mut value, p, x.clone()).map_err(at)?,
+                    Field::NoiseStream => {
+                        let k = x.as_integer().filter(|k| *k >= 0).ok_or_else(|| {
+                            at(Error::invalid(format!(
+                                "expected a record index (an integer ≥ 0), got {x}"
+                            )))
+                        })?;
+                        noise_stream = Some(k as u64);
+                    }
                 }
             }
         }
@@ -293,6 +302,18 @@ impl Study {
         }
         if let Some(r) = reference {
             s = r.apply(&s);
+        }
+        if let Some(k) = noise_stream {
+            let seed = crate::seeds::Stream::new(&self.name).case(label).seed(k);
+            match &mut s.measurement {
+                drifter::measurement::Measurement::Sampled(n) => n.seed = seed,
+                _ => {
+                    return Err(Error::study(
+                        format!("member {m}"),
+                        "field `measurement.seed_stream` needs a sampled measurement",
+                    ))
+                }
+            }
         }
         if moved || reference.is_some() {
             s.validate().map_err(Error::of(format!("member {m}")))?;

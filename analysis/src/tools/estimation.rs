@@ -568,14 +568,21 @@ pub fn reading_error(
     Some(ReadingError { bias, ratio, interval_s, needed_interval_s })
 }
 
+/// What [`verdict_of`] calls the bias of [`reading_error`].
+pub const READING_BIAS_SOURCE: &str = "reading the rudder angles between rows";
+
 /// The goodness-of-fit verdict of an MLE estimate ([`verdict::check`]) on its whitened residuals,
-/// with the nuisance values it estimated; `None` for the recursive estimators (their last `Θ̂`
-/// is not a fit of the record) or where `Θ̂` is no physical drag.
+/// with the nuisance values it estimated, and with the bias of reading the track's rudder
+/// angles between rows ([`reading_error`], if it was estimated) held to
+/// [`verdict::BIAS_D2_LIMIT`]: the residuals of a 1-Hz position log cannot show that bias, so
+/// the verdict must be told. `None` for the recursive estimators (their last `Θ̂` is not a fit
+/// of the record) or where `Θ̂` is no physical drag.
 pub fn verdict_of(
     scenario: &Scenario,
     record: &Record,
     est: &Estimate,
     nuisance: Nuisance,
+    reading: Option<&ReadingError>,
 ) -> Option<Check> {
     if !matches!(est.end, End::Fit(_)) {
         return None;
@@ -583,7 +590,11 @@ pub fn verdict_of(
     let mut s = scenario.clone();
     nuisance.apply(&mut s, &est.nuisance)?;
     let residuals = verdict::whitened_residuals(&s, record, &est.theta)?;
-    Some(verdict::check(record, &residuals, 2 + nuisance.count(), est.second.map(|s| s.1)))
+    let check = verdict::check(record, &residuals, 2 + nuisance.count(), est.second.map(|s| s.1));
+    Some(match (reading, est.covariance) {
+        (Some(r), Some(p)) => check.with_bias(READING_BIAS_SOURCE, r.bias, &p),
+        _ => check,
+    })
 }
 
 /// The RMS of one measured quantity's residuals, with its name and unit (e.g. `position_m`).

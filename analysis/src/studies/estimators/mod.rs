@@ -15,7 +15,6 @@
 pub mod conditioning;
 pub mod law;
 
-use crate::seeds::Stream;
 use std::collections::BTreeMap;
 
 use drifter::measurement::Measurement;
@@ -135,13 +134,17 @@ pub fn noise_study(noise_grid: usize) -> Result<(Study, Vec<(f64, u64)>)> {
             Ok(vec![Value::from(l.name()), to_value(&l.estimator())?, gate])
         })
         .collect::<Result<Vec<_>>>()?;
+    // Each (level, seed) is a record index of the study's stream for each case (the
+    // `measurement.seed_stream` field): every case draws its own noise.
     let noise = settings
         .iter()
-        .map(|&(level, seed)| {
+        .enumerate()
+        .map(|(k, &(level, seed))| {
             Ok(vec![
                 Value::Float(level),
                 Value::Integer(seed as i64),
-                to_value(&measurement(level, noise_seed(level, seed)))?,
+                to_value(&measurement(level, 0))?,
+                Value::Integer(k as i64),
             ])
         })
         .collect::<Result<Vec<_>>>()?;
@@ -166,20 +169,13 @@ pub fn noise_study(noise_grid: usize) -> Result<(Study, Vec<(f64, u64)>)> {
                     Field::Label("noise_factor".into()),
                     Field::Label("seed".into()),
                     Field::path("measurement"),
+                    Field::NoiseStream,
                 ],
                 noise,
             ),
         ],
     )?;
     Ok((study, settings))
-}
-
-/// The noise seed of record `k` at noise level `level`: one stream per level
-/// ([`crate::seeds`]). A record is shared by every law and every case, so that the laws are
-/// compared on the same noise; cases are compared through the same draws too, and their rows are
-/// not independent.
-pub fn noise_seed(level: f64, k: u64) -> u64 {
-    Stream::new("estimators").level(level).seed(k)
 }
 
 /// A serialisable value as a study value.
