@@ -261,9 +261,10 @@ fn estimate_finds_the_true_minimum_globally_and_flags_the_wrong_one_with_exit_co
 }
 
 /// A 10-Hz log of the paper's sinusoidal schedule (eq (28)): read linearly between rows it
-/// biases Θ̂ by about 0.6 √tr P, and `estimate` says so with the row interval that would not;
-/// read by the default cubic spline it does not warn; with `--input scenario` the model feels
-/// the programmed schedule and the logged angles agree with it.
+/// biases Θ̂ by about 0.6 √tr P, and `estimate` says so with the row interval that would not,
+/// and calls the fit inconsistent (exit 3) for a bias its residuals cannot show; read by the
+/// default cubic spline it does not warn; with `--input scenario` the model feels the programmed
+/// schedule and the logged angles agree with it.
 #[test]
 fn estimate_warns_of_a_biasing_rudder_reading_and_reads_the_scenario_input_on_request() {
     let scratch = tempfile::tempdir().unwrap();
@@ -280,7 +281,7 @@ fn estimate_warns_of_a_biasing_rudder_reading_and_reads_the_scenario_input_on_re
         &[],
     );
     assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
-    let run = |extra: &[&str], out: &str| {
+    let run = |extra: &[&str], out: &str, code: i32| {
         let out = tmp(&scratch, out);
         let mut args = vec![
             "estimate",
@@ -295,11 +296,22 @@ fn estimate_warns_of_a_biasing_rudder_reading_and_reads_the_scenario_input_on_re
         ];
         args.extend_from_slice(extra);
         let o = drifter(&args, &[]);
-        assert!(o.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(
+            o.status.code(),
+            Some(code),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let v: toml::Value = toml::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
         (String::from_utf8_lossy(&o.stderr).into_owned(), v)
     };
-    let (err, v) = run(&["--rudder-interpolation", "linear"], "linear.toml");
+    let (err, v) = run(&["--rudder-interpolation", "linear"], "linear.toml", 3);
+    assert_eq!(v["verdict"].as_str(), Some("inconsistent"), "{v}");
+    let failed = v["failed_tests"].as_array().unwrap();
+    assert!(
+        failed.iter().any(|t| t.as_str().unwrap().starts_with("reading the rudder angles")),
+        "{v}"
+    );
     let ratio = v["rudder_reading_bias_ratio"].as_float().unwrap();
     assert!(ratio > 0.3, "{ratio}");
     assert!(
@@ -307,10 +319,10 @@ fn estimate_warns_of_a_biasing_rudder_reading_and_reads_the_scenario_input_on_re
         "{err}"
     );
     assert!(v["warnings"].as_array().is_some_and(|w| w.len() == 1), "{v}");
-    let (err, v) = run(&[], "cubic.toml");
+    let (err, v) = run(&[], "cubic.toml", 0);
     assert!(v["rudder_reading_bias_ratio"].as_float().unwrap() < 0.1, "{v}");
     assert!(!err.contains("warning"), "{err}");
-    let (err, v) = run(&["--input", "scenario"], "scenario.toml");
+    let (err, v) = run(&["--input", "scenario"], "scenario.toml", 0);
     assert_eq!(v["rudder_input"].as_str(), Some("scenario"));
     assert!(v.get("rudder_reading_bias").is_none() && !err.contains("warning"), "{err}");
 }

@@ -185,7 +185,12 @@ fn a_closed_loop_run_is_a_track_that_estimate_reads_back() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", text(&o));
+    // The servo slews towards each command and stops between rows, so angles read linearly
+    // between 10-Hz rows bias Θ̂ by several √tr P: the verdict says so (exit 3), by the reading.
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    let v: toml::Value = toml::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["samples"].as_integer(), Some(200), "{v}");
+    assert!(text(&o).contains("reading the rudder angles between rows bias"), "{}", text(&o));
     let o = drifter(&[
         "control",
         "--case",

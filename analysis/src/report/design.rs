@@ -186,8 +186,6 @@ fn mc_section(s: &DesignStudy) -> (String, String) {
             }
         }
     }
-    // Pairs where the MLE is more than 20 % less efficient than the fit from Θ*.
-    let mut trapped: Vec<String> = Vec::new();
     let oracle: Vec<String> = s
         .monte_carlo
         .iter()
@@ -201,22 +199,13 @@ fn mc_section(s: &DesignStudy) -> (String, String) {
                     && x.estimator == Kind::Mle.name()
             })?;
             let e_mle = est.rms.as_ref().zip(est.bound).map(|(r, b)| r.rms / b)?;
-            let pair = format!("{} with {}", flow_name(m.flow), m.sensor);
-            if e_mle > 1.2 * e {
-                trapped.push(pair.clone());
-            }
-            Some(format!("{pair}: {e_mle:.2} → {e:.2}"))
+            Some(format!("{} with {}: {e_mle:.2} → {e:.2}", flow_name(m.flow), m.sensor))
         })
         .collect();
     let finding = format!(
-        "**Finding.** On the designed schedule the best estimator's efficiency at 30 s is, per flow and sensor: {}. The diagnostic row fits each record from Θ* itself, which no estimator can do; the MLE's efficiency against it (MLE → from Θ*): {}. {}",
+        "**Finding.** On the designed schedule the best estimator's efficiency at 30 s is, per flow and sensor: {}. The diagnostic row fits each record from Θ* itself, which no estimator can do; the MLE's efficiency against it (MLE → from Θ*): {}. Where the fit from Θ* is near 1 and the MLE is not, the record's likelihood has a second minimum, away from Θ* and with a residual as small, into which the MLE's starts fall: the Cramér–Rao bound is local, and a design that maximises it can leave such an ambiguity.",
         notes.join("; "),
-        oracle.join("; "),
-        if trapped.is_empty() {
-            "In every pair the global search's MLE is within 20 % of the fit from Θ*: it finds the basin of the truth on the designed schedules too.".to_string()
-        } else {
-            format!("In {}, the MLE is more than 20 % less efficient than the fit from Θ*: the record's likelihood has a second minimum, away from Θ* and with a residual as small, that the global search lands in; the Cramér–Rao bound is local, and a design that maximises it can leave such an ambiguity.", trapped.join(", "))
-        }
+        oracle.join("; ")
     );
     (
         table(
@@ -474,6 +463,7 @@ pub fn report(s: &DesignStudy) -> Result<String> {
             ("longest", format!("{LONGEST_S}")),
             ("mc_seeds", s.size.mc_seeds.to_string()),
             ("grid", s.size.grid.to_string()),
+            ("good_fit", format!("{}", crate::studies::design::study::GOOD_FIT_RESIDUAL)),
             ("bound_table", bound_table),
             ("bound_finding", bound_finding),
             ("length_table", length_table),

@@ -7,7 +7,6 @@
 use crate::seeds::Stream;
 use drifter::identify::design::{evaluate, Criterion, Evaluation, Family};
 use drifter::identify::ekf::{self, EkfTuning};
-use drifter::identify::verdict::{self, GlobalSearch};
 use drifter::identify::EstimatorKind as Kind;
 use drifter::identify::{crlb, fisher, Measured};
 use drifter::identify::{mle, simulate_record};
@@ -412,19 +411,55 @@ fn criteria(rows: &[Row], size: &Size, progress: &(dyn Fn() + Sync)) -> Result<V
         .collect()
 }
 
-/// The MLE of this study, one rule for every input: `drifter estimate`'s, the global search over
-/// the physical box ([`verdict::fit_global`] with its defaults) and the best converged minimum.
-/// A highly informative schedule makes the likelihood steep and its local minima deep, so a fit
-/// from one start (the EKF's end, the grid corner) can stop in a wrong minimum.
-fn mle_global(s: &Scenario, record: &drifter::identify::Record) -> Option<drifter::plane::V2> {
-    verdict::fit_global(s, record, &GlobalSearch::default(), drifter::identify::Nuisance::NONE)
-        .ok()
-        .filter(|g| g.best.fit.converged())
-        .map(|g| g.best.fit.theta)
+/// The MLE as the identifiability study runs it: fits of the first 5, 10, 20 and 30 s, each
+/// from the estimate of the one before (the first from `start`); the 30-s fit, or `None` if a
+/// fit does not converge.
+fn mle_by_prefixes(
+    s: &Scenario,
+    record: &drifter::identify::Record,
+    start: &drifter::plane::V2,
+) -> Option<mle::Fit> {
+    let mut from = *start;
+    let mut last = None;
+    for t_end in crate::studies::identifiability::monte_carlo::REPORT_TIMES_S {
+        let prefix = crate::studies::identifiability::monte_carlo::prefix(record, t_end);
+        let fit = mle::fit(s, &prefix, &from).ok().filter(|f| f.converged())?;
+        from = fit.theta;
+        last = Some(fit);
+    }
+    last
+}
+
+/// Whitened residual RMS below which the MLE's first fit is accepted (1 for a fit at the
+/// truth; the residual of a record of `n` samples scatters by about `1/√(2n)` around it).
+pub const GOOD_FIT_RESIDUAL: f64 = 1.1;
+
+/// The MLE of this study, one rule for every input: the whole record fitted from the EKF's
+/// final estimate; if that fit does not converge or its whitened residual RMS exceeds
+/// [`GOOD_FIT_RESIDUAL`], also from the grid corner and by growing prefixes from the corner
+/// ([`mle_by_prefixes`]), and of the fits that converge the one with the smallest residual
+/// wins. A highly informative schedule makes the likelihood steep and its local minima deep,
+/// and with a 1-Hz record the 5-s prefix may hold too few samples to converge, so no single
+/// start serves every input.
+fn mle_multistart(
+    s: &Scenario,
+    record: &drifter::identify::Record,
+    start: &drifter::plane::V2,
+    ekf_end: Option<drifter::plane::V2>,
+) -> Option<drifter::plane::V2> {
+    let mut fits: Vec<mle::Fit> = Vec::new();
+    if let Some(e) = ekf_end {
+        fits.extend(mle::fit(s, record, &e).ok().filter(|f| f.converged()));
+    }
+    if !fits.iter().any(|f| f.residual_rms <= GOOD_FIT_RESIDUAL) {
+        fits.extend(mle::fit(s, record, start).ok().filter(|f| f.converged()));
+        fits.extend(mle_by_prefixes(s, record, start));
+    }
+    fits.into_iter().min_by(|a, b| a.residual_rms.total_cmp(&b.residual_rms)).map(|f| f.theta)
 }
 
 /// The diagnostic row of the Monte Carlo: the MLE started at `Θ*` itself (not an estimator:
-/// it knows the answer). Where it reaches the bound and the MLE of [`mle_global`] does
+/// it knows the answer). Where it reaches the bound and the MLE of [`mle_multistart`] does
 /// not, the likelihood has a second minimum that the starts fall into.
 pub const ORACLE: &str = "mle-from-truth (diagnostic)";
 
@@ -476,7 +511,7 @@ fn monte_carlo(rows: &[Row], size: &Size, progress: &(dyn Fn() + Sync)) -> Resul
                     .and_then(|t| t.theta.last().copied())
                     .filter(|th| th.iter().all(|v| v.is_finite()));
                 out[1] = ekf_end.map(|th| (th - star).norm());
-                out[0] = mle_global(&s, &record).map(|th| (th - star).norm());
+                out[0] = mle_multistart(&s, &record, &start, ekf_end).map(|th| (th - star).norm());
                 if inputs[i].2.starts_with("designed") {
                     // Diagnostic, not an estimator: the fit started at the truth tells a
                     // likelihood with a second minimum apart from a bound that cannot be met.

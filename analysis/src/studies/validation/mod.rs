@@ -244,16 +244,34 @@ pub fn run_members(
     let dir = tempfile::tempdir().map_err(|e| Error::invalid(format!("a scratch folder: {e}")))?;
     let jobs: Vec<(usize, usize)> =
         (0..members.len()).flat_map(|m| (0..records).map(move |r| (m, r))).collect();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let outcomes: Vec<Outcome> = jobs
-        .par_iter()
-        .map(|&(m, r)| {
-            let o = run_record(&members[m], seed(m, r), dir.path())
-                .map_err(Error::of(members[m].truth.name.clone()));
-            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, jobs.len());
-            o
-        })
-        .collect::<Result<_>>()?;
+    // The records run on plain threads, each taking the next record, and each record's global
+    // search runs its own parallel loops on rayon's pool. A rayon worker that waits for a nested
+    // loop runs other jobs on its stack meanwhile, so records run as rayon jobs nest one above
+    // the other and overflowed a worker's stack within the 1 800 records of a full run.
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let (next, done) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let workers = rayon::current_num_threads().clamp(1, jobs.len().max(1));
+    let results: Vec<Vec<(usize, Result<Outcome>)>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let j = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(&(m, r)) = jobs.get(j) else { break mine };
+                        let o = run_record(&members[m], seed(m, r), dir.path())
+                            .map_err(Error::of(members[m].truth.name.clone()));
+                        progress(done.fetch_add(1, Ordering::Relaxed) + 1, jobs.len());
+                        mine.push((j, o));
+                    }
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().expect("a validation worker panicked")).collect()
+    });
+    let mut ordered: Vec<(usize, Result<Outcome>)> = results.into_iter().flatten().collect();
+    ordered.sort_by_key(|(j, _)| *j);
+    let outcomes: Vec<Outcome> = ordered.into_iter().map(|(_, o)| o).collect::<Result<_>>()?;
     members
         .into_par_iter()
         .enumerate()
