@@ -173,19 +173,21 @@ pub fn grid_cells(
     search: &GlobalSearch,
 ) -> [usize; 2] {
     let (lo, hi) = (search.min_cells.max(2), search.max_cells.max(search.min_cells.max(2)));
-    let probe = |axis: usize| -> Option<usize> {
-        let centre = *corner * 0.5;
-        let theta0 = Some(scenario.initial_estimate())
-            .filter(|t| t.iter().zip(corner.iter()).all(|(v, c)| v / c > 0.0 && v / c < 1.0))
-            .unwrap_or(centre);
+    let theta0 = Some(scenario.initial_estimate())
+        .filter(|t| t.iter().zip(corner.iter()).all(|(v, c)| v / c > 0.0 && v / c < 1.0))
+        .unwrap_or(*corner * 0.5);
+    // The model's sensitivities and residuals at Θ₀, shared by both axes' probes.
+    let at_theta0 = || -> Option<_> {
         let s = with_theta(scenario, &theta0)?;
         let plant = DrifterPlant::new(&s).ok()?;
-        let x0 = plant.initial_state();
         let s0 = nalgebra::DMatrix::zeros(row::COUNT, 2);
-        let sens = sensitivities_at_fixed_step(&plant, &x0, &s0, &record.t).ok()?;
-        let r0 = whitened_residuals(scenario, record, &theta0)?;
-        let rows = record.measured.rows(&record.noise);
-        let n_probe = lo as f64;
+        let sens = sensitivities_at_fixed_step(&plant, &plant.initial_state(), &s0, &record.t);
+        Some((sens.ok()?, whitened_residuals(scenario, record, &theta0)?))
+    };
+    let Some((sens, r0)) = at_theta0() else { return [hi, hi] };
+    let rows = record.measured.rows(&record.noise);
+    let n_probe = lo as f64;
+    let probe = |axis: usize| -> Option<usize> {
         let h = corner[axis] / n_probe;
         let mut worst = 0.0_f64;
         for sign in [1.0, -1.0] {

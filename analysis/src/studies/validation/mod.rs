@@ -115,8 +115,8 @@ pub struct MemberResult {
 impl MemberResult {
     /// RMS error over the records that gave an estimate.
     pub fn rms(&self) -> Option<f64> {
-        let e: Vec<f64> = self.outcomes.iter().filter_map(|o| o.error).collect();
-        (!e.is_empty()).then(|| (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt())
+        let errors: Vec<Option<f64>> = self.outcomes.iter().map(|o| o.error).collect();
+        crate::studies::identifiability::monte_carlo::rms(&errors).map(|r| r.rms)
     }
 }
 
