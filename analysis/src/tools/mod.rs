@@ -7,4 +7,5 @@
 pub mod engines;
 pub mod estimation;
 pub mod measured;
+pub mod reading;
 pub mod rudders;
