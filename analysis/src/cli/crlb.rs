@@ -34,6 +34,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     let s = cmd.scenario.load()?;
     refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
     tables::check_table_name(&cmd.out, "--out")?;
+    tables::check_writable(&cmd.out)?;
     let (noise, which) = cmd.sensor.sensor(&s)?;
     let horizon = cmd.horizon.unwrap_or(s.convergence.horizon_s);
     if !(horizon.is_finite() && horizon > 0.0 && horizon * noise.rate_hz <= 1e7) {

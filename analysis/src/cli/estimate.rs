@@ -54,9 +54,10 @@ pub struct Cmd {
     /// Heading convention of the log.
     #[arg(long, value_enum, default_value = "model")]
     heading: HeadingConvention,
-    /// Compass bearing of the river's downstream direction (the flow frame's +y), degrees.
-    #[arg(long, default_value_t = 0.0)]
-    river_bearing_deg: f64,
+    /// Compass bearing of the river's downstream direction (the flow frame's +y), degrees, for
+    /// lat/lon fixes and compass headings (default 0: the river flows north).
+    #[arg(long)]
+    river_bearing_deg: Option<f64>,
     /// Geographic point of the flow frame's origin LAT,LON for lat/lon tracks (default: the first
     /// fix, placed at the scenario's initial position).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
@@ -165,7 +166,7 @@ fn place(
                 track,
                 *lat0,
                 *lon0,
-                cmd.river_bearing_deg.to_radians(),
+                cmd.river_bearing_deg.unwrap_or(0.0).to_radians(),
             )?;
             [0.0, 0.0]
         }
@@ -196,10 +197,9 @@ fn check_paths(cmd: &Cmd) -> Result<()> {
         }
         tables::check_writable(online)?;
     }
-    if !cmd.river_bearing_deg.is_finite() {
+    if let Some(b) = cmd.river_bearing_deg.filter(|b| !b.is_finite()) {
         return Err(Error::invalid(format!(
-            "--river-bearing-deg must be a finite number of degrees, got {}",
-            cmd.river_bearing_deg
+            "--river-bearing-deg must be a finite number of degrees, got {b}"
         )));
     }
     Ok(())
@@ -222,12 +222,21 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         return Err(Error::invalid(format!("--max-gap-s must be positive, got {}", cmd.max_gap_s)));
     }
     let options = TrackOptions {
-        river_bearing_deg: cmd.river_bearing_deg,
+        river_bearing_deg: cmd.river_bearing_deg.unwrap_or(0.0),
         heading: cmd.heading,
         max_gap_s: cmd.max_gap_s,
         ignore_columns: cmd.ignore_columns,
     };
     let mut track = read_track(&cmd.track, &options)?;
+    if cmd.river_bearing_deg.is_some()
+        && !track.lat_lon
+        && matches!(cmd.heading, HeadingConvention::Model)
+    {
+        return Err(Error::invalid(format!(
+            "--river-bearing-deg: {} is in the flow frame already (x_m/y_m, and headings in the model's convention), so there is nothing to turn; the bearing applies to lat_deg/lon_deg fixes and --heading compass",
+            cmd.track.display()
+        )));
+    }
     // The global search fits its starts one after another; the recursive estimators keep one
     // window. One fit of the whole record at a time is the peak.
     check_memory(&record_memory(track.t.len() as f64, 1), cmd.scenario.max_memory_gb)?;

@@ -48,7 +48,7 @@ pub struct Cmd {
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true, requires = "measured")]
     lat_lon_origin: Option<Vec<f64>>,
     /// With --lat-lon-origin: compass bearing of the river's downstream direction, degrees.
-    #[arg(long, default_value_t = 0.0, requires = "measured")]
+    #[arg(long, default_value_t = 0.0, requires = "lat_lon_origin")]
     river_bearing_deg: f64,
 }
 
@@ -115,6 +115,12 @@ fn measured(cmd: Cmd) -> Result<()> {
         return Err(Error::invalid(format!(
             "--horizon must be positive with at most 10⁷ samples, got {horizon} s at {} Hz",
             noise.rate_hz
+        )));
+    }
+    if !cmd.river_bearing_deg.is_finite() {
+        return Err(Error::invalid(format!(
+            "--river-bearing-deg must be a finite number of degrees, got {}",
+            cmd.river_bearing_deg
         )));
     }
     let form = match cmd.lat_lon_origin.as_deref() {

@@ -142,6 +142,7 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     if path.as_os_str() == "-" {
         return std::io::stdout().write_all(bytes);
     }
+    refuse_special(path)?;
     let dir = match path.parent().filter(|d| !d.as_os_str().is_empty()) {
         Some(d) => {
             fs::create_dir_all(d)?;
@@ -178,16 +179,47 @@ pub fn draw_atomically(path: &Path, draw: impl FnOnce(&Path) -> Result<()>) -> R
         let scratch = tempfile::Builder::new().suffix(".svg").tempfile().map_err(err)?;
         draw(scratch.path())?;
         let bytes = fs::read(scratch.path()).map_err(err)?;
+        check_whole_svg(&bytes).map_err(err)?;
         return std::io::stdout().write_all(&bytes).map_err(err);
     }
+    refuse_special(path).map_err(err)?;
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     fs::create_dir_all(dir).map_err(err)?;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = temporary_beside(dir, &name).map_err(err)?;
     draw(tmp.path())?;
+    let bytes = fs::read(tmp.path()).map_err(err)?;
+    check_whole_svg(&bytes).map_err(err)?;
     tmp.as_file().sync_all().map_err(err)?;
     tmp.persist(path).map_err(|e| err(e.error))?;
     Ok(())
+}
+
+/// Refuses to write over a folder, a device, a socket or a pipe: renaming a file over it would
+/// replace the node (every write goes through here, whatever a command checked before).
+fn refuse_special(path: &Path) -> std::io::Result<()> {
+    match fs::metadata(path) {
+        Ok(m) if m.is_dir() => Err(std::io::Error::other("it is a folder")),
+        Ok(m) if !m.is_file() => Err(std::io::Error::other(
+            "it is a device, socket or pipe, which an atomic write would replace by a file",
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Refuses a drawn figure that does not end with its closing tag. `plotters` writes an SVG through
+/// a `BufWriter` it drops without flushing, so a write that fails in the last buffer (a full disk
+/// with a figure under 8 KiB) is lost without an error; the closing tag is the last thing written.
+fn check_whole_svg(bytes: &[u8]) -> std::io::Result<()> {
+    let tail = &bytes[bytes.len().saturating_sub(16)..];
+    if tail.windows(6).any(|w| w == b"</svg>") {
+        Ok(())
+    } else {
+        Err(std::io::Error::other(format!(
+            "the figure was not written whole ({} bytes, no closing </svg>; is the disk full?)",
+            bytes.len()
+        )))
+    }
 }
 
 /// Temporary files of this tool's pattern older than this are left-overs of a killed run
@@ -297,4 +329,24 @@ pub fn checksum(bytes: &[u8]) -> String {
 pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
     write_atomically(path, bytes)
         .map_err(|source| Error::Write { path: path.to_path_buf(), source })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A figure whose drawing stopped short (as a lost final buffer leaves it) is not renamed
+    /// over the earlier figure, and its temporary file is removed.
+    #[test]
+    fn a_figure_cut_short_leaves_the_earlier_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("f.svg");
+        draw_atomically(&out, |p| Ok(fs::write(p, "<svg>\n</svg>\n").unwrap())).unwrap();
+        let earlier = fs::read(&out).unwrap();
+        let cut = draw_atomically(&out, |p| Ok(fs::write(p, "<svg>\n<line/>").unwrap()));
+        assert!(cut.unwrap_err().to_string().contains("not written whole"));
+        assert_eq!(fs::read(&out).unwrap(), earlier);
+        let left = fs::read_dir(dir.path()).unwrap().count();
+        assert_eq!(left, 1, "the temporary file was removed");
+    }
 }

@@ -111,6 +111,9 @@ fn bad(path: &Path, message: String) -> Error {
 
 /// The frame of a CSV or Parquet file, by extension.
 fn read_frame(path: &Path) -> Result<DataFrame> {
+    if path.is_dir() {
+        return Err(bad(path, "it is a folder; give the track file (.csv or .parquet)".into()));
+    }
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
     // The table library pads a short row with empty cells; name it instead.
     if let Some(ragged) = (ext == "csv").then(|| ragged_row(path)).flatten() {

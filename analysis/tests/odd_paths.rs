@@ -1,0 +1,156 @@
+//! Paths, names and flags a user would not expect to matter: a pipe named as an output, a folder
+//! named as a track, file names with combining accents or control characters, and flags that
+//! mean something only beside another. Each is refused by what it is, or carried through whole.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn drifter(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_drifter"))
+        .current_dir(dir)
+        .arg("--quiet")
+        .args(args)
+        .output()
+        .expect("the drifter binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn track(dir: &Path, name: &str) {
+    let o = drifter(dir, &["simulate", "--measured", "--horizon", "10", "--out", name]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// An atomic write replaces the node it renames over: a pipe (as a device) named as `--out` is
+/// refused before the work and stays a pipe.
+#[test]
+fn a_pipe_named_as_an_output_is_refused_and_kept() {
+    use std::os::unix::fs::FileTypeExt;
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
+    track(dir, "t.csv");
+    for name in ["pipe.toml", "pipe.csv", "pipe.svg"] {
+        assert!(Command::new("mkfifo").arg(dir.join(name)).status().unwrap().success());
+    }
+    for (args, name) in [
+        (
+            &["estimate", "--track", "t.csv", "--method", "ekf", "--out", "./pipe.toml"][..],
+            "pipe.toml",
+        ),
+        (&["crlb", "--horizon", "2", "--out", "pipe.csv"], "pipe.csv"),
+        (&["map", "--grid", "3", "--out", "pipe.svg"], "pipe.svg"),
+    ] {
+        let o = drifter(dir, args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("device, socket or pipe"), "{args:?}: {}", stderr(&o));
+        let kind = std::fs::symlink_metadata(dir.join(name)).unwrap().file_type();
+        assert!(kind.is_fifo(), "{args:?} replaced the pipe");
+    }
+}
+
+/// A folder given as the track is named as a folder, not as a track of an unknown format.
+#[test]
+fn a_folder_as_the_track_is_named_as_a_folder() {
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
+    std::fs::create_dir(dir.join("logs")).unwrap();
+    let o = drifter(dir, &["estimate", "--track", "logs", "--out", "r.toml"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("logs") && stderr(&o).contains("folder"), "{}", stderr(&o));
+    assert!(!dir.join("r.toml").exists());
+}
+
+/// A track whose name holds a combining accent or an escape character gives a result file that
+/// parses as TOML and names the track exactly (the name is written through serde, not by hand).
+#[test]
+fn odd_file_names_are_written_into_result_toml_that_reads_back() {
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
+    for name in ["cafe\u{301}.csv", "a\u{1b}b.csv", "quote\"and\\slash.csv"] {
+        track(dir, name);
+        let o = drifter(dir, &["estimate", "--track", name, "--method", "ekf", "--out", "r.toml"]);
+        assert!(o.status.success(), "{name:?}: {}", stderr(&o));
+        let text = std::fs::read_to_string(dir.join("r.toml")).unwrap();
+        let value: toml::Table =
+            toml::from_str(&text).unwrap_or_else(|e| panic!("{name:?}: {e}\n{text}"));
+        assert_eq!(value["track"].as_str(), Some(name), "{name:?}");
+    }
+}
+
+/// A river bearing turns lat/lon fixes and compass headings into the flow frame; given where
+/// there is nothing to turn (a metre track, or `simulate` without `--lat-lon-origin`) it is
+/// refused rather than ignored, and a bearing that is not a number is refused by its flag.
+#[test]
+fn a_river_bearing_is_refused_where_it_would_be_ignored_or_is_not_a_number() {
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
+    track(dir, "t.csv");
+    let cases: [(&[&str], &[&str]); 4] = [
+        (
+            &[
+                "simulate",
+                "--measured",
+                "--horizon",
+                "5",
+                "--river-bearing-deg",
+                "10",
+                "--out",
+                "s.csv",
+            ],
+            &["--lat-lon-origin"],
+        ),
+        (
+            &[
+                "simulate",
+                "--measured",
+                "--horizon",
+                "5",
+                "--lat-lon-origin",
+                "52.2,0.12",
+                "--river-bearing-deg",
+                "nan",
+                "--out",
+                "s.csv",
+            ],
+            &["--river-bearing-deg", "finite"],
+        ),
+        (
+            &["estimate", "--track", "t.csv", "--river-bearing-deg", "10", "--out", "s.toml"],
+            &["--river-bearing-deg", "t.csv", "lat_deg/lon_deg", "--heading compass"],
+        ),
+        (
+            &["estimate", "--track", "t.csv", "--river-bearing-deg", "inf", "--out", "s.toml"],
+            &["--river-bearing-deg", "finite"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let o = drifter(dir, args);
+        assert!(!o.status.success(), "{args:?} was accepted");
+        for n in needles {
+            assert!(stderr(&o).contains(n), "{args:?}: lacks `{n}`: {}", stderr(&o));
+        }
+        assert!(!dir.join("s.csv").exists() && !dir.join("s.toml").exists(), "{args:?} wrote");
+    }
+    // With lat/lon fixes the bearing is taken.
+    let o = drifter(
+        dir,
+        &[
+            "simulate",
+            "--measured",
+            "--horizon",
+            "10",
+            "--lat-lon-origin",
+            "52.2,0.12",
+            "--river-bearing-deg",
+            "35",
+            "--out",
+            "g.csv",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let args = ["estimate", "--track", "g.csv", "--method", "ekf", "--river-bearing-deg", "35"];
+    let o = drifter(dir, &[&args[..], &["--out", "g.toml"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+}
