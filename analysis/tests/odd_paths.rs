@@ -1,6 +1,7 @@
 //! Paths, names and flags a user would not expect to matter: a pipe named as an output, a folder
-//! named as a track, file names with combining accents or control characters, and flags that
-//! mean something only beside another. Each is refused by what it is, or carried through whole.
+//! named as a track, file and scenario names with combining accents or control characters,
+//! flags that mean something only beside another, a study table without rows and a record
+//! without information. Each is refused by what it is, or carried through whole.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -153,4 +154,90 @@ fn a_river_bearing_is_refused_where_it_would_be_ignored_or_is_not_a_number() {
     let args = ["estimate", "--track", "g.csv", "--method", "ekf", "--river-bearing-deg", "35"];
     let o = drifter(dir, &[&args[..], &["--out", "g.toml"]].concat());
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// A study table with its header and no rows (an interrupted export, an edited file) is refused by
+/// `study plot` at once, rather than drawn over an empty axis range.
+#[test]
+fn a_study_table_without_rows_is_refused_by_plot() {
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
+    std::fs::write(
+        dir.join("e.toml"),
+        "name = \"e\"\ncases = [\"parabolic-constant\"]\ngrid = 3\n",
+    )
+    .unwrap();
+    let o = drifter(dir, &["study", "run", "e.toml", "--out-dir", "s"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = std::fs::read_to_string(dir.join("s/e.csv")).unwrap();
+    let header_only: String = table
+        .lines()
+        .take_while(|l| l.starts_with('#'))
+        .chain(table.lines().find(|l| !l.starts_with('#')))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(dir.join("s/e.csv"), header_only).unwrap();
+    let start = std::time::Instant::now();
+    let o = drifter(dir, &["study", "plot", "e.toml", "--out-dir", "s"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no rows"), "{}", stderr(&o));
+    assert!(start.elapsed().as_secs_f64() < 5.0, "{:?}", start.elapsed());
+    assert!(
+        !dir.join("s/plots").exists()
+            || std::fs::read_dir(dir.join("s/plots")).unwrap().count() == 0
+    );
+}
+
+/// A scenario name is one line of printable text: a newline would break the design TOML, every
+/// CSV provenance header and the schedule round trip, so it is refused naming the field.
+#[test]
+fn a_scenario_name_with_a_newline_is_refused_naming_the_field() {
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
+    let o = drifter(dir, &["scenario", "--case", "parabolic-constant", "--name", "mine"]);
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("name = \"mine\""), "{text}");
+    std::fs::write(dir.join("n.toml"), text.replace("name = \"mine\"", "name = \"mi\\nne\""))
+        .unwrap();
+    for args in [
+        &["design", "--scenario", "n.toml", "--family", "piecewise", "--segments", "2"][..],
+        &["crlb", "--scenario", "n.toml", "--out", "c.csv"],
+    ] {
+        let mut all = args.to_vec();
+        if args[0] == "design" {
+            all.extend(["--criterion", "a", "--horizon", "3", "--out", "d.toml"]);
+        }
+        let o = drifter(dir, &all);
+        assert_eq!(o.status.code(), Some(1), "{all:?}: {}", stderr(&o));
+        for n in ["n.toml", "`name`", "control character"] {
+            assert!(stderr(&o).contains(n), "{all:?}: lacks `{n}`: {}", stderr(&o));
+        }
+        assert!(!dir.join("d.toml").exists() && !dir.join("c.csv").exists());
+    }
+}
+
+/// A record that carries no information about Θ (rudders of 1e-300 m width: no drag moment) is
+/// not reported as a converged estimate: the fit ends `singular-information` with exit 1, and
+/// the result file says in its first line that it did not converge.
+#[test]
+fn a_record_without_information_does_not_exit_0() {
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
+    track(dir, "t.csv");
+    let o = drifter(dir, &["scenario", "--case", "parabolic-constant", "--name", "thin"]);
+    let text = String::from_utf8(o.stdout).unwrap();
+    let thin: String = text
+        .lines()
+        .map(|l| if l.starts_with("width_m") { "width_m = 1e-300".into() } else { l.to_string() })
+        .map(|l| l + "\n")
+        .collect();
+    assert_ne!(thin, text, "the preset names width_m");
+    std::fs::write(dir.join("w.toml"), thin).unwrap();
+    let o =
+        drifter(dir, &["estimate", "--track", "t.csv", "--scenario", "w.toml", "--out", "r.toml"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("did not converge"), "{}", stderr(&o));
+    let result = std::fs::read_to_string(dir.join("r.toml")).unwrap();
+    let first = result.lines().next().unwrap();
+    assert!(first.contains("FAILED") && first.contains("singular-information"), "{first}");
 }
