@@ -241,3 +241,32 @@ fn a_record_without_information_does_not_exit_0() {
     let first = result.lines().next().unwrap();
     assert!(first.contains("FAILED") && first.contains("singular-information"), "{first}");
 }
+
+/// A Parquet track whose position column holds something other than numbers (flags, text) is
+/// refused with the column named, as a CSV cell would be.
+#[test]
+fn a_parquet_column_of_the_wrong_type_is_refused_by_name() {
+    use polars::prelude::*;
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
+    let n = 120;
+    let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.1).collect();
+    let zeros = vec![0.0; n];
+    let flags: Vec<bool> = (0..n).map(|k| k % 2 == 0).collect();
+    let mut frame = df!(
+        "t_s" => &t,
+        "x_m" => &flags,
+        "y_m" => &zeros,
+        "phi1_rad" => vec![1.47; n],
+        "phi2_rad" => vec![1.67; n],
+    )
+    .unwrap();
+    let file = std::fs::File::create(dir.join("t.parquet")).unwrap();
+    ParquetWriter::new(file).finish(&mut frame).unwrap();
+    let o = drifter(dir, &["estimate", "--track", "t.parquet", "--out", "r.toml"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    for n in ["t.parquet", "`x_m`"] {
+        assert!(stderr(&o).contains(n), "lacks `{n}`: {}", stderr(&o));
+    }
+    assert!(!dir.join("r.toml").exists());
+}
