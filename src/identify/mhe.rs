@@ -19,7 +19,16 @@
 //! F_a ← F_a + Σ S_kᵀ Hᵀ R⁻¹ H S_k,     m_a ← Θ̂ − F_a⁻¹ g,   g = ∇ (old arrival + dropped samples) at Θ̂
 //! ```
 //!
-//! exact for a model linear in `Θ`, and the anchor moves to the last dropped sample. Nothing
+//! exact for a model linear in `Θ`, and the anchor moves to the last dropped sample, its state
+//! integrated over the dropped samples at `Θ̂`. That carry re-centres the first-order model of
+//! the anchor's state at every fold, and its second-order errors add up: on a 3600-s track of
+//! parabolic-sinusoidal (seed 7001 of `Sampled::gnss_imu`) the carried downstream position was
+//! 7.6e-4 m from the plant's integrated from the start, a third of what a 10-s window of
+//! 2-cm fixes resolves, and the end estimate was 11.7 (Mahalanobis distance²) from the batch MLE.
+//! So at [`Mhe::reanchor_s`] and each doubling of it (60, 120, 240, … s) the anchor's state and
+//! sensitivity are recomputed exactly, integrated from the start at `Θ̂`: the same track's
+//! distance² became 0.00. These integrations cost at most twice one integration of the whole
+//! record, a constant per sample. Nothing
 //! leaves the window before [`Mhe::hold_s`] (30 s): folded in while `Θ̂` is still coarse, the
 //! first samples' linearisation errors grow on long records. The cost of a solve is bounded by
 //! the longer of the hold and the window, whatever the record's length; memory holds the window.
@@ -46,7 +55,7 @@ use super::fisher::crlb;
 use super::online::{Estimate, Recursive, Tuning};
 use super::plant::DrifterPlant;
 use super::record::Measured;
-use super::sensitivity::sensitivities_at_fixed_step_from;
+use super::sensitivity::{sensitivities_at_fixed_step, sensitivities_at_fixed_step_from};
 use crate::measurement::Sampled;
 use crate::plane::V2;
 use crate::scenario::Scenario;
@@ -74,6 +83,8 @@ pub struct Mhe<'a> {
     /// the whole prefix, and the first samples are folded into the arrival cost only once `Θ̂`
     /// is precise enough for its linearisation.
     pub hold_s: f64,
+    /// The anchor's first exact recomputation, s; then at every doubling of it.
+    pub reanchor_s: f64,
     /// Samples after the window's start `(t, z)`.
     window: VecDeque<(f64, [f64; 6])>,
     /// The window's start and the plant state and sensitivity there at the anchor.
@@ -104,6 +115,9 @@ impl<'a> Mhe<'a> {
     pub const DEFAULT_WINDOW_S: f64 = 10.0;
     /// Default hold before the first marginalisation, s.
     pub const DEFAULT_HOLD_S: f64 = 30.0;
+    /// Default first exact recomputation of the anchor, s: twice the hold, so that records of
+    /// the online study (30 and 60 s) never need one before their last estimate.
+    pub const DEFAULT_REANCHOR_S: f64 = 60.0;
 
     /// The estimator at `t = 0` from `theta0`, for records of `measured` with `noise`.
     pub fn new(
@@ -124,6 +138,7 @@ impl<'a> Mhe<'a> {
             cadence_s: Self::DEFAULT_CADENCE_S,
             window_s: Self::DEFAULT_WINDOW_S,
             hold_s: Self::DEFAULT_HOLD_S,
+            reanchor_s: Self::DEFAULT_REANCHOR_S,
             window: VecDeque::new(),
             t_a: 0.0,
             x_a,
@@ -239,6 +254,26 @@ impl<'a> Mhe<'a> {
         self.x_a = x_end;
         self.s_a = s_end;
         self.theta_a = theta;
+        if self.t_a >= self.reanchor_s {
+            self.reanchor(&theta)?;
+            while self.reanchor_s <= self.t_a {
+                self.reanchor_s *= 2.0;
+            }
+        }
+        Ok(())
+    }
+
+    /// The anchor's state and sensitivity at `theta`, integrated from the start (the plant's
+    /// initial state does not depend on `Θ`) instead of carried from window to window.
+    fn reanchor(&mut self, theta: &V2) -> Result<(), IdentifyError> {
+        let plant = self
+            .plant
+            .with_theta(theta)
+            .ok_or(IdentifyError::NotPhysical { theta: [theta.x, theta.y], time_s: self.t_a })?;
+        let x0 = self.plant.initial_state();
+        let out = sensitivities_at_fixed_step(&plant, &x0, &DMatrix::zeros(6, 2), &[self.t_a])?;
+        self.x_a.copy_from_slice(out[0].x.as_slice());
+        self.s_a = Matrix62::from_column_slice(out[0].s.as_slice());
         Ok(())
     }
 }
@@ -322,5 +357,43 @@ impl LeastSquaresProblem<f64, Dyn, U2> for Window<'_, '_> {
         self.at
             .as_ref()
             .map(|(_, j)| nalgebra::OMatrix::<f64, Dyn, U2>::from_column_slice(j.as_slice()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::identify::online::drive;
+    use crate::identify::simulate_record;
+    use crate::scenario::Case;
+
+    /// Largest difference of the anchor's state from the plant integrated from the start at the
+    /// anchor's `Θ`, after `len` seconds, with or without the exact recomputations.
+    fn anchor_error(len: f64, reanchor: bool) -> f64 {
+        let s = Scenario::paper(Case::ParabolicSinusoidal);
+        let noise = Sampled::gnss_imu(7001);
+        let record = simulate_record(&s, &noise, Measured::ALL, len).unwrap();
+        let tuning = Tuning::rule(&s);
+        let mut mhe = Mhe::new(&s, Measured::ALL, &noise, &s.initial_estimate(), tuning).unwrap();
+        if !reanchor {
+            mhe.reanchor_s = f64::INFINITY;
+        }
+        drive(&mut mhe, &record).unwrap();
+        let plant = mhe.plant.with_theta(&mhe.theta_a).unwrap();
+        let x0 = mhe.plant.initial_state();
+        let exact =
+            sensitivities_at_fixed_step(&plant, &x0, &DMatrix::zeros(6, 2), &[mhe.t_a]).unwrap();
+        mhe.x_a.iter().zip(exact[0].x.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+    }
+
+    /// The anchor's state, carried from window to window to first order in `Θ`, drifts from the
+    /// plant's; the exact recomputations at 60, 120 and 240 s hold it within 1e-6 over a 300-s
+    /// record (1.2e-7 here; without them it is 5.9e-6, so the check can fail).
+    #[test]
+    fn the_anchor_stays_on_the_plants_trajectory() {
+        let with = anchor_error(300.0, true);
+        let without = anchor_error(300.0, false);
+        assert!(with < 1e-6, "anchor off the trajectory by {with:e} with recomputation");
+        assert!(without > 10.0 * with, "without: {without:e}, with: {with:e}");
     }
 }

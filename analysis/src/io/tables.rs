@@ -341,9 +341,16 @@ mod tests {
     fn a_figure_cut_short_leaves_the_earlier_one() {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("f.svg");
-        draw_atomically(&out, |p| Ok(fs::write(p, "<svg>\n</svg>\n").unwrap())).unwrap();
+        draw_atomically(&out, |p| {
+            fs::write(p, "<svg>\n</svg>\n").unwrap();
+            Ok(())
+        })
+        .unwrap();
         let earlier = fs::read(&out).unwrap();
-        let cut = draw_atomically(&out, |p| Ok(fs::write(p, "<svg>\n<line/>").unwrap()));
+        let cut = draw_atomically(&out, |p| {
+            fs::write(p, "<svg>\n<line/>").unwrap();
+            Ok(())
+        });
         assert!(cut.unwrap_err().to_string().contains("not written whole"));
         assert_eq!(fs::read(&out).unwrap(), earlier);
         let left = fs::read_dir(dir.path()).unwrap().count();
