@@ -270,3 +270,24 @@ fn a_parquet_column_of_the_wrong_type_is_refused_by_name() {
     }
     assert!(!dir.join("r.toml").exists());
 }
+
+/// A horizon that holds no sample gives a bound or a design of nothing: refused by its flag
+/// before any work (it wrote an empty table and NaN criteria).
+#[test]
+fn a_horizon_without_a_sample_is_refused_by_its_flag() {
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
+    let design = ["design", "--family", "piecewise", "--segments", "2", "--criterion", "a"];
+    for args in [
+        &["crlb", "--horizon", "0.05", "--out", "c.csv"][..],
+        &[&design[..], &["--horizon", "0.001", "--out", "d.toml", "--csv", "d.csv"]].concat(),
+    ] {
+        let o = drifter(dir, args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        for n in ["--horizon", "holds no sample"] {
+            assert!(stderr(&o).contains(n), "{args:?}: lacks `{n}`: {}", stderr(&o));
+        }
+        let written: Vec<_> = std::fs::read_dir(dir).unwrap().flatten().collect();
+        assert!(written.is_empty(), "{args:?} wrote {written:?}");
+    }
+}
