@@ -257,5 +257,6 @@ fn a_full_disk_or_a_kill_at_any_write_leaves_every_output_whole() {
         assert!(o.status.success(), "{}", w.name);
         assert!(temporaries(dir).is_empty(), "{}: left {:?}", w.name, temporaries(dir));
     }
+    eprintln!("{faulted} faulted runs");
     assert!(faulted > 20, "only {faulted} runs were faulted");
 }
