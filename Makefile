@@ -200,8 +200,9 @@ $(LAWS_MK): $(CORE_SRC) | build
 	echo "LAWS := $$($(DRIFTER) laws | tr '\n' ' ')" > $@
 
 # ---- compute stage: data tables from the scenario presets
-$(DATA)/sweep-%.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
-	$(DRIFTER) sweep --case $* --grid $(GRID) --engine superposition --out $@
+# The four maps in one run (one process start and one table library set-up instead of four).
+$(SWEEPS) &: $(CORE_SRC) $(COMPUTE_SRC) | build
+	$(DRIFTER) sweep --all-cases --grid $(GRID) --engine superposition --out-dir $(DATA)
 
 $(DATA)/trajectory-%.csv: $(CORE_SRC) $(COMPUTE_SRC) | build
 	$(DRIFTER) simulate --case $* --sample-interval 0.01 --out $@

@@ -54,6 +54,34 @@ fn sweep_csv_is_byte_identical_across_runs_thread_counts_and_engines_classes() {
     }
 }
 
+/// `sweep --all-cases` (the four maps of `make figures` in one process) writes each case's file
+/// byte for byte as `sweep --case` does, and refuses to be mixed with one scenario's flags.
+#[test]
+fn all_four_maps_in_one_run_are_the_maps_of_four_runs() {
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = tmp(&scratch, "all");
+    let o =
+        drifter(&["sweep", "--all-cases", "--grid", "7", "--out-dir", dir.to_str().unwrap()], &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for case in
+        ["parabolic-constant", "parabolic-sinusoidal", "uniform-constant", "uniform-sinusoidal"]
+    {
+        let one = tmp(&scratch, &format!("{case}.csv"));
+        let args = ["sweep", "--case", case, "--grid", "7", "--out", one.to_str().unwrap()];
+        assert!(drifter(&args, &[]).status.success());
+        let all = std::fs::read(dir.join(format!("sweep-{case}.csv"))).unwrap();
+        assert_eq!(all, std::fs::read(&one).unwrap(), "{case}");
+    }
+    for mixed in [
+        &["sweep", "--all-cases", "--out-dir", "x", "--case", "uniform-constant"][..],
+        &["sweep", "--all-cases", "--out-dir", "x", "--out", "y.csv"],
+        &["sweep", "--all-cases"],
+    ] {
+        let o = drifter(mixed, &[]);
+        assert_eq!(o.status.code(), Some(2), "{mixed:?}");
+    }
+}
+
 #[test]
 fn errors_give_the_whole_message_and_a_non_zero_exit() {
     let scratch = tempfile::tempdir().unwrap();

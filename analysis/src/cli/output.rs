@@ -65,22 +65,30 @@ impl ConventionArg {
 impl ScenarioArgs {
     /// The scenario, validated; the error names the file and the field.
     pub fn load(&self) -> Result<Scenario> {
-        let mut s = match &self.scenario {
+        match &self.scenario {
             Some(path) => {
                 let text = std::fs::read_to_string(path)
                     .map_err(|source| Error::Read { path: path.clone(), source })?;
-                Scenario::from_toml_str(&text).map_err(|e| Error::from(e).in_file(path))?
+                let s = Scenario::from_toml_str(&text).map_err(|e| Error::from(e).in_file(path))?;
+                self.finish(s)
             }
-            None => {
-                if self.preset != "paper" {
-                    return Err(Error::invalid(format!(
-                        "unknown preset `{}`; the only preset is `paper`",
-                        self.preset
-                    )));
-                }
-                Scenario::paper(self.case.parse::<Case>()?)
-            }
-        };
+            None => self.load_case(self.case.parse::<Case>()?),
+        }
+    }
+
+    /// The preset's scenario of `case` (whatever `--case` says), with `--convention` applied.
+    pub fn load_case(&self, case: Case) -> Result<Scenario> {
+        if self.preset != "paper" {
+            return Err(Error::invalid(format!(
+                "unknown preset `{}`; the only preset is `paper`",
+                self.preset
+            )));
+        }
+        self.finish(Scenario::paper(case))
+    }
+
+    /// Validates `s` and applies `--convention`.
+    fn finish(&self, mut s: Scenario) -> Result<Scenario> {
         s.validate()?;
         if let Some(path) = &self.scenario {
             s.check_reserved_name().map_err(|e| Error::from(e).in_file(path))?;

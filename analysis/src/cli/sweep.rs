@@ -1,9 +1,10 @@
 //! `drifter sweep`: the convergence map of one scenario.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
+use drifter::scenario::{Case, Scenario};
 use drifter::sweep::{superposition_basis, sweep, sweep_on_basis, Engine, Grid};
 use drifter_analysis::io::tables;
 use drifter_analysis::Result;
@@ -44,21 +45,49 @@ pub struct Cmd {
     #[arg(long, value_enum, default_value = "superposition")]
     engine: EngineArg,
     /// Output CSV file (`-` for standard output).
-    #[arg(long)]
-    out: PathBuf,
+    #[arg(long, required_unless_present = "all_cases")]
+    out: Option<PathBuf>,
+    /// Sweep the paper's four cases in one run into OUT_DIR/sweep-CASE.csv (the maps of Figs
+    /// 3–6), instead of one scenario into --out.
+    #[arg(long, requires = "out_dir", conflicts_with_all = ["out", "scenario", "case"])]
+    all_cases: bool,
+    /// The folder of --all-cases.
+    #[arg(long, requires = "all_cases")]
+    out_dir: Option<PathBuf>,
 }
 
 /// Runs the command.
 pub fn exec(cmd: Cmd) -> Result<()> {
     check_grid("--grid", cmd.grid, 1)?;
-    let s = cmd.scenario.load()?;
+    match (&cmd.out, &cmd.out_dir) {
+        (Some(out), _) => one(&cmd, cmd.scenario.load()?, out),
+        (None, Some(dir)) => {
+            // Every output checked before the first sweep.
+            let outs: Vec<PathBuf> = Case::ALL
+                .iter()
+                .map(|&c| dir.join(drifter_analysis::paths::sweep_file(c)))
+                .collect();
+            for out in &outs {
+                tables::check_writable(out)?;
+            }
+            for (&case, out) in Case::ALL.iter().zip(&outs) {
+                one(&cmd, cmd.scenario.load_case(case)?, out)?;
+            }
+            Ok(())
+        }
+        (None, None) => unreachable!("clap requires --out or --all-cases with --out-dir"),
+    }
+}
+
+/// The map of `s` into `out`.
+fn one(cmd: &Cmd, s: Scenario, out: &Path) -> Result<()> {
     let g = Grid::for_scenario(&s, cmd.grid);
     let engine = cmd.engine.engine();
-    refuse_overwriting_inputs(&cmd.out, &cmd.scenario.scenario)?;
-    drifter_analysis::io::tables::check_table_name(&cmd.out, "--out")?;
+    refuse_overwriting_inputs(out, &cmd.scenario.scenario)?;
+    drifter_analysis::io::tables::check_table_name(out, "--out")?;
     let concurrent = if engine == Engine::Literal { rayon::current_num_threads() } else { 1 };
     check_memory(&run_memory(&s, concurrent), cmd.scenario.max_memory_gb)?;
-    tables::check_writable(&cmd.out)?;
+    tables::check_writable(out)?;
     let bar = match engine {
         Engine::Literal => Progress::new(g.len(), "points", &s.name),
         Engine::Superposition => Progress::none(),
@@ -87,7 +116,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
         Err(e) => ("trench", format!("not available: {e}")),
     };
     emit_table(
-        &cmd.out,
+        out,
         &mut frame,
         &s,
         &[trench, ("engine", engine.name().to_string()), ("grid", grid_text(&g))],
