@@ -120,6 +120,11 @@ fn writers(dir: &Path) -> Vec<Writer> {
         a.extend(args(&["--out", "d.toml", "--csv", "d.csv"]));
         a
     };
+    let control = |target: &str| {
+        let mut a = args(&["control", "--target-x", target, "--horizon", "5"]);
+        a.extend(args(&["--out", "c.csv", "--figure", "c.svg"]));
+        a
+    };
     vec![
         Writer {
             name: "map",
@@ -141,28 +146,8 @@ fn writers(dir: &Path) -> Vec<Writer> {
         },
         Writer {
             name: "control",
-            earlier: args(&[
-                "control",
-                "--target-x",
-                "0.2",
-                "--horizon",
-                "5",
-                "--out",
-                "c.csv",
-                "--figure",
-                "c.svg",
-            ]),
-            new: args(&[
-                "control",
-                "--target-x",
-                "0.3",
-                "--horizon",
-                "5",
-                "--out",
-                "c.csv",
-                "--figure",
-                "c.svg",
-            ]),
+            earlier: control("0.2"),
+            new: control("0.3"),
             outputs: vec!["c.csv", "c.svg"],
         },
         Writer {
