@@ -11,6 +11,8 @@ use crate::studies::online::{Online, Row, Sensor, LEVELS};
 /// the receiver alone at 60 s.
 pub const GOAL_FULL: f64 = 1.2;
 pub const GOAL_GNSS: f64 = 1.3;
+/// The coverage of a 95 % ellipse the goal accepts, %.
+pub const COVERAGE_BAND: (f64, f64) = (92.5, 97.5);
 
 fn rows<'a>(s: &'a Online, sensor: Sensor, level: f64) -> impl Iterator<Item = &'a Row> + 'a {
     s.rows.iter().filter(move |r| r.sensor == sensor && r.level == level)
@@ -92,6 +94,39 @@ goal of {GOAL_FULL}.\n",
 interval {lo:.1}–{hi:.1} %); per case in the table below.\n",
         100.0 * c as f64 / n.max(1) as f64
     ));
+    // Every group's coverage at its last report time against the band the goal asks for.
+    let outside: Vec<String> = s
+        .rows
+        .iter()
+        .filter(|r| r.estimator == b && r.time_s == r.sensor.horizon_s())
+        .filter(|r| {
+            let p = 100.0 * r.covered as f64 / r.estimated.max(1) as f64;
+            !(COVERAGE_BAND.0..=COVERAGE_BAND.1).contains(&p)
+        })
+        .map(|r| {
+            format!(
+                "{} at {} × ({}, {} s): {}",
+                r.case.name(),
+                r.level,
+                r.sensor.name(),
+                r.time_s,
+                coverage(r)
+            )
+        })
+        .collect();
+    out.push_str(&if outside.is_empty() {
+        format!(
+            "- In every group (case, noise level, sensor) its coverage at the record's end is within {}–{} %.\n",
+            COVERAGE_BAND.0, COVERAGE_BAND.1
+        )
+    } else {
+        format!(
+            "- Groups where its coverage at the record's end is outside {}–{} %: {}.\n",
+            COVERAGE_BAND.0,
+            COVERAGE_BAND.1,
+            outside.join("; ")
+        )
+    });
     let gnss: Vec<(f64, Case)> = Case::ALL
         .iter()
         .filter_map(|&case| {
@@ -192,6 +227,18 @@ coverage {:.1} % of {n}; bias share {} and NEES {} per case (default noise).\n",
     }
     let mut header = vec!["case", "noise ×"];
     header.extend(OnlineKind::ALL.iter().map(|k| k.name()));
+    out.push_str(&table(&header, &t));
+    out.push_str("\nCoverage of the 95 % ellipse at 30 s [Wilson 95 %], per case and level.\n\n");
+    let mut t = Vec::new();
+    for case in Case::ALL {
+        for &level in &LEVELS {
+            let mut row = vec![case.name().to_string(), format!("{level}")];
+            for k in OnlineKind::ALL {
+                row.push(find(s, case, Sensor::Full, level, k, 30.0).map_or("–".into(), coverage));
+            }
+            t.push(row);
+        }
+    }
     out.push_str(&table(&header, &t));
     // GNSS alone.
     out.push_str("\n## A GNSS receiver alone at 1 Hz (60 s)\n\nEfficiency at 10, 20, 30 and 60 s; coverage at 60 s.\n\n");
