@@ -299,22 +299,8 @@ pub fn check_writable(path: &Path) -> Result<()> {
         .suffix(".tmp")
         .tempfile_in(dir)
         .map_err(err)?;
-    if path.is_dir() {
-        return Err(Error::Write {
-            path: path.to_path_buf(),
-            source: std::io::Error::other("it is a folder"),
-        });
-    }
     // An atomic write replaces the node by a regular file: a device or socket would be lost.
-    if fs::metadata(path).is_ok_and(|m| !m.is_file()) {
-        return Err(Error::Write {
-            path: path.to_path_buf(),
-            source: std::io::Error::other(
-                "it is a device, socket or pipe, which an atomic write would replace by a file",
-            ),
-        });
-    }
-    Ok(())
+    refuse_special(path).map_err(err)
 }
 
 /// A content checksum (FNV-1a 64 of the bytes), as 16 hex digits.
