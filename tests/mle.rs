@@ -187,3 +187,55 @@ mod termination {
         assert_eq!(e, drifter::identify::IdentifyError::EmptyRecord);
     }
 }
+
+/// The model's integration step follows the record's noise: 10 ms wherever the paper's noise
+/// hides its error, shorter for a record a thousand times quieter, whose 10-ms error would be
+/// seen (the estimate's `eᵀP⁻¹e` grew from 2 to 7.5 in parabolic-sinusoidal before).
+#[test]
+fn the_integration_step_is_as_fine_as_the_noise_needs() {
+    use drifter::identify::sensitivity::{FIXED_STEP_S, STEP_ERROR_CHI2};
+    for case in Case::ALL {
+        let s = Scenario::paper(case);
+        let record = simulate_record(&s, &Sampled::gnss_imu(3), Measured::ALL, 30.0).unwrap();
+        assert_eq!(record.integration_step(&s), FIXED_STEP_S, "{case:?} at the default noise");
+    }
+    let s = Scenario::paper(Case::ParabolicSinusoidal);
+    let quiet = simulate_record(&s, &Sampled::gnss_imu(3).scaled(1e-3), Measured::ALL, 30.0);
+    let quiet = quiet.unwrap();
+    let step = quiet.integration_step(&s);
+    assert!(step < FIXED_STEP_S / 2.0, "step {step} s at 0.001 x noise");
+    // Its output is within the stated error of one at a quarter of the step.
+    let at = |h: f64| {
+        let plant = drifter::identify::DrifterPlant::new(&s).unwrap();
+        let x0 = plant.initial_state();
+        drifter::identify::sensitivity::states_at_fixed_step(&plant, &x0, &quiet.t, h).unwrap()
+    };
+    let rows = quiet.measured.rows(&quiet.noise);
+    let (coarse, fine) = (at(step), at(step / 4.0));
+    let error: f64 = coarse
+        .iter()
+        .zip(&fine)
+        .flat_map(|(a, b)| rows.iter().map(move |&(r, sigma)| ((a[r] - b[r]) / sigma).powi(2)))
+        .sum();
+    assert!(error <= 2.0 * STEP_ERROR_CHI2, "whitened error² {error} at {step} s");
+}
+
+/// At a thousandth of the paper's noise the fit's mean `eᵀP⁻¹e` over seeded records is near its
+/// expected 2 (16 seeds: its standard error is 0.5), which the 10-ms model's bias broke.
+#[test]
+fn a_quiet_records_fit_is_not_biased_by_the_integration() {
+    let s = Scenario::paper(Case::ParabolicSinusoidal);
+    let star = s.theta_star();
+    let seeds = 16;
+    let nees: f64 = (0..seeds)
+        .map(|k| {
+            let noise = Sampled::gnss_imu(9100 + k).scaled(1e-3);
+            let record = simulate_record(&s, &noise, Measured::ALL, 30.0).unwrap();
+            let f = fit(&s, &record, &star).unwrap();
+            let e = f.theta - star;
+            (e.transpose() * f.covariance.unwrap().try_inverse().unwrap() * e)[0]
+        })
+        .sum::<f64>()
+        / seeds as f64;
+    assert!(nees < 3.5, "mean eᵀP⁻¹e {nees} over {seeds} records");
+}

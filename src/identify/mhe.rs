@@ -55,7 +55,7 @@ use super::fisher::crlb;
 use super::online::{Estimate, Recursive, Tuning};
 use super::plant::DrifterPlant;
 use super::record::Measured;
-use super::sensitivity::{sensitivities_at_fixed_step, sensitivities_at_fixed_step_from};
+use super::sensitivity::sensitivities_at_step_from;
 use crate::measurement::Sampled;
 use crate::plane::V2;
 use crate::scenario::Scenario;
@@ -85,6 +85,10 @@ pub struct Mhe<'a> {
     pub hold_s: f64,
     /// The anchor's first exact recomputation, s; then at every doubling of it.
     pub reanchor_s: f64,
+    /// Longest integration step, s: [`super::record::integration_step`] for a record of the
+    /// scenario's horizon (`convergence.horizon_s`) at the sensor's rate, the step the batch
+    /// MLE takes on such a record.
+    pub step_s: f64,
     /// Samples after the window's start `(t, z)`.
     window: VecDeque<(f64, [f64; 6])>,
     /// The window's start and the plant state and sensitivity there at the anchor.
@@ -131,6 +135,10 @@ impl<'a> Mhe<'a> {
         let plant = DrifterPlant::new(scenario)?;
         let x_a = plant.initial_state();
         let prior = Matrix2::identity() / tuning.theta_sigma.powi(2);
+        let period = noise.period_s();
+        let samples = (scenario.convergence.horizon_s / period).round().max(1.0) as usize;
+        let times: Vec<f64> = (1..=samples).map(|k| k as f64 * period).collect();
+        let step_s = super::record::integration_step(scenario, measured, noise, &times);
         Ok(Mhe {
             plant,
             rows,
@@ -139,6 +147,7 @@ impl<'a> Mhe<'a> {
             window_s: Self::DEFAULT_WINDOW_S,
             hold_s: Self::DEFAULT_HOLD_S,
             reanchor_s: Self::DEFAULT_REANCHOR_S,
+            step_s,
             window: VecDeque::new(),
             t_a: 0.0,
             x_a,
@@ -164,7 +173,8 @@ impl<'a> Mhe<'a> {
         let start: Vec<f64> = self.x_a.iter().zip(dx.iter()).map(|(x, d)| x + d).collect();
         let s0 = DMatrix::from_column_slice(6, 2, self.s_a.as_slice());
         let times: Vec<f64> = samples.iter().map(|(t, _)| *t).collect();
-        let out = sensitivities_at_fixed_step_from(&plant, self.t_a, &start, &s0, &times).ok()?;
+        let out =
+            sensitivities_at_step_from(&plant, self.t_a, &start, &s0, &times, self.step_s).ok()?;
         let m = samples.len() * self.rows.len();
         let (mut r, mut j) = (DVector::zeros(m), DMatrix::zeros(m, 2));
         let mut k = 0;
@@ -271,7 +281,8 @@ impl<'a> Mhe<'a> {
             .with_theta(theta)
             .ok_or(IdentifyError::NotPhysical { theta: [theta.x, theta.y], time_s: self.t_a })?;
         let x0 = self.plant.initial_state();
-        let out = sensitivities_at_fixed_step(&plant, &x0, &DMatrix::zeros(6, 2), &[self.t_a])?;
+        let s0 = DMatrix::zeros(6, 2);
+        let out = sensitivities_at_step_from(&plant, 0.0, &x0, &s0, &[self.t_a], self.step_s)?;
         self.x_a.copy_from_slice(out[0].x.as_slice());
         self.s_a = Matrix62::from_column_slice(out[0].s.as_slice());
         Ok(())
@@ -381,8 +392,9 @@ mod tests {
         drive(&mut mhe, &record).unwrap();
         let plant = mhe.plant.with_theta(&mhe.theta_a).unwrap();
         let x0 = mhe.plant.initial_state();
+        let s0 = DMatrix::zeros(6, 2);
         let exact =
-            sensitivities_at_fixed_step(&plant, &x0, &DMatrix::zeros(6, 2), &[mhe.t_a]).unwrap();
+            sensitivities_at_step_from(&plant, 0.0, &x0, &s0, &[mhe.t_a], mhe.step_s).unwrap();
         mhe.x_a.iter().zip(exact[0].x.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
     }
 

@@ -10,9 +10,9 @@
 //! have the least sum of squares. Their Jacobian is `−R^{-1/2} H S_k` with the forward
 //! sensitivities `S_k = ∂x/∂Θ` of [`super::sensitivity`], so Levenberg–Marquardt (the
 //! `levenberg-marquardt` crate) needs no finite differences of whole simulations. The model
-//! output is integrated with fixed steps of at most 10 ms
-//! ([`super::sensitivity::sensitivities_at_fixed_step`]), which keeps it a smooth function of
-//! `Θ`: the optimum then depends smoothly on the data and not on where the optimiser started. At the
+//! output is integrated with fixed steps of at most 10 ms, shorter where the record's noise is so
+//! low that the 10-ms error would show ([`super::record::integration_step`]), which keeps it a
+//! smooth function of `Θ`: the optimum then depends smoothly on the data and not on where the optimiser started. At the
 //! optimum, `JᵀJ` is the Fisher information of the record at `Θ̂` and its inverse the estimate's
 //! covariance. The initial state is taken as known (the record starts at rest) unless
 //! [`fit_with_nuisance`] frees the initial velocity or heading, or the flow's speed.
@@ -29,7 +29,7 @@ use super::error::IdentifyError;
 use super::fisher::{crlb, schur_complement};
 use super::plant::{Nuisance, WithInitialState};
 use super::record::Record;
-use super::sensitivity::sensitivities_at_fixed_step;
+use super::sensitivity::sensitivities_at_step_from;
 use crate::plane::V2;
 use crate::scenario::Scenario;
 
@@ -196,6 +196,8 @@ struct Problem<'a> {
     rows: Vec<(usize, f64)>,
     nuisance: Nuisance,
     params: DVector<f64>,
+    /// Longest integration step, s ([`Record::integration_step`]).
+    step_s: f64,
     /// Residuals and Jacobian at `params`, or `None` if the model could not be integrated there.
     at: Option<(DVector<f64>, DMatrix<f64>)>,
     evaluations: usize,
@@ -209,7 +211,9 @@ impl Problem<'_> {
             let sys = WithInitialState::new(&s, self.nuisance).ok()?;
             let x0 = sys.plant.initial_state();
             let s0 = sys.initial_sensitivity();
-            let samples = sensitivities_at_fixed_step(&sys, &x0, &s0, &self.record.t).ok()?;
+            let samples =
+                sensitivities_at_step_from(&sys, 0.0, &x0, &s0, &self.record.t, self.step_s)
+                    .ok()?;
             let p = self.params.len();
             let m = self.record.t.len() * self.rows.len();
             let (mut r, mut j) = (DVector::zeros(m), DMatrix::zeros(m, p));
@@ -302,6 +306,7 @@ pub fn fit_with_optimiser(
         rows,
         nuisance,
         params: DVector::from_vec(params),
+        step_s: record.integration_step(scenario),
         at: None,
         evaluations: 0,
     };

@@ -9,7 +9,10 @@ use nalgebra::DMatrix;
 
 use super::error::IdentifyError;
 use super::plant::{plant_sensitivities, DrifterPlant};
-use super::sensitivity::{sensitivities_at, sensitivities_at_fixed_step, SensitivitySample};
+use super::sensitivity::{
+    sensitivities_at, sensitivities_at_fixed_step, states_at_fixed_step, SensitivitySample,
+    FIXED_STEP_S, MIN_STEP_S, STEP_ERROR_CHI2,
+};
 use crate::measurement::Sampled;
 use crate::model::row;
 use crate::scenario::Scenario;
@@ -126,6 +129,11 @@ impl Record {
         }
         Ok(())
     }
+
+    /// The integration step its noise asks for of `scenario`'s model ([`integration_step`]).
+    pub fn integration_step(&self, scenario: &Scenario) -> f64 {
+        integration_step(scenario, self.measured, &self.noise, &self.t)
+    }
 }
 
 /// A record of `scenario`'s plant at its own `Θ*`, with the noise of `noise` (seeded by its
@@ -190,4 +198,43 @@ pub fn plant_output(scenario: &Scenario, times: &[f64]) -> Result<Vec<[f64; 6]>,
     let s0 = DMatrix::zeros(row::COUNT, 0);
     let samples = sensitivities_at_fixed_step(&super::plant::PlantOnly(plant), &x0, &s0, times)?;
     Ok(samples.iter().map(|s| DrifterPlant::state(s.x.as_slice()).to_array()).collect())
+}
+
+/// The longest integration step, [`FIXED_STEP_S`] halved as often as needed, at which the model's
+/// output is as good as exact for records of `measured` with `noise` at `times`: halving it
+/// changes the whitened output (each measured row over its σ) by a sum of squares over the
+/// samples of at most [`STEP_ERROR_CHI2`] (step doubling: the change estimates the longer step's
+/// error). Taken at the scenario's own `Θ` (its rudder areas); never below [`MIN_STEP_S`], and
+/// [`FIXED_STEP_S`] where the model cannot be integrated (the fit then says why). At the paper's
+/// noise every record of the project keeps 10 ms; a thousandth of it asks for 1.25–5 ms where the
+/// rudders move.
+pub fn integration_step(
+    scenario: &Scenario,
+    measured: Measured,
+    noise: &Sampled,
+    times: &[f64],
+) -> f64 {
+    let Ok(plant) = DrifterPlant::new(scenario) else { return FIXED_STEP_S };
+    let rows = measured.rows(noise);
+    if rows.is_empty() || rows.iter().any(|&(_, sigma)| sigma <= 0.0) || times.is_empty() {
+        return FIXED_STEP_S;
+    }
+    let x0 = plant.initial_state();
+    let run = |h: f64| states_at_fixed_step(&plant, &x0, times, h).ok();
+    let Some(mut coarse) = run(FIXED_STEP_S) else { return FIXED_STEP_S };
+    let mut step = FIXED_STEP_S;
+    while step > MIN_STEP_S {
+        let Some(fine) = run(step / 2.0) else { return step };
+        let change: f64 = coarse
+            .iter()
+            .zip(&fine)
+            .flat_map(|(a, b)| rows.iter().map(move |&(r, sigma)| ((a[r] - b[r]) / sigma).powi(2)))
+            .sum();
+        if change <= STEP_ERROR_CHI2 {
+            break;
+        }
+        step /= 2.0;
+        coarse = fine;
+    }
+    step
 }

@@ -223,6 +223,19 @@ pub fn sensitivities_at<P: ParametricSystem>(
 /// Longest step of [`sensitivities_at_fixed_step`], s.
 pub const FIXED_STEP_S: f64 = 0.01;
 
+/// Shortest step [`super::record::integration_step`] halves down to, s: a sixteenth of
+/// [`FIXED_STEP_S`].
+pub const MIN_STEP_S: f64 = FIXED_STEP_S / 16.0;
+
+/// Largest whitened sum of squares, over a record's measured rows and samples, of the change in
+/// the model's output when the integration step is halved ([`super::record::integration_step`]).
+/// The integration error `e` (whitened) can move an estimate's `eᵀP⁻¹e` by at most `‖e‖²`; 0.1
+/// is 5 % of that statistic's expected value of 2, and moves the coverage of a 95 % ellipse by
+/// less than a point (94.2 % for a shift of 0.1, by Monte Carlo). The paper does not say how it
+/// integrates; the 10-ms step serves every record at the default noise, and only far quieter
+/// records need a shorter one.
+pub const STEP_ERROR_CHI2: f64 = 0.1;
+
 /// The state alone at each of `times` (ascending, all after the start at `t = 0` with `x0`), by
 /// the classical fourth-order Runge–Kutta method with each interval between samples cut into
 /// the fewest equal steps of at most `max_step` s, as [`sensitivities_at_fixed_step`] does
@@ -303,6 +316,19 @@ pub fn sensitivities_at_fixed_step_from<P: ParametricSystem>(
     s0: &DMatrix<f64>,
     times: &[f64],
 ) -> Result<Vec<SensitivitySample>, IdentifyError> {
+    sensitivities_at_step_from(sys, start, x0, s0, times, FIXED_STEP_S)
+}
+
+/// [`sensitivities_at_fixed_step_from`] with steps of at most `max_step` s instead of
+/// [`FIXED_STEP_S`]: the step a record's noise asks for ([`super::record::integration_step`]).
+pub fn sensitivities_at_step_from<P: ParametricSystem>(
+    sys: &P,
+    start: f64,
+    x0: &[f64],
+    s0: &DMatrix<f64>,
+    times: &[f64],
+    max_step: f64,
+) -> Result<Vec<SensitivitySample>, IdentifyError> {
     let (n, p) = (sys.states(), sys.parameters());
     let mut z = DVector::zeros(n + n * p + 1);
     z.as_mut_slice()[..n].copy_from_slice(x0);
@@ -314,7 +340,7 @@ pub fn sensitivities_at_fixed_step_from<P: ParametricSystem>(
         if span.is_nan() || span <= 0.0 {
             return Err(IdentifyError::SampleTimes { time_s: t1, previous_s: t0 });
         }
-        let steps = (span / FIXED_STEP_S).ceil().max(1.0);
+        let steps = (span / max_step).ceil().max(1.0);
         let h = span / steps;
         z[n + n * p] = t0;
         z = ode::rk4_steps(Augmented(sys), t0, z, steps, h)

@@ -123,14 +123,15 @@ impl GlobalFit {
 }
 
 /// The whitened residuals `(z − h(x(t_k; Θ)))/σ` of each measured row at `Θ` (the rest of
-/// `scenario` as it is), in the order of [`super::Measured::rows`]; `None` where the model does
-/// not exist (a non-positive area) or cannot be integrated.
+/// `scenario` as it is), in the order of [`super::Measured::rows`], integrated at the step the
+/// fit takes ([`Record::integration_step`]); `None` where the model does not exist (a
+/// non-positive area) or cannot be integrated.
 pub fn whitened_residuals(
     scenario: &Scenario,
     record: &Record,
     theta: &V2,
 ) -> Option<Vec<Vec<f64>>> {
-    whitened_residuals_at_step(scenario, record, theta, FIXED_STEP_S)
+    whitened_residuals_at_step(scenario, record, theta, record.integration_step(scenario))
 }
 
 /// [`whitened_residuals`] with the model integrated in steps of at most `max_step` s.
@@ -182,7 +183,7 @@ pub fn grid_cells(
         let plant = DrifterPlant::new(&s).ok()?;
         let s0 = nalgebra::DMatrix::zeros(row::COUNT, 2);
         let sens = sensitivities_at_fixed_step(&plant, &plant.initial_state(), &s0, &record.t);
-        Some((sens.ok()?, whitened_residuals(scenario, record, &theta0)?))
+        Some((sens.ok()?, whitened_residuals_at_step(scenario, record, &theta0, FIXED_STEP_S)?))
     };
     let Some((sens, r0)) = at_theta0() else { return [hi, hi] };
     let rows = record.measured.rows(&record.noise);
@@ -193,7 +194,7 @@ pub fn grid_cells(
         for sign in [1.0, -1.0] {
             let mut theta = theta0;
             theta[axis] += sign * h;
-            let r1 = whitened_residuals(scenario, record, &theta)?;
+            let r1 = whitened_residuals_at_step(scenario, record, &theta, FIXED_STEP_S)?;
             let (mut remainder, mut first) = (0.0, 0.0);
             for (q, &(r, sigma)) in rows.iter().enumerate() {
                 for (k, x) in sens.iter().enumerate() {
