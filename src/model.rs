@@ -351,6 +351,21 @@ impl Drifter {
         flow: &F,
         phi: &[f64; 2],
     ) -> SMatrix<f64, 6, 6> {
+        let kin = [
+            self.rudder_kinematics(state, flow, 0, phi[0]),
+            self.rudder_kinematics(state, flow, 1, phi[1]),
+        ];
+        self.two_rudder_state_jacobian_of(state, flow, &kin)
+    }
+
+    /// [`Self::two_rudder_state_jacobian`] from each rudder's kinematics (at the same state, flow
+    /// and rudder angles), for a caller that has them already.
+    pub fn two_rudder_state_jacobian_of<F: Flow + ?Sized>(
+        &self,
+        state: &PlantState,
+        flow: &F,
+        kinematics: &[RudderKinematics; 2],
+    ) -> SMatrix<f64, 6, 6> {
         let mut j = SMatrix::<f64, 6, 6>::zeros();
         j[(0, 2)] = 1.0;
         j[(1, 3)] = 1.0;
@@ -360,8 +375,7 @@ impl Drifter {
         let p = &self.physical;
         let torque_scale =
             -p.drag_coefficient * p.water_density_kg_m3 / (2.0 * p.added_inertia_kg_m2);
-        for (i, &angle) in phi.iter().enumerate() {
-            let kin = self.rudder_kinematics(state, flow, i, angle);
+        for (i, kin) in kinematics.iter().enumerate() {
             let (rho, d, vr) = (kin.offset, kin.direction, kin.relative_velocity);
             let grad = flow.velocity_gradient(&kin.centre);
             let s_rho = quarter * rho;

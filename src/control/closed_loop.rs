@@ -143,6 +143,11 @@ impl ParametricSystem for ServoPlant<'_> {
     fn d_theta(&self, _t: f64, _x: &[f64]) -> DMatrix<f64> {
         DMatrix::zeros(6, 0)
     }
+    /// `f` alone: without parameters the sensitivity equations are empty.
+    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64], _: &mut [f64], _: &mut [f64]) -> bool {
+        self.rhs(t, x, dx);
+        false
+    }
 }
 
 /// `ẋ = (ṗ, p̈, ω, θ̈)` of the two-rudder plant (eqs (2), (6), (9)) at the state `x = (p, ṗ, θ, ω)`

@@ -207,6 +207,19 @@ impl ParametricSystem for StateAndTheta<'_> {
         out.view_mut((0, BETA1), (PLANT, 2)).copy_from(&self.0.d_theta(t, x));
         out
     }
+    /// The plant's fused [`ParametricSystem::derivatives`], its `Θ` columns in place.
+    fn derivatives(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        jac: &mut [f64],
+        d_theta: &mut [f64],
+    ) -> bool {
+        d_theta.fill(0.0);
+        let theta_columns = &mut d_theta[PLANT * BETA1..PLANT * (BETA1 + 2)];
+        self.0.derivatives(t, x, dx, jac, theta_columns)
+    }
 }
 
 /// `a(t1)` from `a` at `t0` and the transition matrix `Φ = ∂a(t1)/∂a(t0)` (`Θ̇ = 0`), by the

@@ -143,18 +143,61 @@ impl ParametricSystem for DrifterPlant<'_> {
     fn d_theta(&self, t: f64, x: &[f64]) -> DMatrix<f64> {
         let s = Self::state(x);
         let phi = self.rudder_angles(t);
-        let k = self.drifter.convention.matrix();
-        let p = &self.drifter.physical;
         let mut out = DMatrix::zeros(6, 2);
-        for i in 0..2 {
-            let kin = self.drifter.rudder_kinematics(&s, &self.scenario.flow, i, phi[i]);
-            let g = kin.regressor_column();
-            out[(row::VELOCITY_X, i)] = g.x;
-            out[(row::VELOCITY_Y, i)] = g.y;
-            out[(row::TURN_RATE, i)] =
-                p.added_mass_kg / p.added_inertia_kg_m2 * g.dot(&(k * kin.offset));
+        for (i, &angle) in phi.iter().enumerate() {
+            let kin = self.drifter.rudder_kinematics(&s, &self.scenario.flow, i, angle);
+            self.d_theta_column(&kin, out.column_mut(i).as_mut_slice());
         }
         out
+    }
+
+    /// `f`, `∂f/∂x` and `∂f/∂Θ` from one evaluation of each rudder's kinematics: the same
+    /// numbers as [`Self::rhs`], [`Self::d_state`] and [`Self::d_theta`], which evaluate them
+    /// once each (their sines and cosines were most of the work of a sensitivity step).
+    fn derivatives(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        jac: &mut [f64],
+        d_theta: &mut [f64],
+    ) -> bool {
+        let s = Self::state(x);
+        let phi = self.rudder_angles(t);
+        let flow = &self.scenario.flow;
+        let kin = [
+            self.drifter.rudder_kinematics(&s, flow, 0, phi[0]),
+            self.drifter.rudder_kinematics(&s, flow, 1, phi[1]),
+        ];
+        let (g0, g1) = (kin[0].regressor_column(), kin[1].regressor_column());
+        let (p_ddot, theta_ddot) =
+            self.drifter.accelerations_from_columns(&[(kin[0].offset, g0), (kin[1].offset, g1)]);
+        dx.copy_from_slice(&[
+            s.velocity.x,
+            s.velocity.y,
+            p_ddot.x,
+            p_ddot.y,
+            s.angular_velocity,
+            theta_ddot,
+        ]);
+        d_theta.fill(0.0);
+        for (i, k) in kin.iter().enumerate() {
+            self.d_theta_column(k, &mut d_theta[6 * i..6 * (i + 1)]);
+        }
+        jac.copy_from_slice(self.drifter.two_rudder_state_jacobian_of(&s, flow, &kin).as_slice());
+        true
+    }
+}
+
+impl DrifterPlant<'_> {
+    /// Rudder `i`'s column of `∂f/∂Θ`, `(0, g_i, 0, (m/I) g_iᵀ K ρ_i)`, into `out` (zeroed).
+    fn d_theta_column(&self, kin: &crate::model::RudderKinematics, out: &mut [f64]) {
+        let k = self.drifter.convention.matrix();
+        let p = &self.drifter.physical;
+        let g = kin.regressor_column();
+        out[row::VELOCITY_X] = g.x;
+        out[row::VELOCITY_Y] = g.y;
+        out[row::TURN_RATE] = p.added_mass_kg / p.added_inertia_kg_m2 * g.dot(&(k * kin.offset));
     }
 }
 
@@ -323,26 +366,41 @@ impl ParametricSystem for WithInitialState<'_> {
         let mut out = DMatrix::zeros(6, p);
         out.view_mut((0, 0), (6, 2)).copy_from(&self.plant.d_theta(t, x));
         if self.flow_speed {
-            let speed = self.plant.scenario.flow.speed_m_s();
-            let h = 1e-6 * speed.abs().max(1e-3);
-            let (mut up, mut down) = ([0.0; 6], [0.0; 6]);
-            self.plant.rhs_with_flow(
-                t,
-                x,
-                &mut up,
-                &self.plant.scenario.flow.with_speed(speed + h),
-            );
-            self.plant.rhs_with_flow(
-                t,
-                x,
-                &mut down,
-                &self.plant.scenario.flow.with_speed(speed - h),
-            );
-            for i in 0..6 {
-                out[(i, p - 1)] = (up[i] - down[i]) / (2.0 * h);
-            }
+            self.flow_speed_column(t, x, out.column_mut(p - 1).as_mut_slice());
         }
         out
+    }
+    /// The plant's fused [`ParametricSystem::derivatives`], with the nuisance columns.
+    fn derivatives(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        jac: &mut [f64],
+        d_theta: &mut [f64],
+    ) -> bool {
+        let closed_form = self.plant.derivatives(t, x, dx, jac, &mut d_theta[..12]);
+        d_theta[12..].fill(0.0);
+        if self.flow_speed {
+            let p = self.parameters();
+            self.flow_speed_column(t, x, &mut d_theta[6 * (p - 1)..]);
+        }
+        closed_form
+    }
+}
+
+impl WithInitialState<'_> {
+    /// `∂f/∂(flow speed)` by a central difference over the speed, into `out`.
+    fn flow_speed_column(&self, t: f64, x: &[f64], out: &mut [f64]) {
+        let speed = self.plant.scenario.flow.speed_m_s();
+        let h = 1e-6 * speed.abs().max(1e-3);
+        let (mut up, mut down) = ([0.0; 6], [0.0; 6]);
+        let flow = &self.plant.scenario.flow;
+        self.plant.rhs_with_flow(t, x, &mut up, &flow.with_speed(speed + h));
+        self.plant.rhs_with_flow(t, x, &mut down, &flow.with_speed(speed - h));
+        for i in 0..6 {
+            out[i] = (up[i] - down[i]) / (2.0 * h);
+        }
     }
 }
 
@@ -362,5 +420,45 @@ impl ParametricSystem for PlantOnly<'_> {
     }
     fn d_theta(&self, _t: f64, _x: &[f64]) -> DMatrix<f64> {
         DMatrix::zeros(6, 0)
+    }
+    /// `f` alone: without parameters the sensitivity equations are empty.
+    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64], _: &mut [f64], _: &mut [f64]) -> bool {
+        self.0.rhs(t, x, dx);
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Case;
+
+    /// The fused evaluation gives exactly the numbers of the three separate ones, for the plant
+    /// and with every nuisance parameter freed, at states away from rest in both flows (so
+    /// that the sensitivities, the estimators and every committed result do not depend on
+    /// which path computed them).
+    #[test]
+    fn fused_derivatives_are_the_separate_ones_bit_for_bit() {
+        let nuisance = Nuisance { initial_velocity: true, initial_heading: true, flow_speed: true };
+        for case in Case::ALL {
+            let s = Scenario::paper(case);
+            let plant = DrifterPlant::new(&s).unwrap();
+            let full = WithInitialState::new(&s, nuisance).unwrap();
+            let x = [0.3, -1.2, 0.05, 0.21, 0.7, -0.03];
+            for t in [0.0, 1.7, 12.25] {
+                for sys in [&plant as &dyn ParametricSystem, &full] {
+                    let (n, p) = (sys.states(), sys.parameters());
+                    let (mut dx, mut jac, mut dth) =
+                        (vec![0.0; n], vec![0.0; n * n], vec![1.0; n * p]);
+                    let closed = sys.derivatives(t, &x, &mut dx, &mut jac, &mut dth);
+                    let (mut dx1, mut jac1) = (vec![0.0; n], vec![0.0; n * n]);
+                    sys.rhs(t, &x, &mut dx1);
+                    assert_eq!(closed, sys.d_state(t, &x, &mut jac1));
+                    assert_eq!(dx, dx1, "{case:?} f at t = {t}");
+                    assert_eq!(jac, jac1, "{case:?} ∂f/∂x at t = {t}");
+                    assert_eq!(dth, sys.d_theta(t, &x).as_slice(), "{case:?} ∂f/∂Θ at t = {t}");
+                }
+            }
+        }
     }
 }

@@ -206,8 +206,9 @@ pub fn plant_output(scenario: &Scenario, times: &[f64]) -> Result<Vec<[f64; 6]>,
 /// samples of at most [`STEP_ERROR_CHI2`] (step doubling: the change estimates the longer step's
 /// error). Taken at the scenario's own `Θ` (its rudder areas); never below [`MIN_STEP_S`], and
 /// [`FIXED_STEP_S`] where the model cannot be integrated (the fit then says why). At the paper's
-/// noise every record of the project keeps 10 ms; a thousandth of it asks for 1.25–5 ms where the
-/// rudders move.
+/// noise the paper's inputs keep 10 ms (a designed piecewise-constant schedule, whose corners fall
+/// inside steps, can ask for less); a thousandth of that noise asks for 1.25–5 ms in three of the
+/// four cases.
 pub fn integration_step(
     scenario: &Scenario,
     measured: Measured,

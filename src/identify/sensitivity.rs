@@ -29,6 +29,22 @@ pub trait ParametricSystem {
     fn d_state(&self, _t: f64, _x: &[f64], _out: &mut [f64]) -> bool {
         false
     }
+    /// [`ParametricSystem::rhs`] into `dx`, [`ParametricSystem::d_theta`] into `d_theta`
+    /// (column-major) and [`ParametricSystem::d_state`] into `jac` at once, returning what
+    /// `d_state` returns: one call per evaluation of the sensitivity equations. A system whose
+    /// three share work (the drifter's rudder kinematics) does it once here.
+    fn derivatives(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        jac: &mut [f64],
+        d_theta: &mut [f64],
+    ) -> bool {
+        self.rhs(t, x, dx);
+        d_theta.copy_from_slice(self.d_theta(t, x).as_slice());
+        self.d_state(t, x, jac)
+    }
 }
 
 /// The state and its sensitivity at one instant.
@@ -45,13 +61,15 @@ pub struct SensitivitySample {
 /// The augmented system `(x, vec S, τ)`; `τ` carries time (see `crate::simulate` on why).
 struct Augmented<'a, P: ParametricSystem>(&'a P);
 
-impl<P: ParametricSystem> System<f64, DVector<f64>> for Augmented<'_, P> {
-    fn system(&self, _t: f64, z: &DVector<f64>, dz: &mut DVector<f64>) {
+impl<P: ParametricSystem> Augmented<'_, P> {
+    /// `d(x, vec S, τ)/dt` at `z` into `dz`.
+    fn eval(&self, z: &[f64], dz: &mut [f64]) {
         let (n, p) = (self.0.states(), self.0.parameters());
         let tau = z[n + n * p];
-        let x = &z.as_slice()[..n];
-        // Work space on the stack for small systems (the drifter has 6 states).
-        let mut stack = [0.0; 5 * 16];
+        let x = &z[..n];
+        // Work space on the stack for small systems (the drifter has 6 states and 2 parameters;
+        // the EKF's transition 8 parameters): zeroing it is part of every evaluation's cost.
+        let mut stack = [0.0; 5 * 8];
         let mut heap = Vec::new();
         let work: &mut [f64] = if 5 * n <= stack.len() {
             &mut stack[..5 * n]
@@ -63,36 +81,42 @@ impl<P: ParametricSystem> System<f64, DVector<f64>> for Augmented<'_, P> {
         let (plus, work) = work.split_at_mut(n);
         let (minus, work) = work.split_at_mut(n);
         let (fp, fm) = work.split_at_mut(n);
-        self.0.rhs(tau, x, fx);
-        dz.as_mut_slice()[..n].copy_from_slice(fx);
-        let d_theta = self.0.d_theta(tau, x);
-        let mut jac_stack = [0.0; 16 * 16];
-        let mut jac_heap = Vec::new();
+        let mut jac_stack = [0.0; 8 * 8];
+        let mut theta_stack = [0.0; 8 * 8];
+        let (mut jac_heap, mut theta_heap) = (Vec::new(), Vec::new());
         let jac: &mut [f64] = if n * n <= jac_stack.len() {
             &mut jac_stack[..n * n]
         } else {
             jac_heap.resize(n * n, 0.0);
             &mut jac_heap
         };
-        if self.0.d_state(tau, x, jac) {
+        let d_theta: &mut [f64] = if n * p <= theta_stack.len() {
+            &mut theta_stack[..n * p]
+        } else {
+            theta_heap.resize(n * p, 0.0);
+            &mut theta_heap
+        };
+        let closed_form = self.0.derivatives(tau, x, fx, jac, d_theta);
+        dz[..n].copy_from_slice(fx);
+        if closed_form {
             // Ṡ = (∂f/∂x) S + ∂f/∂Θ, column by column.
             for j in 0..p {
-                let col = &z.as_slice()[n + j * n..n + (j + 1) * n];
-                let out = &mut dz.as_mut_slice()[n + j * n..n + (j + 1) * n];
+                let col = &z[n + j * n..n + (j + 1) * n];
+                let out = &mut dz[n + j * n..n + (j + 1) * n];
                 for (r, o) in out.iter_mut().enumerate() {
-                    *o = d_theta[(r, j)] + (0..n).map(|c| jac[r + c * n] * col[c]).sum::<f64>();
+                    *o = d_theta[r + j * n] + (0..n).map(|c| jac[r + c * n] * col[c]).sum::<f64>();
                 }
             }
             dz[n + n * p] = 1.0;
             return;
         }
         for j in 0..p {
-            let col = &z.as_slice()[n + j * n..n + (j + 1) * n];
+            let col = &z[n + j * n..n + (j + 1) * n];
             let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let out = &mut dz.as_mut_slice()[n + j * n..n + (j + 1) * n];
+            let out = &mut dz[n + j * n..n + (j + 1) * n];
             if norm == 0.0 {
                 for (o, i) in out.iter_mut().zip(0..n) {
-                    *o = d_theta[(i, j)];
+                    *o = d_theta[i + j * n];
                 }
                 continue;
             }
@@ -106,10 +130,48 @@ impl<P: ParametricSystem> System<f64, DVector<f64>> for Augmented<'_, P> {
             self.0.rhs(tau, plus, fp);
             self.0.rhs(tau, minus, fm);
             for i in 0..n {
-                out[i] = (fp[i] - fm[i]) / (2.0 * h) + d_theta[(i, j)];
+                out[i] = (fp[i] - fm[i]) / (2.0 * h) + d_theta[i + j * n];
             }
         }
         dz[n + n * p] = 1.0;
+    }
+
+    /// `steps` classical fourth-order Runge–Kutta steps of `h` from `z`, in place, with the
+    /// work space allocated once: the arithmetic of `ode_solvers::Rk4` operation for operation
+    /// (so that results are bit for bit those of [`crate::simulate::ode::rk4_steps`]), without
+    /// its per-step copies of the state.
+    fn rk4_steps(&self, z: &mut [f64], steps: usize, h: f64) {
+        let m = z.len();
+        let mut work = vec![0.0; 5 * m];
+        let (k0, rest) = work.split_at_mut(m);
+        let (k1, rest) = rest.split_at_mut(m);
+        let (k2, rest) = rest.split_at_mut(m);
+        let (k3, buffer) = rest.split_at_mut(m);
+        let half = h / 2.0;
+        for _ in 0..steps {
+            self.eval(z, k0);
+            for i in 0..m {
+                buffer[i] = z[i] + k0[i] * half;
+            }
+            self.eval(buffer, k1);
+            for i in 0..m {
+                buffer[i] = z[i] + k1[i] * half;
+            }
+            self.eval(buffer, k2);
+            for i in 0..m {
+                buffer[i] = z[i] + k2[i] * h;
+            }
+            self.eval(buffer, k3);
+            for i in 0..m {
+                z[i] += (k0[i] + k1[i] * 2.0 + k2[i] * 2.0 + k3[i]) * (h / 6.0);
+            }
+        }
+    }
+}
+
+impl<P: ParametricSystem> System<f64, DVector<f64>> for Augmented<'_, P> {
+    fn system(&self, _t: f64, z: &DVector<f64>, dz: &mut DVector<f64>) {
+        self.eval(z.as_slice(), dz.as_mut_slice());
     }
 }
 
@@ -343,8 +405,7 @@ pub fn sensitivities_at_step_from<P: ParametricSystem>(
         let steps = (span / max_step).ceil().max(1.0);
         let h = span / steps;
         z[n + n * p] = t0;
-        z = ode::rk4_steps(Augmented(sys), t0, z, steps, h)
-            .map_err(|e| IdentifyError::Integration { time_s: e.time_s, reason: e.reason })?;
+        Augmented(sys).rk4_steps(z.as_mut_slice(), steps as usize, h);
         let x = DVector::from_column_slice(&z.as_slice()[..n]);
         let s = DMatrix::from_column_slice(n, p, &z.as_slice()[n..n + n * p]);
         if !(x.iter().chain(s.iter()).all(|v| v.is_finite())) {
