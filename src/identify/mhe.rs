@@ -53,7 +53,7 @@ use nalgebra::{storage::Owned, DMatrix, DVector, Dyn, Matrix2, U2};
 use super::error::IdentifyError;
 use super::fisher::crlb;
 use super::online::{Estimate, Recursive, Tuning};
-use super::plant::DrifterPlant;
+use super::plant::{DrifterPlant, PlantOnly};
 use super::record::Measured;
 use super::sensitivity::sensitivities_at_step_from;
 use crate::measurement::Sampled;
@@ -72,6 +72,9 @@ pub const MIN_WINDOW_SAMPLES: usize = 100;
 
 /// The estimator between samples.
 pub struct Mhe<'a> {
+    scenario: &'a Scenario,
+    measured: Measured,
+    noise: Sampled,
     plant: DrifterPlant<'a>,
     rows: Vec<(usize, f64)>,
     tuning: Tuning,
@@ -87,7 +90,9 @@ pub struct Mhe<'a> {
     pub reanchor_s: f64,
     /// Longest integration step, s: [`super::record::integration_step`] for a record of the
     /// scenario's horizon (`convergence.horizon_s`) at the sensor's rate, the step the batch
-    /// MLE takes on such a record.
+    /// MLE takes on such a record; at each exact recomputation of the anchor
+    /// ([`Mhe::reanchor_s`]) shortened, if need be, to the step of a record twice as long as the
+    /// one seen (an integration error that is hidden in 30 s of data shows in an hour of it).
     pub step_s: f64,
     /// Samples after the window's start `(t, z)`.
     window: VecDeque<(f64, [f64; 6])>,
@@ -102,6 +107,10 @@ pub struct Mhe<'a> {
     /// The last solve.
     estimate: Estimate,
     next_solve: f64,
+    /// The plant state at `Θ̂` at the last sample [`Recursive::state`] reached, with that
+    /// sample's time: the next call integrates only the samples after it. Cleared whenever
+    /// `Θ̂` or the anchor changes.
+    tip: std::cell::Cell<Option<(f64, [f64; 6])>>,
     /// Residual evaluations of the last solve (0 when the update did not solve).
     pub evaluations: usize,
 }
@@ -135,11 +144,11 @@ impl<'a> Mhe<'a> {
         let plant = DrifterPlant::new(scenario)?;
         let x_a = plant.initial_state();
         let prior = Matrix2::identity() / tuning.theta_sigma.powi(2);
-        let period = noise.period_s();
-        let samples = (scenario.convergence.horizon_s / period).round().max(1.0) as usize;
-        let times: Vec<f64> = (1..=samples).map(|k| k as f64 * period).collect();
-        let step_s = super::record::integration_step(scenario, measured, noise, &times);
+        let step_s = step_for(scenario, measured, noise, scenario.convergence.horizon_s);
         Ok(Mhe {
+            scenario,
+            measured,
+            noise: *noise,
             plant,
             rows,
             tuning,
@@ -157,6 +166,7 @@ impl<'a> Mhe<'a> {
             m_a: *theta0,
             estimate: Estimate { theta: *theta0, covariance: Matrix2::identity() / prior[(0, 0)] },
             next_solve: Self::DEFAULT_CADENCE_S,
+            tip: std::cell::Cell::new(None),
             evaluations: 0,
         })
     }
@@ -194,6 +204,7 @@ impl<'a> Mhe<'a> {
 
     /// Re-solves the window from the last estimate.
     fn solve(&mut self) -> Result<(), IdentifyError> {
+        self.tip.set(None);
         let samples: Vec<_> = self.window.iter().copied().collect();
         let root = self.f_a.cholesky().ok_or(IdentifyError::SingularInnovation {
             time_s: samples.last().map_or(self.t_a, |s| s.0),
@@ -230,6 +241,7 @@ impl<'a> Mhe<'a> {
 
     /// Folds the samples older than the window into the arrival cost at the current `Θ̂`.
     fn marginalise(&mut self, t: f64) -> Result<(), IdentifyError> {
+        self.tip.set(None);
         if t < self.hold_s {
             return Ok(());
         }
@@ -265,6 +277,8 @@ impl<'a> Mhe<'a> {
         self.s_a = s_end;
         self.theta_a = theta;
         if self.t_a >= self.reanchor_s {
+            let longer = step_for(self.scenario, self.measured, &self.noise, 2.0 * self.t_a);
+            self.step_s = self.step_s.min(longer);
             self.reanchor(&theta)?;
             while self.reanchor_s <= self.t_a {
                 self.reanchor_s *= 2.0;
@@ -289,6 +303,14 @@ impl<'a> Mhe<'a> {
     }
 }
 
+/// [`super::record::integration_step`] for a record of `span_s` at the sensor's rate.
+fn step_for(scenario: &Scenario, measured: Measured, noise: &Sampled, span_s: f64) -> f64 {
+    let period = noise.period_s();
+    let samples = (span_s / period).round().max(1.0) as usize;
+    let times: Vec<f64> = (1..=samples).map(|k| k as f64 * period).collect();
+    super::record::integration_step(scenario, measured, noise, &times)
+}
+
 impl Recursive for Mhe<'_> {
     fn update(&mut self, t: f64, z: &[f64; 6]) -> Result<Estimate, IdentifyError> {
         self.window.push_back((t, *z));
@@ -303,13 +325,37 @@ impl Recursive for Mhe<'_> {
         Ok(self.estimate)
     }
 
-    /// The window integrated from its anchor at `Θ̂` to its last sample.
+    /// The window integrated from its anchor at `Θ̂` to its last sample; between solves only
+    /// the samples since the last call are integrated (the same steps, so the same numbers).
     fn state(&self) -> [f64; 6] {
-        let samples: Vec<_> = self.window.iter().copied().collect();
-        if samples.is_empty() {
-            return self.x_a;
+        let Some(&(t_last, _)) = self.window.back() else { return self.x_a };
+        if let Some((t_tip, x_tip)) = self.tip.get() {
+            if t_tip == t_last {
+                return x_tip;
+            }
+            let plant = self.plant.with_theta(&self.estimate.theta);
+            let times: Vec<f64> =
+                self.window.iter().map(|(t, _)| *t).filter(|&t| t > t_tip).collect();
+            let s0 = DMatrix::zeros(6, 0);
+            let end = plant.and_then(|p| {
+                sensitivities_at_step_from(&PlantOnly(p), t_tip, &x_tip, &s0, &times, self.step_s)
+                    .ok()
+            });
+            if let Some(last) = end.as_ref().and_then(|out| out.last()) {
+                let mut x = [0.0; 6];
+                x.copy_from_slice(last.x.as_slice());
+                self.tip.set(Some((t_last, x)));
+                return x;
+            }
         }
-        self.window_residuals(&self.estimate.theta, &samples).map_or(self.x_a, |w| w.2)
+        let samples: Vec<_> = self.window.iter().copied().collect();
+        match self.window_residuals(&self.estimate.theta, &samples) {
+            Some(w) => {
+                self.tip.set(Some((t_last, w.2)));
+                w.2
+            }
+            None => self.x_a,
+        }
     }
 
     fn follow(&mut self, log: super::plant::AngleLog) {
@@ -396,6 +442,26 @@ mod tests {
         let exact =
             sensitivities_at_step_from(&plant, 0.0, &x0, &s0, &[mhe.t_a], mhe.step_s).unwrap();
         mhe.x_a.iter().zip(exact[0].x.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+    }
+
+    /// The state between solves, integrated only over the samples since the last call, is bit
+    /// for bit the state integrated over the whole window (a closed loop reads it every sample).
+    #[test]
+    fn the_state_between_solves_is_the_whole_windows() {
+        let s = Scenario::paper(Case::ParabolicConstant);
+        let noise = Sampled::gnss_imu(7002);
+        let record = simulate_record(&s, &noise, Measured::ALL, 45.0).unwrap();
+        let tuning = Tuning::rule(&s);
+        let mut mhe = Mhe::new(&s, Measured::ALL, &noise, &s.initial_estimate(), tuning).unwrap();
+        let mut incremental = 0;
+        for (t, z) in record.t.iter().zip(&record.z) {
+            mhe.update(*t, z).unwrap();
+            incremental += usize::from(mhe.tip.get().is_some());
+            let fast = mhe.state();
+            mhe.tip.set(None);
+            assert_eq!(fast, mhe.state(), "at t = {t}");
+        }
+        assert!(incremental > 300, "only {incremental} calls found a cached state");
     }
 
     /// The anchor's state, carried from window to window to first order in `Θ`, drifts from the

@@ -104,7 +104,13 @@ impl<P: ParametricSystem> Augmented<'_, P> {
                 let col = &z[n + j * n..n + (j + 1) * n];
                 let out = &mut dz[n + j * n..n + (j + 1) * n];
                 for (r, o) in out.iter_mut().enumerate() {
-                    *o = d_theta[r + j * n] + (0..n).map(|c| jac[r + c * n] * col[c]).sum::<f64>();
+                    // The order and the start (−0) of `Iterator::sum`, written out: the same
+                    // bits, and a loop the test profile's build inlines.
+                    let mut acc = -0.0;
+                    for c in 0..n {
+                        acc += jac[r + c * n] * col[c];
+                    }
+                    *o = d_theta[r + j * n] + acc;
                 }
             }
             dz[n + n * p] = 1.0;
