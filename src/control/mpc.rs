@@ -132,6 +132,12 @@ impl Mpc {
         })
     }
 
+    /// Drops the last plan: the next re-plan starts cold, from the present angles held, instead
+    /// of warm from the last plan.
+    pub fn forget_plan(&mut self) {
+        self.plan = None;
+    }
+
     /// The plan at `t` from `(x, φ)`: the commands of each segment, and the cost.
     pub fn plan(&mut self, t: f64, start: Point) -> (Vec<f64>, f64) {
         let tuning = self.tuning;
