@@ -231,7 +231,35 @@ impl Drifter {
         i: usize,
         rudder_angle: f64,
     ) -> RudderKinematics {
-        let offset = rotation(state.heading) * self.rudders[i].centre();
+        self.rudder_kinematics_rotated(state, flow, i, rudder_angle, &rotation(state.heading))
+    }
+
+    /// Both rudders' kinematics of a two-rudder drifter, the heading's rotation computed once.
+    #[inline]
+    pub fn two_rudder_kinematics<F: Flow + ?Sized>(
+        &self,
+        state: &PlantState,
+        flow: &F,
+        phi: &[f64],
+    ) -> [RudderKinematics; 2] {
+        let rot = rotation(state.heading);
+        [
+            self.rudder_kinematics_rotated(state, flow, 0, phi[0], &rot),
+            self.rudder_kinematics_rotated(state, flow, 1, phi[1], &rot),
+        ]
+    }
+
+    /// [`Drifter::rudder_kinematics`] with the rotation `R(θ)` of the state's heading given.
+    #[inline]
+    fn rudder_kinematics_rotated<F: Flow + ?Sized>(
+        &self,
+        state: &PlantState,
+        flow: &F,
+        i: usize,
+        rudder_angle: f64,
+        rot: &nalgebra::Matrix2<f64>,
+    ) -> RudderKinematics {
+        let offset = rot * self.rudders[i].centre();
         let centre = state.position + offset;
         let centre_velocity =
             state.velocity + state.angular_velocity * (self.convention.matrix() * offset);
@@ -304,8 +332,7 @@ impl Drifter {
         flow: &F,
         phi: &[f64; 2],
     ) -> (V2, f64, Matrix2<f64>) {
-        let k0 = self.rudder_kinematics(state, flow, 0, phi[0]);
-        let k1 = self.rudder_kinematics(state, flow, 1, phi[1]);
+        let [k0, k1] = self.two_rudder_kinematics(state, flow, phi);
         let (g0, g1) = (k0.regressor_column(), k1.regressor_column());
         let (p_ddot, theta_ddot) =
             self.accelerations_from_columns(&[(k0.offset, g0), (k1.offset, g1)]);
@@ -322,8 +349,7 @@ impl Drifter {
         flow: &F,
         phi: &[f64; 2],
     ) -> (V2, f64, Matrix2<f64>, V2) {
-        let k0 = self.rudder_kinematics(state, flow, 0, phi[0]);
-        let k1 = self.rudder_kinematics(state, flow, 1, phi[1]);
+        let [k0, k1] = self.two_rudder_kinematics(state, flow, phi);
         let (g0, g1) = (k0.regressor_column(), k1.regressor_column());
         let (p_ddot, theta_ddot) =
             self.accelerations_from_columns(&[(k0.offset, g0), (k1.offset, g1)]);
@@ -351,10 +377,7 @@ impl Drifter {
         flow: &F,
         phi: &[f64; 2],
     ) -> SMatrix<f64, 6, 6> {
-        let kin = [
-            self.rudder_kinematics(state, flow, 0, phi[0]),
-            self.rudder_kinematics(state, flow, 1, phi[1]),
-        ];
+        let kin = self.two_rudder_kinematics(state, flow, phi);
         self.two_rudder_state_jacobian_of(state, flow, &kin)
     }
 

@@ -17,7 +17,9 @@
 //!
 //! until the step in `Θ` is below [`STEP_TOLERANCE`] of `Θ`'s standard deviation (at most
 //! [`MAX_ITERATIONS`]). The first iterate is the EKF's update carried back to `t_k`. Then
-//! `â_{k+1} = φ(a*)` and `P_{k+1} = Φ (I − K G) P_k Φᵀ` at the last linearisation. Tuning: the
+//! `â_{k+1} = φ(a*)` and `P_{k+1} = Φ (I − K G) P_k Φᵀ` at the last linearisation, `φ(a*)`
+//! taken to first order about that linearisation's point when the iteration converged (it is
+//! within the tolerance of it). Tuning: the
 //! one rule of [`super::online::Tuning::rule`].
 //!
 //! Reference: Bell & Cathey, *The iterated Kalman filter update as a Gauss–Newton method*, IEEE
@@ -90,18 +92,27 @@ impl Recursive for Iekf<'_> {
             let predicted = h * &next;
             let updated = &self.a + &gain * (&zv - predicted - &g * (&self.a - &iterate));
             let step = (theta_of(&updated) - theta_of(&iterate)).norm();
-            last = Some((gain, g, phi));
+            let converged = step <= STEP_TOLERANCE * sigma;
+            last = Some((gain, g, phi, next, iterate, converged));
             iterate = updated;
-            if step <= STEP_TOLERANCE * sigma {
+            if converged {
                 break;
             }
         }
-        let (gain, g, _) = last.expect("at least one iteration");
-        // Covariance of a_k given z_{k+1} (Joseph form), carried to t_{k+1} at the final iterate.
+        let (gain, g, phi, next, at, converged) = last.expect("at least one iteration");
+        // Covariance of a_k given z_{k+1} (Joseph form), carried to t_{k+1} at the last
+        // linearisation.
         let i_kg = DMatrix::identity(AUGMENTED, AUGMENTED) - &gain * &g;
         let smoothed =
             &i_kg * &self.p * i_kg.transpose() + &gain * &self.measurement.r * gain.transpose();
-        let (next, phi) = online::transition(&self.plant, &iterate, self.t, t1)?;
+        // Converged, the final iterate is within the tolerance of the last linearisation's
+        // point, and `φ` there is taken to first order about it (an error of second order in a
+        // step below 10⁻³ σ); otherwise it is integrated.
+        let (next, phi) = if converged {
+            (next + &phi * (&iterate - at), phi)
+        } else {
+            online::transition(&self.plant, &iterate, self.t, t1)?
+        };
         self.a = next;
         self.p = &phi * smoothed * phi.transpose();
         self.t = t1;

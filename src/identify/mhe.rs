@@ -12,7 +12,10 @@
 //! ```
 //!
 //! by Levenberg–Marquardt, `x(t; Θ)` integrated from `(t_a, x_a(Θ))` with the sensitivity
-//! `S(t_a) = S_a`, so that the Jacobian is the total derivative. When samples leave the window
+//! `S(t_a) = S_a`, so that the Jacobian is the total derivative. A solve starts at the last
+//! one's `Θ̂`, where the window is already integrated up to the new samples (only those are
+//! integrated), and stops when the Gauss–Newton step left is below [`NEWTON_DECREMENT`] in the
+//! window's information metric (or by the solver's own tolerances, [`SOLVE_TOLERANCE`]). When samples leave the window
 //! they are folded into the arrival cost at the current `Θ̂` (Gauss–Newton):
 //!
 //! ```text
@@ -55,7 +58,7 @@ use super::fisher::crlb;
 use super::online::{Estimate, Recursive, Tuning};
 use super::plant::{DrifterPlant, PlantOnly};
 use super::record::Measured;
-use super::sensitivity::sensitivities_at_step_from;
+use super::sensitivity::{sensitivities_at_step_from, SensitivitySample};
 use crate::measurement::Sampled;
 use crate::plane::V2;
 use crate::scenario::Scenario;
@@ -111,8 +114,28 @@ pub struct Mhe<'a> {
     /// sample's time: the next call integrates only the samples after it. Cleared whenever
     /// `Θ̂` or the anchor changes.
     tip: std::cell::Cell<Option<(f64, [f64; 6])>>,
+    /// The window integrated from the anchor at a few `Θ` (the last solve's evaluations): an
+    /// evaluation at one of them integrates only the samples after the ones it holds. The
+    /// integration restarts at every sample, so the numbers are those of integrating the whole
+    /// window again. Emptied when the anchor is recomputed or the input changes.
+    integrated: std::cell::RefCell<Vec<Integrated>>,
     /// Residual evaluations of the last solve (0 when the update did not solve).
     pub evaluations: usize,
+}
+
+/// The plant state and sensitivity at the window's first samples, integrated from the anchor
+/// at `theta`.
+struct Integrated {
+    theta: V2,
+    out: Vec<SensitivitySample>,
+}
+
+/// Most integrations [`Mhe`] keeps (a solve's accepted and rejected points).
+const KEPT_INTEGRATIONS: usize = 4;
+
+/// Whether two `Θ` are the same bits (an integration at one is the integration at the other).
+fn same_bits(a: &V2, b: &V2) -> bool {
+    a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 type Matrix62 = nalgebra::Matrix6x2<f64>;
@@ -167,6 +190,7 @@ impl<'a> Mhe<'a> {
             estimate: Estimate { theta: *theta0, covariance: Matrix2::identity() / prior[(0, 0)] },
             next_solve: Self::DEFAULT_CADENCE_S,
             tip: std::cell::Cell::new(None),
+            integrated: std::cell::RefCell::new(Vec::new()),
             evaluations: 0,
         })
     }
@@ -178,17 +202,48 @@ impl<'a> Mhe<'a> {
 
     /// Residuals and Jacobian of the window's samples `samples` at `theta`, from the anchor.
     fn window_residuals(&self, theta: &V2, samples: &[(f64, [f64; 6])]) -> Option<WindowFit> {
-        let plant = self.plant.with_theta(theta)?;
-        let dx = self.s_a * (theta - self.theta_a);
-        let start: Vec<f64> = self.x_a.iter().zip(dx.iter()).map(|(x, d)| x + d).collect();
-        let s0 = DMatrix::from_column_slice(6, 2, self.s_a.as_slice());
-        let times: Vec<f64> = samples.iter().map(|(t, _)| *t).collect();
-        let out =
-            sensitivities_at_step_from(&plant, self.t_a, &start, &s0, &times, self.step_s).ok()?;
+        let mut kept = self.integrated.borrow_mut();
+        let found = kept.iter().position(|c| same_bits(&c.theta, theta));
+        let reused = found.map_or(0, |i| {
+            kept[i].out.iter().zip(samples).take_while(|(o, (t, _))| o.t == *t).count()
+        });
+        if reused < samples.len() {
+            let plant = self.plant.with_theta(theta)?;
+            let times: Vec<f64> = samples[reused..].iter().map(|(t, _)| *t).collect();
+            let fresh = match found.filter(|_| reused > 0) {
+                Some(i) => {
+                    let last = &kept[i].out[reused - 1];
+                    let (t0, x0, s0) = (last.t, last.x.as_slice().to_vec(), last.s.clone());
+                    sensitivities_at_step_from(&plant, t0, &x0, &s0, &times, self.step_s)
+                }
+                None => {
+                    let dx = self.s_a * (theta - self.theta_a);
+                    let start: Vec<f64> =
+                        self.x_a.iter().zip(dx.iter()).map(|(x, d)| x + d).collect();
+                    let s0 = DMatrix::from_column_slice(6, 2, self.s_a.as_slice());
+                    sensitivities_at_step_from(&plant, self.t_a, &start, &s0, &times, self.step_s)
+                }
+            }
+            .ok()?;
+            match found {
+                Some(i) => {
+                    let mut entry = kept.remove(i);
+                    entry.out.truncate(reused);
+                    entry.out.extend(fresh);
+                    kept.push(entry);
+                }
+                None => kept.push(Integrated { theta: *theta, out: fresh }),
+            }
+            if kept.len() > KEPT_INTEGRATIONS {
+                kept.remove(0);
+            }
+        }
+        let entry = kept.iter().find(|c| same_bits(&c.theta, theta))?;
+        let out = &entry.out[..samples.len()];
         let m = samples.len() * self.rows.len();
         let (mut r, mut j) = (DVector::zeros(m), DMatrix::zeros(m, 2));
         let mut k = 0;
-        for ((_, z), s) in samples.iter().zip(&out) {
+        for ((_, z), s) in samples.iter().zip(out) {
             for &(row, sigma) in &self.rows {
                 r[k] = (z[row] - s.x[row]) / sigma;
                 j[(k, 0)] = -s.s[(row, 0)] / sigma;
@@ -219,7 +274,11 @@ impl<'a> Mhe<'a> {
         };
         let mut problem = problem;
         problem.evaluate();
-        let lm = LevenbergMarquardt::new().with_ftol(SOLVE_TOLERANCE).with_xtol(SOLVE_TOLERANCE);
+        let gtol = problem.at.as_ref().map_or(0.0, |(r, j)| orthogonality_tolerance(r, j));
+        let lm = LevenbergMarquardt::new()
+            .with_ftol(SOLVE_TOLERANCE)
+            .with_xtol(SOLVE_TOLERANCE)
+            .with_gtol(gtol);
         let (problem, _report) = lm.minimize(problem);
         let evaluations = problem.evaluations;
         let theta = problem.theta;
@@ -236,6 +295,7 @@ impl<'a> Mhe<'a> {
         })?;
         self.estimate = Estimate { theta, covariance };
         self.evaluations = evaluations;
+        self.integrated.borrow_mut().retain(|c| same_bits(&c.theta, &theta));
         Ok(())
     }
 
@@ -276,6 +336,15 @@ impl<'a> Mhe<'a> {
         self.x_a = x_end;
         self.s_a = s_end;
         self.theta_a = theta;
+        // The window's integration at `Θ̂` from the new anchor is the old one's without the
+        // dropped samples (the new anchor is its state there, `Θ_a = Θ̂`).
+        {
+            let mut kept = self.integrated.borrow_mut();
+            kept.retain(|c| same_bits(&c.theta, &theta) && c.out.len() >= n_old);
+            for c in kept.iter_mut() {
+                c.out.drain(..n_old);
+            }
+        }
         if self.t_a >= self.reanchor_s {
             let longer = step_for(self.scenario, self.measured, &self.noise, 2.0 * self.t_a);
             self.step_s = self.step_s.min(longer);
@@ -297,11 +366,39 @@ impl<'a> Mhe<'a> {
         let x0 = self.plant.initial_state();
         let s0 = DMatrix::zeros(6, 2);
         let out = sensitivities_at_step_from(&plant, 0.0, &x0, &s0, &[self.t_a], self.step_s)?;
+        self.integrated.borrow_mut().clear();
         self.x_a.copy_from_slice(out[0].x.as_slice());
         self.s_a = Matrix62::from_column_slice(out[0].s.as_slice());
         Ok(())
     }
 }
+
+/// The `gtol` of a solve (the largest cosine between the residual and a column of the
+/// Jacobian, as `levenberg_marquardt` defines it) below which the Gauss–Newton step left is
+/// shorter than [`NEWTON_DECREMENT`]`^{1/2}` in the metric of the window's information, so
+/// that a solve stops at the first point where one more step would move `Θ̂` by a few
+/// hundredths of its standard deviation or less, without evaluating that step.
+///
+/// With the cosines `c`, the columns' correlation `ρ` and the residual `r`, the step's squared
+/// length in that metric (its predicted decrease of `‖r‖²`) is `‖r‖² cᵀ G⁻¹ c ≤ 2 ‖r‖² max c² /
+/// (1 − |ρ|)`, `G` the columns' Gram matrix of unit norm; `ρ` and `‖r‖` are taken at the solve's
+/// start, where they are already known and barely differ from the optimum's.
+fn orthogonality_tolerance(r: &DVector<f64>, j: &DMatrix<f64>) -> f64 {
+    let (a, b) = (j.column(0), j.column(1));
+    let rho = a.dot(&b) / (a.norm() * b.norm());
+    let tol = (NEWTON_DECREMENT * (1.0 - rho.abs()) / 2.0).sqrt() / r.norm();
+    if tol.is_finite() {
+        tol
+    } else {
+        0.0
+    }
+}
+
+/// Squared length, in the window's information metric, of the Gauss–Newton step at which a
+/// solve stops ([`orthogonality_tolerance`]): about `(0.03 σ)²`, a lag behind the optimum that
+/// adds at most 10⁻³ of the estimate's own variance, the same at every noise level (the
+/// bound of [`orthogonality_tolerance`] is conservative, so most solves stop well below it).
+pub const NEWTON_DECREMENT: f64 = 1e-3;
 
 /// [`super::record::integration_step`] for a record of `span_s` at the sensor's rate.
 fn step_for(scenario: &Scenario, measured: Measured, noise: &Sampled, span_s: f64) -> f64 {
@@ -359,6 +456,8 @@ impl Recursive for Mhe<'_> {
     }
 
     fn follow(&mut self, log: super::plant::AngleLog) {
+        self.integrated.borrow_mut().clear();
+        self.tip.set(None);
         self.plant.follow(log);
     }
 }

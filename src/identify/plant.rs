@@ -165,10 +165,7 @@ impl ParametricSystem for DrifterPlant<'_> {
         let s = Self::state(x);
         let phi = self.rudder_angles(t);
         let flow = &self.scenario.flow;
-        let kin = [
-            self.drifter.rudder_kinematics(&s, flow, 0, phi[0]),
-            self.drifter.rudder_kinematics(&s, flow, 1, phi[1]),
-        ];
+        let kin = self.drifter.two_rudder_kinematics(&s, flow, &phi);
         let (g0, g1) = (kin[0].regressor_column(), kin[1].regressor_column());
         let (p_ddot, theta_ddot) =
             self.drifter.accelerations_from_columns(&[(kin[0].offset, g0), (kin[1].offset, g1)]);

@@ -289,7 +289,7 @@ coverage {:.1} % of {n}; bias share {} and NEES {} per case (default noise).\n",
     if let Some(l) = &s.long_track {
         let verdict = if l.distance <= drifter::identify::CHI2_2_95 { "inside" } else { "outside" };
         out.push_str(&format!(
-            "\n## A {:.0}-s track\n\nOn one {}-s record of {} (default noise), `mhe` ends at Θ̂ = ({:.5}, {:.5}) ± ({:.1e}, {:.1e}); the batch MLE of the whole track at ({:.5}, {:.5}) ± ({:.1e}, {:.1e}). Their difference has a Mahalanobis distance² of {:.2} in the online covariance: {verdict} its 95 % ellipse (5.99). The online run took {:.0} s.\n",
+            "\n## A {:.0}-s track\n\nOn one {}-s record of {} (default noise), `mhe` ends at Θ̂ = ({:.5}, {:.5}) ± ({:.1e}, {:.1e}); the batch MLE of the whole track at ({:.5}, {:.5}) ± ({:.1e}, {:.1e}). Their difference has a Mahalanobis distance² of {:.2} in the online covariance: {verdict} its 95 % ellipse (5.99). The online run took {:.0} s, on a core shared with the Monte Carlo.\n",
             l.length_s, l.length_s, l.case.name(), l.online.x, l.online.y, l.online_sigma.x, l.online_sigma.y,
             l.batch.x, l.batch.y, l.batch_sigma.x, l.batch_sigma.y, l.distance, l.online_wall_s
         ));

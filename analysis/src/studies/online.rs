@@ -246,14 +246,21 @@ pub fn run(size: Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Online> {
     let jobs: Vec<(usize, u64)> =
         groups.iter().enumerate().flat_map(|(i, g)| (0..g.seeds).map(move |k| (i, k))).collect();
     let done = AtomicUsize::new(0);
-    let outcomes: Vec<(usize, Vec<Outcome>)> = jobs
-        .par_iter()
-        .map(|&(i, k)| {
-            let out = one_record(&groups[i], k)?;
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            Ok((i, out))
-        })
-        .collect::<Result<_>>()?;
+    // The long track is one sequential run: it shares the cores with the Monte Carlo instead
+    // of following it on one of them.
+    let (outcomes, long_track) = rayon::join(
+        || {
+            jobs.par_iter()
+                .map(|&(i, k)| {
+                    let out = one_record(&groups[i], k)?;
+                    progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                    Ok((i, out))
+                })
+                .collect::<Result<Vec<(usize, Vec<Outcome>)>>>()
+        },
+        || (size.long_track_s > 0.0).then(|| long_track(size.long_track_s)).transpose(),
+    );
+    let (outcomes, long_track) = (outcomes?, long_track?);
     let mut rows = Vec::new();
     for (i, g) in groups.iter().enumerate() {
         let s = Scenario::paper(g.case);
@@ -269,8 +276,6 @@ pub fn run(size: Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Online> {
         }
     }
     let costs = OnlineKind::ALL.iter().map(|&k| cost(k)).collect::<Result<_>>()?;
-    let long_track =
-        (size.long_track_s > 0.0).then(|| long_track(size.long_track_s)).transpose()?;
     Ok(Online { size, rows, costs, long_track, wall_s: start.elapsed().as_secs_f64() })
 }
 
