@@ -79,6 +79,41 @@ pub struct Mpc {
     plan: Option<(f64, Vec<f64>)>,
     /// PANOC iterations of the last re-plan.
     pub iterations: usize,
+    /// Plan for the mean cost over `Θ̂`'s sigma points while `√tr P_Θ` is above this, 1/m
+    /// (`None`: certainty equivalence throughout). See [`Cautious`].
+    pub cautious_above: Option<f64>,
+    /// Plan around this `Θ` instead of the estimate's, its covariance kept (`None`: the
+    /// estimate's): with `Θ*` it separates what a cautious plan gains from what the estimate
+    /// costs.
+    pub centred_on: Option<V2>,
+    /// The other sigma points of the present plan, with their weights relative to `Θ̂`'s.
+    others: Vec<(f64, Predictor)>,
+}
+
+/// The sigma points of a cautious plan: `Θ̂` and `Θ̂ ± √(n + κ) L e_i` (`L Lᵀ = P_Θ`, `n = 2`,
+/// `κ = 1`), weighted `κ / (n + κ)` and `1 / (2 (n + κ))`: the unscented transform's mean of
+/// the plan's cost over `N(Θ̂, P_Θ)`, exact for a cost quadratic in `Θ`. A plan for that mean
+/// does not stake the first seconds, while the drifter still moves fastest through the water
+/// and steers best, on a `Θ̂` that is still the grid's corner.
+pub struct Cautious;
+
+impl Cautious {
+    /// `κ` of the sigma points.
+    pub const KAPPA: f64 = 1.0;
+
+    /// The points other than `Θ̂`, with their weights relative to `Θ̂`'s.
+    pub fn others(estimate: &Estimate) -> Vec<(f64, V2)> {
+        let Some(l) = estimate.covariance.cholesky().map(|c| c.l()) else { return Vec::new() };
+        let spread = (2.0 + Self::KAPPA).sqrt();
+        let relative = 1.0 / (2.0 * Self::KAPPA);
+        (0..2)
+            .flat_map(|i| {
+                let d = l.column(i) * spread;
+                [estimate.theta + d, estimate.theta - d]
+            })
+            .map(|theta| (relative, theta))
+            .collect()
+    }
 }
 
 /// `J` of one plan.
@@ -129,6 +164,9 @@ impl Mpc {
             plan: None,
             iterations: 0,
             target_heading_rad: None,
+            cautious_above: None,
+            centred_on: None,
+            others: Vec::new(),
         })
     }
 
@@ -167,8 +205,18 @@ impl Mpc {
         let objective = Tracking { target, row, steps, terminal_weight: tuning.terminal_weight };
         let shooting = Shooting { predictor: &self.predictor, start, schedule, objective, steps };
         let changes = Changes { weight: tuning.change_weight, angles: start.1 };
+        let others: Vec<(f64, Shooting<'_, PiecewiseConstant, Tracking>)> = self
+            .others
+            .iter()
+            .map(|(w, predictor)| {
+                let objective =
+                    Tracking { target, row, steps, terminal_weight: tuning.terminal_weight };
+                (*w, Shooting { predictor, start, schedule, objective, steps })
+            })
+            .collect();
+        let penalty = Spread { changes, others };
         let solution =
-            shooting.minimise_with(&mut u, tuning.tolerance, tuning.max_iterations, &changes);
+            shooting.minimise_with(&mut u, tuning.tolerance, tuning.max_iterations, &penalty);
         self.iterations = solution.iterations;
         self.plan = Some((t, u.clone()));
         (u, solution.cost)
@@ -208,6 +256,28 @@ impl super::shooting::Penalty for Changes {
     }
 }
 
+/// The command-change penalty and the weighted cost of a cautious plan's other sigma points.
+struct Spread<'a> {
+    changes: Changes,
+    others: Vec<(f64, Shooting<'a, PiecewiseConstant, Tracking>)>,
+}
+
+impl super::shooting::Penalty for Spread<'_> {
+    fn value(&self, u: &[f64]) -> f64 {
+        self.changes.value(u) + self.others.iter().map(|(w, s)| w * s.cost(u)).sum::<f64>()
+    }
+    fn gradient(&self, u: &[f64], grad: &mut [f64]) {
+        self.changes.gradient(u, grad);
+        let mut g = vec![0.0; u.len()];
+        for (w, s) in &self.others {
+            s.gradient(u, &mut g);
+            for (a, b) in grad.iter_mut().zip(&g) {
+                *a += w * b;
+            }
+        }
+    }
+}
+
 impl Controller for Mpc {
     fn period_s(&self) -> f64 {
         self.tuning.period_s
@@ -215,8 +285,46 @@ impl Controller for Mpc {
 
     fn command(&mut self, t: f64, observed: &Observation, estimate: &Estimate) -> [f64; 2] {
         // Certainty equivalence: plan with Θ̂ (kept as it was if it is not physical).
+        let estimate = &Estimate {
+            theta: self.centred_on.unwrap_or(estimate.theta),
+            covariance: estimate.covariance,
+        };
         self.predictor.set_theta(&estimate.theta);
+        self.others.clear();
+        if self.cautious_above.is_some_and(|sd| estimate.covariance.trace().sqrt() > sd) {
+            for (w, theta) in Cautious::others(estimate) {
+                let mut p = self.predictor.clone();
+                if p.set_theta(&theta) {
+                    self.others.push((w, p));
+                }
+            }
+        }
         let (u, _) = self.plan(t, (observed.state, observed.angles));
         [u[0], u[1]]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix2;
+
+    /// The cautious plan's sigma points, weighted with `Θ̂` (weight 1 relative), have `Θ̂` for
+    /// mean and `P_Θ` for covariance: the unscented transform's first two moments, which is what
+    /// makes their mean cost the expected cost to second order.
+    #[test]
+    fn the_sigma_points_have_the_estimates_mean_and_covariance() {
+        let p = Matrix2::new(0.04, 0.013, 0.013, 0.09);
+        let e = Estimate { theta: V2::new(-4.7, -4.3), covariance: p };
+        let others = Cautious::others(&e);
+        assert_eq!(others.len(), 4);
+        let total: f64 = 1.0 + others.iter().map(|(w, _)| w).sum::<f64>();
+        let mean = (e.theta + others.iter().fold(V2::zeros(), |a, (w, t)| a + *w * t)) / total;
+        let cov = others
+            .iter()
+            .fold(Matrix2::zeros(), |a, (w, t)| a + *w * (t - e.theta) * (t - e.theta).transpose())
+            / total;
+        assert!((mean - e.theta).norm() < 1e-12, "mean {mean:?}");
+        assert!((cov - p).norm() < 1e-12, "covariance {cov:?} against {p:?}");
     }
 }

@@ -159,6 +159,8 @@ pub struct Fit {
     pub evaluations: usize,
     /// RMS of the whitened residuals at `Θ̂` (about 1 for a good fit).
     pub residual_rms: f64,
+    /// Longest integration step the model took, s ([`Record::integration_step`]).
+    pub step_s: f64,
 }
 
 impl Fit {
@@ -296,6 +298,23 @@ pub fn fit_with_optimiser(
     nuisance: Nuisance,
     lm: LevenbergMarquardt<f64>,
 ) -> Result<Fit, IdentifyError> {
+    record.measured.checked_rows(&record.noise)?;
+    record.check()?;
+    let step_s = record.integration_step(scenario);
+    fit_at_step(scenario, record, theta0, nuisance, lm, step_s)
+}
+
+/// [`fit_with_optimiser`] with the model integrated in steps of at most `step_s` (the record's
+/// [`Record::integration_step`], computed once by a caller that fits the same record several
+/// times).
+pub fn fit_at_step(
+    scenario: &Scenario,
+    record: &Record,
+    theta0: &V2,
+    nuisance: Nuisance,
+    lm: LevenbergMarquardt<f64>,
+    step_s: f64,
+) -> Result<Fit, IdentifyError> {
     let rows = record.measured.checked_rows(&record.noise)?;
     record.check()?;
     let mut params = vec![theta0.x, theta0.y];
@@ -306,7 +325,7 @@ pub fn fit_with_optimiser(
         rows,
         nuisance,
         params: DVector::from_vec(params),
-        step_s: record.integration_step(scenario),
+        step_s,
         at: None,
         evaluations: 0,
     };
@@ -322,6 +341,7 @@ pub fn fit_with_optimiser(
         termination: Termination::from_optimiser(&report.termination, covariance.is_some()),
         evaluations: problem.evaluations,
         residual_rms,
+        step_s,
     })
 }
 

@@ -26,7 +26,7 @@ use statrs::distribution::{ChiSquared, ContinuousCDF};
 use super::error::IdentifyError;
 use levenberg_marquardt::LevenbergMarquardt;
 
-use super::mle::{fit_with_nuisance, fit_with_optimiser, with_theta, Fit};
+use super::mle::{fit_at_step, with_theta, Fit};
 use super::plant::{DrifterPlant, Nuisance};
 use super::record::{quantity_name, Record};
 use super::sensitivity::{sensitivities_at_fixed_step, states_at_fixed_step, FIXED_STEP_S};
@@ -231,6 +231,8 @@ pub fn fit_global(
 ) -> Result<GlobalFit, IdentifyError> {
     record.measured.checked_rows(&record.noise)?;
     record.check()?;
+    // One step for every local fit: it belongs to the record.
+    let step_s = record.integration_step(scenario);
     let corner = scenario.theta_star() * search.box_factor;
     let [ni, nj] = grid_cells(scenario, record, &corner, search);
     let centre = |i: usize, j: usize| {
@@ -259,7 +261,7 @@ pub fn fit_global(
     let mut fits: Vec<Fit> = starts
         .par_iter()
         .filter_map(|(_, theta0)| {
-            fit_with_optimiser(scenario, record, theta0, nuisance, patient).ok()
+            fit_at_step(scenario, record, theta0, nuisance, patient, step_s).ok()
         })
         .collect();
     if !fits.iter().any(Fit::converged) {
@@ -271,7 +273,8 @@ pub fn fit_global(
         {
             let from = lowest.theta;
             let before = lowest.evaluations;
-            if let Ok(mut f) = fit_with_nuisance(scenario, record, &from, nuisance) {
+            let lm = LevenbergMarquardt::new();
+            if let Ok(mut f) = fit_at_step(scenario, record, &from, nuisance, lm, step_s) {
                 f.evaluations += before;
                 fits.push(f);
             }

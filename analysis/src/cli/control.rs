@@ -40,10 +40,11 @@ pub struct Cmd {
     #[arg(long, default_value_t = 0.05)]
     band: f64,
     /// Where the controller's Θ comes from: the truth, the grid corner of eqs (22)–(23), or the
-    /// recursive estimator of --estimator on the loop's measurement.
+    /// recursive estimator of --estimator on the loop's measurement (`cautious`: the MPC plans
+    /// over the estimate's sigma points while it is uncertain).
     #[arg(long, value_enum, default_value = "adaptive")]
     theta: ThetaArg,
-    /// The estimator of the loop with --theta adaptive.
+    /// The estimator of the loop with --theta adaptive or cautious.
     #[arg(long, default_value = "ukf", value_parser = ["ekf", "iekf", "ukf", "mhe"])]
     estimator: String,
     /// Length of the run, s.
@@ -85,6 +86,9 @@ enum ThetaArg {
     Fixed,
     /// The recursive estimator on the loop's measurement.
     Adaptive,
+    /// As `adaptive`, the MPC planning for the mean cost over Θ̂'s sigma points while the
+    /// estimate is uncertain (`studies::steering::CAUTIOUS_ABOVE`).
+    Cautious,
 }
 
 /// Runs the command.
@@ -125,7 +129,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
     let theta = match cmd.theta {
         ThetaArg::Oracle => ThetaSource::Oracle,
         ThetaArg::Fixed => ThetaSource::Fixed(s.initial_estimate()),
-        ThetaArg::Adaptive => ThetaSource::Adaptive(
+        ThetaArg::Adaptive | ThetaArg::Cautious => ThetaSource::Adaptive(
             OnlineKind::parse(&cmd.estimator).expect("clap checked the estimator's name"),
         ),
     };
@@ -147,6 +151,9 @@ pub fn exec(cmd: Cmd) -> Result<()> {
                 .ok_or_else(|| {
                     Error::invalid("the initial Θ gives a rudder area that is not positive")
                 })?;
+            if matches!(cmd.theta, ThetaArg::Cautious) {
+                mpc.cautious_above = Some(drifter_analysis::studies::steering::CAUTIOUS_ABOVE);
+            }
             run(&s, &mut mpc, servo, theta, Some(noise), start_angles, cmd.horizon)
         }
     }
@@ -192,6 +199,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
                 ThetaArg::Oracle => Source::Oracle,
                 ThetaArg::Fixed => Source::Fixed,
                 ThetaArg::Adaptive => Source::Adaptive,
+                ThetaArg::Cautious => Source::Cautious,
             },
             theta_star: s.drifter().theta_star(),
             run: r.clone(),
@@ -212,6 +220,7 @@ pub fn exec(cmd: Cmd) -> Result<()> {
             ThetaArg::Oracle => "oracle".to_string(),
             ThetaArg::Fixed => "fixed at the grid corner".to_string(),
             ThetaArg::Adaptive => format!("from {}", cmd.estimator),
+            ThetaArg::Cautious => format!("from {}, cautious plan", cmd.estimator),
         },
         xs[0],
         cmd.horizon,

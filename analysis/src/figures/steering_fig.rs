@@ -104,12 +104,14 @@ fn style(controller: ControllerKind, source: Source) -> (RGBColor, &'static str)
         Source::Oracle => BLUE,
         Source::Fixed => RED,
         Source::Adaptive => GREEN,
+        Source::Cautious => PURPLE,
+        Source::CautiousOracle => PALETTE[5],
     };
     let colour = if controller == ControllerKind::Rule {
         match source {
             Source::Oracle => CYAN,
             Source::Fixed => ORANGE,
-            Source::Adaptive => OLIVE,
+            Source::Adaptive | Source::Cautious | Source::CautiousOracle => OLIVE,
         }
     } else {
         colour

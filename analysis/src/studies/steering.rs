@@ -202,26 +202,52 @@ impl ControllerKind {
 pub enum Source {
     Oracle,
     Fixed,
+    /// `Θ̂` of the loop's estimator, certainty equivalence.
     Adaptive,
+    /// `Θ̂` of the loop's estimator, the MPC planning for the mean cost over its sigma points
+    /// while `√tr P_Θ` exceeds [`CAUTIOUS_ABOVE`] (`control::mpc::Cautious`).
+    Cautious,
+    /// The cautious plan's sigma points centred on `Θ*` (the estimator's covariance kept): what
+    /// the plan gains without the estimate's error.
+    CautiousOracle,
 }
 
 impl Source {
-    pub const ALL: [Source; 3] = [Source::Oracle, Source::Fixed, Source::Adaptive];
+    pub const ALL: [Source; 5] =
+        [Source::Oracle, Source::Fixed, Source::Adaptive, Source::Cautious, Source::CautiousOracle];
     pub fn name(self) -> &'static str {
         match self {
             Source::Oracle => "oracle",
             Source::Fixed => "fixed",
             Source::Adaptive => "adaptive",
+            Source::Cautious => "cautious",
+            Source::CautiousOracle => "cautious-oracle",
         }
     }
     fn theta(self, s: &Scenario) -> ThetaSource {
         match self {
             Source::Oracle => ThetaSource::Oracle,
             Source::Fixed => ThetaSource::Fixed(s.initial_estimate()),
-            Source::Adaptive => ThetaSource::Adaptive(ADAPTIVE),
+            Source::Adaptive | Source::Cautious | Source::CautiousOracle => {
+                ThetaSource::Adaptive(ADAPTIVE)
+            }
         }
     }
 }
+
+/// The `Θ` sources a controller takes: the cautious plan is the MPC's.
+pub fn sources_of(controller: ControllerKind) -> &'static [Source] {
+    match controller {
+        ControllerKind::Mpc => &Source::ALL,
+        ControllerKind::Rule => &Source::ALL[..3],
+    }
+}
+
+/// The cautious MPC plans over `Θ̂`'s sigma points while `√tr P_Θ` is above this, 1/m. The
+/// paper is silent; on 12 seeds of each lane change (seeds of their own) the median times to
+/// the lane with thresholds of 0.1, 0.03 and 0.01 and with sigma points throughout agreed within
+/// 0.4 s; 0.03 keeps the five-fold cost of a cautious re-plan to the first seconds.
+pub const CAUTIOUS_ABOVE: f64 = 0.03;
 
 /// One closed-loop run's metrics.
 #[derive(Debug, Clone, PartialEq)]
@@ -311,8 +337,11 @@ fn scenario_at(case: Case, x0: f64) -> Scenario {
 pub fn job_count(size: &Size) -> usize {
     let envelope = FLOWS.len() * STARTS_M.len() * 2 * size.cadences_s.len();
     let open_loop = FLOWS.len() * 2;
-    let runs =
-        TASKS.len() * ControllerKind::ALL.len() * Source::ALL.len() * (size.seeds as usize + 1);
+    let runs: usize = TASKS
+        .iter()
+        .flat_map(controllers_of)
+        .map(|&c| sources_of(c).len() * (size.seeds as usize + 1))
+        .sum();
     envelope + open_loop + runs
 }
 
@@ -426,7 +455,7 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
     let mut jobs = Vec::new();
     for task in TASKS {
         for &controller in controllers_of(&task) {
-            for source in Source::ALL {
+            for &source in sources_of(controller) {
                 for k in 0..=size.seeds {
                     let seed = (k < size.seeds).then(|| {
                         Stream::new("steering")
@@ -458,6 +487,12 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
                     let mut c = Mpc::new(&s, servo(&s), &theta0, task.target_m, mpc)
                         .ok_or_else(|| Error::invalid("the MPC's Θ is not physical"))?;
                     c.target_heading_rad = task.heading_rad;
+                    if matches!(source, Source::Cautious | Source::CautiousOracle) {
+                        c.cautious_above = Some(CAUTIOUS_ABOVE);
+                    }
+                    if source == Source::CautiousOracle {
+                        c.centred_on = Some(star);
+                    }
                     Box::new(c)
                 }
                 ControllerKind::Rule => {
