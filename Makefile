@@ -81,7 +81,7 @@ DRIFTER := target/debug/drifter
 
 CASES := parabolic-constant parabolic-sinusoidal uniform-constant uniform-sinusoidal
 CORE_SRC := $(wildcard src/*.rs src/*/*.rs) Cargo.toml
-COMPUTE_SRC := $(wildcard analysis/src/main.rs analysis/src/cli/*.rs analysis/src/io/*.rs analysis/src/study/*.rs analysis/src/tools/*.rs) analysis/src/paths.rs analysis/src/seeds.rs analysis/src/error.rs analysis/Cargo.toml
+COMPUTE_SRC := $(wildcard analysis/src/main.rs analysis/src/cli/*.rs analysis/src/cli/*/*.rs analysis/src/io/*.rs analysis/src/study/*.rs analysis/src/tools/*.rs) analysis/src/paths.rs analysis/src/seeds.rs analysis/src/error.rs analysis/Cargo.toml
 DRAW_COMMON := analysis/src/figures/mod.rs analysis/src/figures/common.rs analysis/src/io/data.rs analysis/src/paths.rs
 SWEEPS := $(CASES:%=$(DATA)/sweep-%.csv)
 TRAJECTORIES := $(CASES:%=$(DATA)/trajectory-%.csv)
