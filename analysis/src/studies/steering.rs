@@ -28,11 +28,13 @@ use drifter::input::RudderInput;
 use drifter::measurement::Sampled;
 use drifter::plane::V2;
 use drifter::scenario::{Case, Scenario};
-use polars::prelude::{Column, DataFrame};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::seeds::Stream;
+
+mod tables;
+pub use tables::{envelope_frame, frame};
 
 /// The servo of every run: the scenario's rudder limits and 1 rad/s (the paper is silent; a
 /// hobby servo turns 60° in about 0.15 s unloaded, a sealed marine one under water load far
@@ -578,50 +580,4 @@ pub fn envelope_at(study: &SteeringStudy, flow: &str, x0: f64, t: f64) -> ((f64,
             })
     };
     (pick(1.0), pick(-1.0))
-}
-
-/// The table of every closed-loop run.
-pub fn frame(study: &SteeringStudy) -> Result<DataFrame> {
-    let r = &study.rows;
-    let f = |name: &str, g: &dyn Fn(&RunRow) -> f64| {
-        Column::new(name.into(), r.iter().map(g).collect::<Vec<f64>>())
-    };
-    let s = |name: &str, g: &dyn Fn(&RunRow) -> String| {
-        Column::new(name.into(), r.iter().map(g).collect::<Vec<String>>())
-    };
-    Ok(DataFrame::new_infer_height(vec![
-        s("task", &|x| x.task.name()),
-        s("flow", &|x| x.task.flow.to_string()),
-        f("x0_m", &|x| x.task.x0_m),
-        f("target_m", &|x| if x.task.heading_rad.is_some() { f64::NAN } else { x.task.target_m }),
-        f("target_heading_rad", &|x| x.task.heading_rad.unwrap_or(f64::NAN)),
-        s("controller", &|x| x.controller.name().into()),
-        s("theta", &|x| x.source.name().into()),
-        s("seed", &|x| x.seed.map_or("noise-free".into(), |v| v.to_string())),
-        f("time_to_lane_s", &|x| x.time_to_lane_s.unwrap_or(f64::NAN)),
-        f("rms_after_m", &|x| x.rms_after_m.unwrap_or(f64::NAN)),
-        f("travel_rad", &|x| x.travel_rad),
-        f("theta_error_per_m", &|x| x.theta_error),
-        f("state_error_m", &|x| x.state_error_m),
-    ])?)
-}
-
-/// The envelope table: every feedback run at every reported horizon.
-pub fn envelope_frame(study: &SteeringStudy) -> Result<DataFrame> {
-    let mut rows = Vec::new();
-    for e in &study.envelope {
-        for &t in &study.size.horizons_s {
-            if let Some(v) = e.displacement_m.get(t.round() as usize) {
-                rows.push((e.flow, e.x0_m, e.direction, e.cadence_s, t, *v));
-            }
-        }
-    }
-    Ok(DataFrame::new_infer_height(vec![
-        Column::new("flow".into(), rows.iter().map(|r| r.0.to_string()).collect::<Vec<_>>()),
-        Column::new("x0_m".into(), rows.iter().map(|r| r.1).collect::<Vec<_>>()),
-        Column::new("direction".into(), rows.iter().map(|r| r.2).collect::<Vec<_>>()),
-        Column::new("cadence_s".into(), rows.iter().map(|r| r.3).collect::<Vec<_>>()),
-        Column::new("horizon_s".into(), rows.iter().map(|r| r.4).collect::<Vec<_>>()),
-        Column::new("displacement_m".into(), rows.iter().map(|r| r.5).collect::<Vec<_>>()),
-    ])?)
 }
