@@ -146,3 +146,32 @@ fn the_model_predictive_controller_turns_to_a_heading_and_holds_it() {
         assert!(worst < 5f64.to_radians(), "{}: {worst} rad off after 20 s", s.name);
     }
 }
+
+/// A refinement warm-started from a schedule can only report that schedule or a better one: the
+/// search keeps its start when PANOC ends worse, and the warm start, resampled onto the planning
+/// model's finer step, is the same schedule.
+#[test]
+fn a_refinement_from_a_schedule_is_at_least_as_good_as_the_schedule() {
+    use drifter::control::reachable::{extreme, resample, start_of, Family, Reach, Search};
+    let s = Scenario::paper(Case::UniformConstant);
+    let servo = Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: 1.0 };
+    let horizon_s = 10.0;
+    // One command a second (the loop's 0.1-s intervals), alternating between two pairs.
+    let commands: Vec<[f64; 2]> =
+        (0..100).map(|k| if (k / 10) % 2 == 0 { [0.5, 2.5] } else { [2.0, 1.0] }).collect();
+    let fine = resample(&commands, 0.1, 0.05, horizon_s);
+    assert_eq!(fine.len(), 200);
+    assert!(fine.chunks(2).zip(&commands).all(|(pair, c)| pair[0] == *c && pair[1] == *c));
+    let reach = Reach { horizon_s, x0_m: 0.0, direction: 1.0 };
+    let given =
+        drifter::control::reachable::replay(&s, servo, start_of(&s, 0.0), &fine, 0.05).unwrap();
+    let search = Search { step_s: 0.05, max_iterations: 5, ..Search::new(0, 0, 0) };
+    let family = Family::PiecewiseConstant { per_minute: 60 };
+    let e = extreme(&s, servo, family, reach, search, Some(&fine)).unwrap();
+    assert!(e.displacement_m >= given - 0.01, "{} against {given}", e.displacement_m);
+    assert_eq!(e.commands.len(), 200);
+    // A planning step that is not positive is refused, by name.
+    let bad = Search { step_s: 0.0, ..search };
+    let err = extreme(&s, servo, family, reach, bad, Some(&fine)).unwrap_err().to_string();
+    assert!(err.contains("search.step_s"), "{err}");
+}

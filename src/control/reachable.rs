@@ -25,7 +25,7 @@ use crate::scenario::Scenario;
 
 /// PANOC's tolerance on the fixed-point residual.
 pub const TOLERANCE: f64 = 1e-7;
-/// PANOC's iteration budget per start.
+/// PANOC's default iteration budget per start ([`Search::new`]).
 pub const MAX_ITERATIONS: usize = 300;
 /// Half-width of a basin hop's uniform perturbation of every parameter, rad.
 pub const HOP_RAD: f64 = 0.5;
@@ -72,6 +72,26 @@ pub struct Search {
     pub hops: usize,
     /// Seed of the starts (the hops use a stream of their own).
     pub seed: u64,
+    /// The planning model's step, s ([`Predictor::step_s`]): also the servo's step and the
+    /// finest segment a schedule can have. PANOC exploits the model's integration error, so a
+    /// schedule's value is checked on the closed loop's integration ([`Extreme::truth_m`]).
+    pub step_s: f64,
+    /// PANOC's iteration budget per start and per hop.
+    pub max_iterations: usize,
+}
+
+impl Search {
+    /// `starts` seeded starts and `hops` rounds of basin hopping on the default planning model
+    /// ([`Predictor::DEFAULT_STEP_S`]) with [`MAX_ITERATIONS`].
+    pub fn new(starts: usize, hops: usize, seed: u64) -> Search {
+        Search {
+            starts,
+            hops,
+            seed,
+            step_s: Predictor::DEFAULT_STEP_S,
+            max_iterations: MAX_ITERATIONS,
+        }
+    }
 }
 
 /// One extreme asked for.
@@ -222,15 +242,19 @@ pub fn extreme(
     search_by: Search,
     warm: Option<&[[f64; 2]]>,
 ) -> Result<Extreme, IdentifyError> {
-    let Search { starts, hops, seed } = search_by;
+    let Search { starts, hops, seed, step_s, max_iterations } = search_by;
     scenario.validate()?;
-    let predictor = Predictor::new(
-        scenario,
-        &scenario.drifter().theta_star(),
-        servo,
-        Predictor::DEFAULT_STEP_S,
-    )
-    .ok_or(IdentifyError::RecordLength(reach.horizon_s))?;
+    if !(step_s > 0.0 && step_s.is_finite()) {
+        return Err(crate::scenario::ScenarioError::Invalid {
+            field: "search.step_s".into(),
+            message: format!(
+                "the planning model's step must be positive and finite, got {step_s} s"
+            ),
+        }
+        .into());
+    }
+    let predictor = Predictor::new(scenario, &scenario.drifter().theta_star(), servo, step_s)
+        .ok_or(IdentifyError::RecordLength(reach.horizon_s))?;
     let steps = (reach.horizon_s / predictor.step_s).round() as usize;
     if steps == 0 || !reach.horizon_s.is_finite() {
         return Err(IdentifyError::RecordLength(reach.horizon_s));
@@ -256,7 +280,7 @@ pub fn extreme(
                 );
             }
             let shooting = Shooting { predictor: &predictor, start, schedule, objective, steps };
-            let mut e = search(&shooting, guesses, hops, seed ^ HOP_STREAM);
+            let mut e = search(&shooting, guesses, hops, seed ^ HOP_STREAM, max_iterations);
             e.truth_m = replay(scenario, servo, start, &e.commands, predictor.step_s)?;
             Ok(e)
         }
@@ -269,11 +293,26 @@ pub fn extreme(
             };
             let guesses = (0..starts).map(|_| draw(&schedule, &mut rng)).collect();
             let shooting = Shooting { predictor: &predictor, start, schedule, objective, steps };
-            let mut e = search(&shooting, guesses, hops, seed ^ HOP_STREAM);
+            let mut e = search(&shooting, guesses, hops, seed ^ HOP_STREAM, max_iterations);
             e.truth_m = replay(scenario, servo, start, &e.commands, predictor.step_s)?;
             Ok(e)
         }
     }
+}
+
+/// `commands` held over intervals of `from_s` seconds, read at every step of `to_s` seconds
+/// over `horizon_s` (the last one held beyond its end): a closed-loop run's commands (one per
+/// sample interval) as the warm start of a search on a planning model of another step.
+pub fn resample(commands: &[[f64; 2]], from_s: f64, to_s: f64, horizon_s: f64) -> Vec<[f64; 2]> {
+    let steps = (horizon_s / to_s).round() as usize;
+    (0..steps)
+        .filter_map(|k| {
+            // The interval holding the step's start; the small margin keeps a start that falls
+            // on an interval's boundary in the interval it opens.
+            let j = ((k as f64 * to_s + 1e-9 * to_s) / from_s).floor() as usize;
+            commands.get(j.min(commands.len().saturating_sub(1))).copied()
+        })
+        .collect()
 }
 
 /// Uniform in the family's box.
@@ -292,13 +331,14 @@ fn search<S: Schedule + Sync>(
     guesses: Vec<Vec<f64>>,
     hops: usize,
     hop_seed: u64,
+    max_iterations: usize,
 ) -> Extreme {
     use rayon::prelude::*;
     let direction = shooting.objective.direction;
     let solved: Vec<_> = guesses
         .into_par_iter()
         .map(|mut u| {
-            let solution = shooting.minimise(&mut u, TOLERANCE, MAX_ITERATIONS);
+            let solution = shooting.minimise(&mut u, TOLERANCE, max_iterations);
             (-shooting.cost(&u), solution, u)
         })
         .collect();
@@ -326,7 +366,7 @@ fn search<S: Schedule + Sync>(
         let hopped: Vec<_> = batch
             .into_par_iter()
             .map(|mut u| {
-                let solution = shooting.minimise(&mut u, TOLERANCE, MAX_ITERATIONS);
+                let solution = shooting.minimise(&mut u, TOLERANCE, max_iterations);
                 (-shooting.cost(&u), solution.iterations, u)
             })
             .collect();

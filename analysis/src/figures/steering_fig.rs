@@ -24,7 +24,7 @@ pub fn draw_envelope(study: &SteeringStudy, out: &Path) -> Result<()> {
     root.fill(&WHITE).map_err(plot_err)?;
     let (head, body) = root.split_vertically(40);
     head.draw(&Text::new(
-        "The reachable set across the stream from the centreline: x(T) − x₀ by feedback (Θ* known, no noise), by re-plan cadence",
+        "The reachable set across the stream from the centreline: x(T) − x₀ by feedback (Θ* known, no noise), by re-plan cadence, and refined open loop",
         (20, 10),
         (FONT, 16).into_font().style(FontStyle::Bold),
     ))
@@ -78,6 +78,7 @@ pub fn draw_envelope(study: &SteeringStudy, out: &Path) -> Result<()> {
                         && e.x0_m == 0.0
                         && e.direction == direction
                         && e.cadence_s == cadence
+                        && e.iterations == study.mpc.max_iterations
                 }) else {
                     continue;
                 };
@@ -93,6 +94,48 @@ pub fn draw_envelope(study: &SteeringStudy, out: &Path) -> Result<()> {
                     });
                 }
             }
+        }
+        // More PANOC iterations per plan, from the centreline to the comparison horizon.
+        let n = study.size.cadences_s.len();
+        for (i, &cadence) in study.size.effort_cadences_s.iter().enumerate() {
+            let colour = PALETTE[(n + i) % PALETTE.len()];
+            for direction in [1.0, -1.0] {
+                let Some(e) = study.envelope.iter().find(|e| {
+                    e.flow == *flow
+                        && e.x0_m == 0.0
+                        && e.direction == direction
+                        && e.cadence_s == cadence
+                        && e.iterations == study.size.effort_iterations
+                }) else {
+                    continue;
+                };
+                let s = c
+                    .draw_series(DashedLineSeries::new(
+                        e.displacement_m.iter().enumerate().map(|(k, v)| (k as f64, *v)),
+                        5,
+                        3,
+                        colour.stroke_width(2),
+                    ))
+                    .map_err(plot_err)?;
+                if direction > 0.0 {
+                    let its = study.size.effort_iterations;
+                    s.label(format!("every {cadence} s, {its} iterations a plan (dashed)")).legend(
+                        move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+                        },
+                    );
+                }
+            }
+        }
+        // The open-loop refinements at the comparison horizon.
+        let t = study.size.open_loop_horizon_s;
+        let points: Vec<(f64, f64)> =
+            study.refined.iter().filter(|r| r.flow == *flow).map(|r| (t, r.truth_m)).collect();
+        if !points.is_empty() {
+            c.draw_series(points.iter().map(|&p| Cross::new(p, 6, BLACK.stroke_width(2))))
+                .map_err(plot_err)?
+                .label("open-loop refinements (crosses)")
+                .legend(|(x, y)| Cross::new((x + 9, y), 5, BLACK.stroke_width(2)));
         }
         draw_legend(&mut c, SeriesLabelPosition::UpperLeft)?;
     }

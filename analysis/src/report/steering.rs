@@ -2,8 +2,8 @@
 
 use crate::io::markdown::table;
 use crate::studies::steering::{
-    controllers_of, envelope_at, half_width_m, sources_of, ControllerKind, RunRow, Source,
-    SteeringStudy, Task, ADAPTIVE, CAUTIOUS_ABOVE, FLOWS, HEADING_TARGET_RAD,
+    controllers_of, envelope_at, feedback_envelope_at, half_width_m, sources_of, ControllerKind,
+    RunRow, Source, SteeringStudy, Task, ADAPTIVE, CAUTIOUS_ABOVE, FLOWS, HEADING_TARGET_RAD,
     HEADING_TOLERANCE_RAD, LANE_TOLERANCE_M, RULE_BAND_M, RULE_MAP_POINTS, SLEW_RAD_S, STARTS_M,
     TASKS,
 };
@@ -73,7 +73,7 @@ pub fn report(s: &SteeringStudy) -> String {
     let t_cmp = s.size.open_loop_horizon_s;
     // The envelope.
     out.push_str("## The reachable set across the stream\n\n");
-    out.push_str(&format!("Found by feedback: the MPC with Θ* and no noise aims 100 m away for the whole record; it is causal, so one run gives x(T) − x₀ at every T. The richness of the schedule it realises is its re-plan cadence; the envelope below is the best over the cadences, a lower bound on the true extremes (every schedule found is feasible; nothing here bounds them from above). The parabolic river's banks are at ±{half} m; outside them the water is still (`OutsideBanks::Still`, the presets' choice, the paper being silent), and a value that would put the drifter there is marked: within the river, that direction is limited by the bank, not by the drifter. `results/control-envelope.csv` holds every run.\n\n", half = half_width_m("parabolic").unwrap_or(f64::NAN)));
+    out.push_str(&format!("Found by feedback: the MPC with Θ* and no noise aims 100 m away for the whole record; it is causal, so one run gives x(T) − x₀ at every T. The richness of the schedule it realises is its re-plan cadence; from the centreline at {t_ref:.0} s the best of those runs is refined by open-loop optimal control (below). The envelope below is the best over the cadences and the refinements, a lower bound on the true extremes (every schedule found is feasible; nothing here bounds them from above). The parabolic river's banks are at ±{half} m; outside them the water is still (`OutsideBanks::Still`, the presets' choice, the paper being silent), and a value that would put the drifter there is marked: within the river, that direction is limited by the bank, not by the drifter. `results/control-envelope.csv` holds every feedback run.\n\n", half = half_width_m("parabolic").unwrap_or(f64::NAN), t_ref = t_cmp));
     let mut rows = Vec::new();
     for (flow, _) in FLOWS {
         for x0 in STARTS_M {
@@ -87,8 +87,8 @@ pub fn report(s: &SteeringStudy) -> String {
                     flow.to_string(),
                     format!("{x0}"),
                     format!("{t:.0}"),
-                    format!("{hi:+.3} ({hc} s{})", bank(hi)),
-                    format!("{lo:+.3} ({lc} s{})", bank(lo)),
+                    format!("{hi:+.3} ({hc}{})", bank(hi)),
+                    format!("{lo:+.3} ({lc}{})", bank(lo)),
                 ]);
             }
         }
@@ -98,7 +98,13 @@ pub fn report(s: &SteeringStudy) -> String {
         &rows,
     ));
     // Richness.
-    out.push_str(&format!("\n**Richness.** From the centreline at {t_cmp:.0} s, by re-plan cadence (segments a minute), and the open-loop search over 12 segments a minute (seeded random starts, basin hops; its best schedule replayed on the loop's integration):\n\n"));
+    let r = &s.size.refine;
+    out.push_str(&format!("\n**Richness.** From the centreline at {t_cmp:.0} s, by re-plan cadence (segments a minute) with the controller's {} PANOC iterations a plan, then with {} (more effort per plan at the same richness); the open-loop search over 12 segments a minute (seeded random starts, basin hops; its best schedule replayed on the loop's integration); and the open-loop refinement of the best feedback run: PANOC ({} iterations at most) on piecewise-constant schedules of {} segments a minute in turn, each level from the last one's schedule, on a {}-s planning model, the value on the loop's integration (the planning model's in brackets; *converged* when PANOC met its tolerance):\n\n",
+        s.mpc.max_iterations,
+        s.size.effort_iterations,
+        r.max_iterations,
+        s.size.refine_per_minute.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", then "),
+        r.step_s));
     let mut rows = Vec::new();
     for (flow, _) in FLOWS {
         for direction in [1.0, -1.0] {
@@ -113,6 +119,23 @@ pub fn report(s: &SteeringStudy) -> String {
                             && e.x0_m == 0.0
                             && e.direction == direction
                             && e.cadence_s == c
+                            && e.iterations == s.mpc.max_iterations
+                    })
+                    .and_then(|e| e.displacement_m.get(t_cmp.round() as usize))
+                    .copied()
+                    .unwrap_or(f64::NAN);
+                row.push(format!("{v:+.3}"));
+            }
+            for &c in &s.size.effort_cadences_s {
+                let v = s
+                    .envelope
+                    .iter()
+                    .find(|e| {
+                        e.flow == flow
+                            && e.x0_m == 0.0
+                            && e.direction == direction
+                            && e.cadence_s == c
+                            && e.iterations == s.size.effort_iterations
                     })
                     .and_then(|e| e.displacement_m.get(t_cmp.round() as usize))
                     .copied()
@@ -127,45 +150,127 @@ pub fn report(s: &SteeringStudy) -> String {
                     o.truth_m, o.model_m, lo, direction * o.model_m, o.converged, o.per_start_m.len()
                 )
             }));
+            for &n in &s.size.refine_per_minute {
+                let r = s
+                    .refined
+                    .iter()
+                    .find(|r| r.flow == flow && r.direction == direction && r.per_minute == n);
+                row.push(r.map_or("—".into(), |r| {
+                    format!(
+                        "{:+.3} ({:+.3}{})",
+                        r.truth_m,
+                        r.model_m,
+                        if r.converged { ", converged" } else { "" }
+                    )
+                }));
+            }
             rows.push(row);
         }
     }
     let mut header: Vec<String> = vec!["flow".into(), "direction".into()];
     header.extend(s.size.cadences_s.iter().map(|c| format!("{c} s ({:.0}/min)", 60.0 / c)));
+    header.extend(
+        s.size
+            .effort_cadences_s
+            .iter()
+            .map(|c| format!("{c} s, {} iterations a plan", s.size.effort_iterations)),
+    );
     header.push(format!(
         "open loop, 12/min ({} starts, {} hops)",
         s.size.open_loop.starts, s.size.open_loop.hops
     ));
+    header.extend(s.size.refine_per_minute.iter().map(|n| format!("refined, {n}/min")));
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     out.push_str(&table(&header, &rows));
     // Convergence statement, computed.
     let finest = s.size.cadences_s.iter().copied().fold(f64::INFINITY, f64::min);
     let second =
         s.size.cadences_s.iter().copied().filter(|c| *c > finest).fold(f64::INFINITY, f64::min);
-    let at = |flow: &str, d: f64, c: f64| {
+    let default_its = s.mpc.max_iterations;
+    let at_effort = |flow: &str, d: f64, c: f64, its: usize| {
         s.envelope
             .iter()
-            .find(|e| e.flow == flow && e.x0_m == 0.0 && e.direction == d && e.cadence_s == c)
+            .find(|e| {
+                e.flow == flow
+                    && e.x0_m == 0.0
+                    && e.direction == d
+                    && e.cadence_s == c
+                    && e.iterations == its
+            })
             .and_then(|e| e.displacement_m.get(t_cmp.round() as usize))
             .copied()
             .unwrap_or(f64::NAN)
     };
+    let at = |flow: &str, d: f64, c: f64| at_effort(flow, d, c, default_its);
+    let relative = |a: f64, b: f64| ((a - b) / a.abs().max(b.abs()).max(1e-9)).abs();
     let mut worst: f64 = 0.0;
     for (flow, _) in FLOWS {
         for d in [1.0, -1.0] {
-            let (a, b) = (at(flow, d, finest), at(flow, d, second));
-            worst = worst.max(((a - b) / a.abs().max(b.abs()).max(1e-9)).abs());
+            worst = worst.max(relative(at(flow, d, finest), at(flow, d, second)));
         }
     }
     out.push_str(&format!(
-        "\nBetween the two finest cadences ({second} s and {finest} s) the {t_cmp:.0}-s displacement changes by at most {:.0} % in either flow and direction: {}. The open-loop search over 12 segments a minute falls far short of feedback at the same richness and finer, and its starts end far apart: the problem is strongly multimodal, and a shooting search with a few starts is not a reliable way to find the envelope here.\n\n",
+        "\nBetween the two finest cadences ({second} s and {finest} s) the {t_cmp:.0}-s displacement changes by at most {:.0} % in either flow and direction. The open-loop search over 12 segments a minute from random starts falls far short of feedback at the same richness and finer, and its starts end far apart: the problem is strongly multimodal, and a shooting search with a few starts is not a reliable way to find the envelope here.",
         100.0 * worst,
-        if worst <= 0.05 { "the envelope has converged in the schedule's richness to that level" } else { "the envelope has **not** converged in richness; finer schedules may reach further" }
     ));
+    // The refinement: what each level adds in the direction asked for, and whether the last
+    // one still moves.
+    let levels = &s.size.refine_per_minute;
+    if let (Some(&last), true) = (levels.last(), !s.refined.is_empty()) {
+        let mut gains = Vec::new();
+        let mut last_gain: f64 = 0.0;
+        for (flow, _) in FLOWS {
+            for d in [1.0, -1.0] {
+                // The best feedback run alone: the envelope without the refinements.
+                let feedback = s
+                    .envelope
+                    .iter()
+                    .filter(|e| e.flow == flow && e.x0_m == 0.0 && e.direction == d)
+                    .filter_map(|e| e.displacement_m.get(t_cmp.round() as usize))
+                    .fold(f64::NAN, |a, &b| if a.is_nan() || d * b > d * a { b } else { a });
+                let value = |n: usize| {
+                    s.refined
+                        .iter()
+                        .find(|r| r.flow == flow && r.direction == d && r.per_minute == n)
+                        .map_or(f64::NAN, |r| r.truth_m)
+                };
+                let mut previous = feedback;
+                let mut steps = Vec::new();
+                for &n in levels {
+                    let v = value(n);
+                    // Rounded first, so that a change below half a percent reads `0 %`.
+                    let pct = (100.0 * d * (v - previous) / previous.abs().max(1e-9)).round();
+                    steps.push(if pct == 0.0 { "0 %".into() } else { format!("{pct:+.0} %") });
+                    if n == last {
+                        last_gain = last_gain.max(d * (v - previous) / previous.abs().max(1e-9));
+                    }
+                    previous = v;
+                }
+                gains.push(format!(
+                    "{flow} {}: {}",
+                    if d > 0.0 { "+" } else { "−" },
+                    steps.join(", then ")
+                ));
+            }
+        }
+        let converged = s.refined.iter().filter(|r| r.converged).count();
+        out.push_str(&format!(
+            " The refinement, level by level over the best feedback run (in the direction asked for): {}. PANOC met its tolerance in {converged} of {} solves. {}\n\n",
+            gains.join("; "),
+            s.refined.len(),
+            if last_gain <= 0.05 && converged == s.refined.len() {
+                format!("The last level adds at most {:.0} %: the envelope has converged in the family's richness to that level.", 100.0 * last_gain)
+            } else {
+                format!("The last level still adds up to {:.0} %{}: the envelope has **not** converged in the family's richness, and its values are lower bounds that richer schedules and longer searches may still raise.", 100.0 * last_gain, if converged < s.refined.len() { " and PANOC stopped on its budget" } else { "" })
+            }
+        ));
+    } else {
+        out.push_str("\n\n");
+    }
     // Uniform flow.
     let longest = s.size.horizons_s.iter().copied().fold(0.0, f64::max);
     let width = |t: f64| {
-        let ((hi, _), (lo, _)) = envelope_at(s, "uniform", 0.0, t);
+        let ((hi, _), (lo, _)) = feedback_envelope_at(s, "uniform", 0.0, t);
         hi - lo
     };
     let rate = |a: f64, b: f64| (width(b) - width(a)) / (b - a);
@@ -179,25 +284,41 @@ pub fn report(s: &SteeringStudy) -> String {
             .fold(0.0, f64::max)
     };
     out.push_str(&format!(
-        "**The uniform flow.** Its envelope from the centreline is {:.3} m wide (largest minus smallest) at {:.0} s and {:.3} m at {longest:.0} s; it widens by {:.4} m/s between {early:.0} and {:.0} s and by {:.4} m/s over the last {early:.0} s. The drifter starts at rest in moving water and has no thrust: every rudder force is a drag against the water, so what it can do is spend its initial speed through the water ({:.3} m/s) on moving across, and that speed decays (the largest over these runs is {:.4} m/s at {early:.0} s and {:.4} m/s at {longest:.0} s). Under quadratic drag the speed falls roughly as 1/t, so the width keeps growing, ever more slowly (about as log T): {}\n\n",
+        "**The uniform flow.** Its envelope by feedback from the centreline is {:.3} m wide (largest minus smallest) at {:.0} s and {:.3} m at {longest:.0} s; it widens by {:.4} m/s between {early:.0} and {:.0} s and by {:.4} m/s over the last {early:.0} s. The drifter starts at rest in moving water and has no thrust: every rudder force is a drag against the water, so what it can do is spend its initial speed through the water ({:.3} m/s) on moving across, and that speed decays (the largest over these runs is {:.4} m/s at {early:.0} s and {:.4} m/s at {longest:.0} s). Under quadratic drag the speed falls roughly as 1/t, so the width keeps growing, ever more slowly (about as log T): {} At {t_cmp:.0} s the open-loop refinement widens it from {:.3} m to {:.3} m.\n\n",
         width(early), early, width(longest), rate(early, 2.0 * early), 2.0 * early, rate(longest - early, longest),
         speed(0.0), speed(early), speed(longest),
-        if rate(longest - early, longest) < 0.5 * rate(early, 2.0 * early) { "the envelope is closing in rate, but it has not closed within the record." } else { "its rate has not fallen by half; it is not closing within the record." }
+        if rate(longest - early, longest) < 0.5 * rate(early, 2.0 * early) { "the envelope is closing in rate, but it has not closed within the record." } else { "its rate has not fallen by half; it is not closing within the record." },
+        width(t_cmp),
+        { let ((hi, _), (lo, _)) = envelope_at(s, "uniform", 0.0, t_cmp); hi - lo }
     ));
-    // The criterion: the default MPC against the envelope at 60 s.
+    // The criterion: the default MPC against the envelope at 60 s, and the same MPC with
+    // more iterations a plan.
     let default = s.mpc.period_s;
+    let effort = s.size.effort_iterations;
+    let has_effort = s.size.effort_cadences_s.contains(&default);
     let mut rows = Vec::new();
     for (flow, _) in FLOWS {
         let ((hi, _), (lo, _)) = envelope_at(s, flow, 0.0, t_cmp);
         let (a, b) = (at(flow, 1.0, default), at(flow, -1.0, default));
-        rows.push(vec![
+        let mut row = vec![
             flow.to_string(),
             format!("{a:+.3} / {hi:+.3} = {:.0} %", 100.0 * a / hi),
             format!("{b:+.3} / {lo:+.3} = {:.0} %", 100.0 * b / lo),
-        ]);
+        ];
+        if has_effort {
+            let (a, b) =
+                (at_effort(flow, 1.0, default, effort), at_effort(flow, -1.0, default, effort));
+            row.push(format!("{:.0} % / {:.0} %", 100.0 * a / hi, 100.0 * b / lo));
+        }
+        rows.push(row);
     }
-    out.push_str(&format!("The default MPC ({default}-s cadence, Θ known) at {t_cmp:.0} s from the centreline against the envelope (at least 90 % asked for; the envelope includes this run, so the ratio measures what finer cadences add):\n\n"));
-    out.push_str(&table(&["flow", "largest: MPC / envelope", "smallest: MPC / envelope"], &rows));
+    out.push_str(&format!("The default MPC ({default}-s cadence, {} PANOC iterations a plan, Θ known) at {t_cmp:.0} s from the centreline against the envelope (at least 90 % asked for; the envelope includes this run, so the ratio measures what finer cadences, more effort per plan and the open-loop refinement add):\n\n", s.mpc.max_iterations));
+    let effort_header = format!("the same with {effort} iterations a plan (largest / smallest)");
+    let mut header = vec!["flow", "largest: MPC / envelope", "smallest: MPC / envelope"];
+    if has_effort {
+        header.push(&effort_header);
+    }
+    out.push_str(&table(&header, &rows));
     // Tasks.
     out.push_str(&format!(
         "\n## Lane changes and heading holds\n\nLane changes in the parabolic flow, and a turn to a heading of {:.0}° (from the presets' 0) held in each flow by the MPC (the rule steers across the stream only). Each run starts from rest and holds its target to the end of a {:.0}-s record; {} seeded runs per row at the default GNSS/IMU noise (seed stream `steering`, per task, controller and Θ source) and one noise-free run. *Time to target*: the first time after which the true x stays within {LANE_TOLERANCE_M} m of the lane, or the heading within {:.0}° of its target (a run that never does counts as the record's length in the median). Every run is in `results/control.csv`.\n\n",

@@ -22,7 +22,7 @@ use std::time::Instant;
 use drifter::control::closed_loop::{run, Controller, LoopRun, Servo, ThetaSource};
 use drifter::control::lateral::LaneRule;
 use drifter::control::mpc::{Mpc, MpcTuning};
-use drifter::control::reachable::{by_feedback, extreme, Family, Reach, Search};
+use drifter::control::reachable::{by_feedback, extreme, resample, Family, Reach, Search};
 use drifter::identify::OnlineKind;
 use drifter::input::RudderInput;
 use drifter::measurement::Sampled;
@@ -50,6 +50,9 @@ pub const LANE_TOLERANCE_M: f64 = 0.1;
 /// keeps the study inside the pipeline's budget; `drifter control --estimator` runs any of them.
 pub const ADAPTIVE: OnlineKind = OnlineKind::Ukf;
 
+/// The loop's sample interval when it measures the truth (10 Hz; [`run`]), s.
+const SAMPLE_S: f64 = 0.1;
+
 /// Points per axis of the modes map the rule is read from.
 pub const RULE_MAP_POINTS: usize = 11;
 
@@ -67,9 +70,19 @@ pub struct Size {
     pub horizons_s: Vec<f64>,
     /// Re-plan cadences of the feedback envelope, s.
     pub cadences_s: Vec<f64>,
+    /// The feedback envelope again from the centreline to [`Size::open_loop_horizon_s`] at these
+    /// cadences, with [`Size::effort_iterations`] PANOC iterations per re-plan instead of the
+    /// controller's own: what more effort per plan finds.
+    pub effort_cadences_s: Vec<f64>,
+    pub effort_iterations: usize,
     /// The open-loop search: its horizon, s, and effort.
     pub open_loop_horizon_s: f64,
     pub open_loop: Search,
+    /// The open-loop refinement of the best feedback run from the centreline at
+    /// [`Size::open_loop_horizon_s`]: its families, segments a minute, each a multiple of the one
+    /// before (so that each level starts from the last one's schedule, exactly), and its effort.
+    pub refine_per_minute: Vec<usize>,
+    pub refine: Search,
 }
 
 impl Size {
@@ -80,12 +93,15 @@ impl Size {
             horizon_s: 180.0,
             horizons_s: vec![30.0, 60.0, 120.0, 180.0],
             cadences_s: vec![5.0, 2.0, 1.0, 0.5],
+            effort_cadences_s: vec![1.0, 0.5],
+            effort_iterations: 30,
             open_loop_horizon_s: 60.0,
-            open_loop: Search {
-                starts: 4,
-                hops: 2,
-                seed: Stream::new("steering-open-loop").seed(0),
-            },
+            open_loop: Search::new(4, 2, Stream::new("steering-open-loop").seed(0)),
+            refine_per_minute: vec![120, 240],
+            // A 0.05-s planning model: at the default 0.1 s, PANOC found schedules worth 0.2 m
+            // more in the model than on the loop's integration (parabolic flow, 120/min); at
+            // 0.05 s the two agree within 0.005 m.
+            refine: Search { step_s: 0.05, ..Search::new(0, 0, 0) },
         }
     }
 
@@ -280,10 +296,30 @@ pub struct EnvelopeRun {
     pub x0_m: f64,
     pub direction: f64,
     pub cadence_s: f64,
+    /// PANOC iterations per re-plan.
+    pub iterations: usize,
     /// `x(t) − x₀` at every whole second from 0.
     pub displacement_m: Vec<f64>,
     /// The speed through the water at every whole second, m/s.
     pub relative_speed_m_s: Vec<f64>,
+    /// The commands in force over each sample interval (0.1 s), rad.
+    pub commands: Vec<[f64; 2]>,
+}
+
+/// One level of the open-loop refinement of the best feedback run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefinedRow {
+    pub flow: &'static str,
+    pub direction: f64,
+    /// Segments a minute of the family.
+    pub per_minute: usize,
+    /// `x(T) − x₀` of its best schedule on the planning model and on the loop's integration, m.
+    pub model_m: f64,
+    pub truth_m: f64,
+    /// Whether PANOC met its tolerance within its budget.
+    pub converged: bool,
+    /// The best schedule's commands at each planning step.
+    pub commands: Vec<[f64; 2]>,
 }
 
 /// One open-loop search.
@@ -313,6 +349,7 @@ pub struct SteeringStudy {
     pub size: Size,
     pub envelope: Vec<EnvelopeRun>,
     pub open_loop: Vec<OpenLoopRow>,
+    pub refined: Vec<RefinedRow>,
     pub rows: Vec<RunRow>,
     /// The figure's task and its traces.
     pub figure_task: Task,
@@ -337,8 +374,9 @@ fn scenario_at(case: Case, x0: f64) -> Scenario {
 
 /// Jobs of a study of `size` (for the progress bar).
 pub fn job_count(size: &Size) -> usize {
-    let envelope = FLOWS.len() * STARTS_M.len() * 2 * size.cadences_s.len();
-    let open_loop = FLOWS.len() * 2;
+    let envelope =
+        FLOWS.len() * 2 * (STARTS_M.len() * size.cadences_s.len() + size.effort_cadences_s.len());
+    let open_loop = FLOWS.len() * 2 * (1 + size.refine_per_minute.len());
     let runs: usize = TASKS
         .iter()
         .flat_map(controllers_of)
@@ -386,34 +424,44 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
         for x0 in STARTS_M {
             for direction in [1.0, -1.0] {
                 for &cadence in &size.cadences_s {
-                    jobs.push((flow, case, x0, direction, cadence));
+                    jobs.push((flow, case, x0, direction, cadence, mpc.max_iterations, longest));
                 }
+            }
+        }
+        for direction in [1.0, -1.0] {
+            for &cadence in &size.effort_cadences_s {
+                let (its, t) = (size.effort_iterations, size.open_loop_horizon_s);
+                jobs.push((flow, case, 0.0, direction, cadence, its, t));
             }
         }
     }
     let envelope = jobs
         .par_iter()
-        .map(|&(flow, case, x0, direction, cadence)| {
+        .map(|&(flow, case, x0, direction, cadence, iterations, horizon_s)| {
             let s = Scenario::paper(case);
             let tuning = MpcTuning {
                 period_s: cadence,
                 segment_s: cadence,
                 segments: ((10.0 / cadence).round() as usize).max(2),
+                max_iterations: iterations,
                 ..mpc
             };
-            let reach = Reach { horizon_s: longest, x0_m: x0, direction };
+            let reach = Reach { horizon_s, x0_m: x0, direction };
             let f = by_feedback(&s, servo(&s), reach, tuning)
                 .map_err(|e| Error::invalid(format!("envelope, {flow} flow from {x0} m: {e}")))?;
             tick();
-            // The run samples at 10 Hz: every tenth sample is a whole second.
-            let second = |v: &[f64]| v.iter().step_by(10).copied().collect();
+            // Every tenth sample is a whole second.
+            let per_second = (1.0 / SAMPLE_S).round() as usize;
+            let second = |v: &[f64]| v.iter().step_by(per_second).copied().collect();
             Ok(EnvelopeRun {
                 flow,
                 x0_m: x0,
                 direction,
                 cadence_s: cadence,
+                iterations,
                 displacement_m: second(&f.trajectory_m),
                 relative_speed_m_s: second(&f.relative_speed_m_s),
+                commands: f.commands,
             })
         })
         .collect::<Result<Vec<_>>>()?;
@@ -444,6 +492,56 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
             tick();
         }
     }
+    // The open-loop refinement of the best feedback run from the centreline, each flow and
+    // direction in parallel, each level from the last one's schedule.
+    let t_ref = size.open_loop_horizon_s;
+    let refinements: Vec<(&'static str, Case, f64)> =
+        FLOWS.iter().flat_map(|&(flow, case)| [1.0, -1.0].map(|d| (flow, case, d))).collect();
+    let refined = refinements
+        .par_iter()
+        .map(|&(flow, case, direction)| {
+            let s = Scenario::paper(case);
+            let k = (t_ref / SAMPLE_S).round() as usize;
+            let best = envelope
+                .iter()
+                .filter(|e| e.flow == flow && e.x0_m == 0.0 && e.direction == direction)
+                .max_by(|a, b| {
+                    let v = |e: &EnvelopeRun| direction * e.displacement_m[t_ref.round() as usize];
+                    v(a).total_cmp(&v(b))
+                })
+                .ok_or_else(|| {
+                    Error::invalid(format!("no feedback run to refine ({flow} flow)"))
+                })?;
+            let mut warm = resample(
+                &best.commands[..k.min(best.commands.len())],
+                SAMPLE_S,
+                size.refine.step_s,
+                t_ref,
+            );
+            let reach = Reach { horizon_s: t_ref, x0_m: 0.0, direction };
+            let mut rows = Vec::new();
+            for &per_minute in &size.refine_per_minute {
+                let family = Family::PiecewiseConstant { per_minute };
+                let e = extreme(&s, servo(&s), family, reach, size.refine, Some(&warm))
+                    .map_err(|e| Error::invalid(format!("refinement, {flow} flow: {e}")))?;
+                tick();
+                warm = e.commands.clone();
+                rows.push(RefinedRow {
+                    flow,
+                    direction,
+                    per_minute,
+                    model_m: e.displacement_m,
+                    truth_m: e.truth_m,
+                    converged: e.converged > 0,
+                    commands: e.commands,
+                });
+            }
+            Ok(rows)
+        })
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .flatten()
+        .collect();
     // The tasks.
     let rules: Vec<(f64, LaneRule)> = [0.0, 1.0]
         .into_par_iter()
@@ -553,6 +651,7 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
         size: size.clone(),
         envelope,
         open_loop,
+        refined,
         rows,
         figure_task: FIGURE_TASK,
         traces,
@@ -561,23 +660,63 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
     })
 }
 
-/// The envelope: the best displacement over cadences in each direction, per flow, start and
-/// horizon `T`: `(largest, smallest, cadence of each)`.
-pub fn envelope_at(study: &SteeringStudy, flow: &str, x0: f64, t: f64) -> ((f64, f64), (f64, f64)) {
+/// The envelope: the best displacement in each direction, per flow, start and horizon `T`, over
+/// the feedback runs at every cadence and, from the centreline at [`Size::open_loop_horizon_s`],
+/// the open-loop refinements (on the loop's integration): `(largest, smallest)`, each with what
+/// found it (`0.5 s`, a cadence; `open loop 240/min`).
+pub fn envelope_at(
+    study: &SteeringStudy,
+    flow: &str,
+    x0: f64,
+    t: f64,
+) -> ((f64, String), (f64, String)) {
+    envelope_with(study, flow, x0, t, x0 == 0.0 && t == study.size.open_loop_horizon_s)
+}
+
+/// [`envelope_at`] over the feedback runs alone: the same kind of search at every `T`, for
+/// comparing one `T` with another.
+pub fn feedback_envelope_at(
+    study: &SteeringStudy,
+    flow: &str,
+    x0: f64,
+    t: f64,
+) -> ((f64, String), (f64, String)) {
+    envelope_with(study, flow, x0, t, false)
+}
+
+fn envelope_with(
+    study: &SteeringStudy,
+    flow: &str,
+    x0: f64,
+    t: f64,
+    refined: bool,
+) -> ((f64, String), (f64, String)) {
     let k = t.round() as usize;
     let pick = |direction: f64| {
-        study
+        let feedback = study
             .envelope
             .iter()
             .filter(|e| e.flow == flow && e.x0_m == x0 && e.direction == direction)
-            .filter_map(|e| e.displacement_m.get(k).map(|v| (*v, e.cadence_s)))
-            .fold((f64::NAN, f64::NAN), |a, b| {
-                if a.0.is_nan() || direction * b.0 > direction * a.0 {
-                    b
+            .filter_map(|e| {
+                let label = if e.iterations == study.mpc.max_iterations {
+                    format!("{} s", e.cadence_s)
                 } else {
-                    a
-                }
-            })
+                    format!("{} s, {} iterations", e.cadence_s, e.iterations)
+                };
+                e.displacement_m.get(k).map(|v| (*v, label))
+            });
+        let open_loop = study
+            .refined
+            .iter()
+            .filter(|r| refined && r.flow == flow && r.direction == direction)
+            .map(|r| (r.truth_m, format!("open loop {}/min", r.per_minute)));
+        feedback.chain(open_loop).fold((f64::NAN, String::new()), |a, b| {
+            if a.0.is_nan() || direction * b.0 > direction * a.0 {
+                b
+            } else {
+                a
+            }
+        })
     };
     (pick(1.0), pick(-1.0))
 }

@@ -38,7 +38,7 @@ pub fn envelope_frame(study: &SteeringStudy) -> Result<DataFrame> {
     for e in &study.envelope {
         for &t in &study.size.horizons_s {
             if let Some(v) = e.displacement_m.get(t.round() as usize) {
-                rows.push((e.flow, e.x0_m, e.direction, e.cadence_s, t, *v));
+                rows.push((e.flow, e.x0_m, e.direction, e.cadence_s, e.iterations as u32, t, *v));
             }
         }
     }
@@ -47,7 +47,8 @@ pub fn envelope_frame(study: &SteeringStudy) -> Result<DataFrame> {
         Column::new("x0_m".into(), rows.iter().map(|r| r.1).collect::<Vec<_>>()),
         Column::new("direction".into(), rows.iter().map(|r| r.2).collect::<Vec<_>>()),
         Column::new("cadence_s".into(), rows.iter().map(|r| r.3).collect::<Vec<_>>()),
-        Column::new("horizon_s".into(), rows.iter().map(|r| r.4).collect::<Vec<_>>()),
-        Column::new("displacement_m".into(), rows.iter().map(|r| r.5).collect::<Vec<_>>()),
+        Column::new("iterations".into(), rows.iter().map(|r| r.4).collect::<Vec<_>>()),
+        Column::new("horizon_s".into(), rows.iter().map(|r| r.5).collect::<Vec<_>>()),
+        Column::new("displacement_m".into(), rows.iter().map(|r| r.6).collect::<Vec<_>>()),
     ])?)
 }
