@@ -100,3 +100,20 @@ fn recursive_estimators_refuse_a_record_with_nothing_measured() {
         assert_eq!(OnlineKind::parse(kind.name()), Some(kind));
     }
 }
+
+/// A prior wide against a small rudder puts some of the UKF's sigma points at `β ≥ 0`, a rudder
+/// of no area, which the plant cannot integrate: the filter must move them onto the physical
+/// set and go on, not give up at the first sample (it did, on a held-out drifter whose nominal
+/// `β_2` was −1.5 1/m under a prior of σ ≈ 0.9).
+#[test]
+fn the_ukf_keeps_its_sigma_points_physical_under_a_wide_prior() {
+    let s = Scenario::paper(Case::ParabolicConstant);
+    let star = s.theta_star();
+    // β_2 = −1 with the paper's σ = 0.5: the sigma points reach β_2 ≈ −1 + √8 · 0.5 > 0.
+    let start = V2::new(star.x, -1.0);
+    let record = simulate_record(&s, &Sampled::gnss_imu(11), Measured::ALL, 10.0).unwrap();
+    let track = OnlineKind::Ukf.run(&s, &record, &start).unwrap();
+    assert_eq!(track.t.len(), record.t.len());
+    let end = track.theta.last().unwrap();
+    assert!(end.iter().all(|b| b.is_finite() && *b < 0.0), "Θ̂ = {end:?}");
+}

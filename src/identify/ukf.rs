@@ -16,6 +16,13 @@
 //! by fixed-step fourth-order Runge–Kutta ([`super::sensitivity::FIXED_STEP_S`]), so that the
 //! points see the same discretisation. Tuning: the one rule of [`super::online::Tuning::rule`].
 //!
+//! A sigma point whose `β_i` would leave the physical half-line `β < 0` (a rudder of no area or
+//! less: a wide prior on a drifter with a small rudder) is moved onto it, to
+//! [`PHYSICAL_MARGIN`] × the mean's `β_i`, before it is propagated: the projection of sigma
+//! points onto the constraint set (Kandepu, Foss & Imsland, *Applying the unscented Kalman
+//! filter for nonlinear state estimation*, J. Process Control 18, 2008). It only moves points
+//! the plant could not integrate at all; a mean outside the physical set is still an error.
+//!
 //! No crate was used: `kalmanfilt` 0.3 and `adskalman` 0.18 hold linear filters only, and `ukf`
 //! 0.1.2 builds on `ndarray` 0.14 and a single example's interfaces.
 //!
@@ -35,6 +42,10 @@ use super::sensitivity::sensitivities_at_fixed_step_from;
 use crate::measurement::Sampled;
 use crate::plane::V2;
 use crate::scenario::Scenario;
+
+/// Where a sigma point outside the physical set is put, as a fraction of the mean's `β_i`: a
+/// rudder of a hundredth of the estimate's area.
+pub const PHYSICAL_MARGIN: f64 = 0.01;
 
 /// The filter between samples.
 pub struct Ukf<'a> {
@@ -82,6 +93,22 @@ impl<'a> Ukf<'a> {
     }
 }
 
+impl Ukf<'_> {
+    /// Moves a sigma point's `β_i ≥ 0` to [`PHYSICAL_MARGIN`] × the mean's `β_i` when the mean's
+    /// is physical (see the module documentation); other points are left as they are.
+    fn project(&self, chi: &mut DVector<f64>) {
+        if self.plant.with_theta(&theta_of(chi)).is_some() {
+            return;
+        }
+        let mean = theta_of(&self.a);
+        for i in 0..2 {
+            if chi[PLANT + i] >= 0.0 && mean[i] < 0.0 {
+                chi[PLANT + i] = PHYSICAL_MARGIN * mean[i];
+            }
+        }
+    }
+}
+
 /// The symmetric square root of a positive semi-definite matrix (negative rounding clipped).
 fn sqrt_psd(p: &DMatrix<f64>) -> DMatrix<f64> {
     let sym = 0.5 * (p + p.transpose());
@@ -98,7 +125,8 @@ impl Recursive for Ukf<'_> {
         let mut points = Vec::with_capacity(2 * n);
         for i in 0..n {
             for sign in [1.0, -1.0] {
-                let chi = &self.a + sign * spread.column(i);
+                let mut chi = &self.a + sign * spread.column(i);
+                self.project(&mut chi);
                 points.push(self.propagate(&chi, t1)?);
             }
         }
