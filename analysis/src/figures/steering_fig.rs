@@ -70,60 +70,46 @@ pub fn draw_envelope(study: &SteeringStudy, out: &Path) -> Result<()> {
             )))
             .map_err(plot_err)?;
         }
-        for (i, &cadence) in study.size.cadences_s.iter().enumerate() {
+        // Every cadence with the controller's iterations a plan (solid), then the effort runs
+        // from the centreline to the comparison horizon (dashed).
+        let its = study.mpc.max_iterations;
+        let effort = study.size.effort_iterations;
+        let runs = study
+            .size
+            .cadences_s
+            .iter()
+            .map(|&c| (c, its))
+            .chain(study.size.effort_cadences_s.iter().map(|&c| (c, effort)));
+        for (i, (cadence, iterations)) in runs.enumerate() {
             let colour = PALETTE[i % PALETTE.len()];
+            let dashed = iterations != its;
             for direction in [1.0, -1.0] {
                 let Some(e) = study.envelope.iter().find(|e| {
                     e.flow == *flow
                         && e.x0_m == 0.0
                         && e.direction == direction
                         && e.cadence_s == cadence
-                        && e.iterations == study.mpc.max_iterations
+                        && e.iterations == iterations
                 }) else {
                     continue;
                 };
-                let s = c
-                    .draw_series(LineSeries::new(
-                        e.displacement_m.iter().enumerate().map(|(k, v)| (k as f64, *v)),
-                        colour.stroke_width(2),
-                    ))
-                    .map_err(plot_err)?;
+                let points = e.displacement_m.iter().enumerate().map(|(k, v)| (k as f64, *v));
+                let style = colour.stroke_width(2);
+                let s = if dashed {
+                    c.draw_series(DashedLineSeries::new(points, 5, 3, style))
+                } else {
+                    c.draw_series(LineSeries::new(points, style))
+                }
+                .map_err(plot_err)?;
                 if direction > 0.0 {
-                    s.label(format!("re-plan every {cadence} s")).legend(move |(x, y)| {
+                    let label = if dashed {
+                        format!("every {cadence} s, {iterations} iterations a plan (dashed)")
+                    } else {
+                        format!("re-plan every {cadence} s")
+                    };
+                    s.label(label).legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
                     });
-                }
-            }
-        }
-        // More PANOC iterations per plan, from the centreline to the comparison horizon.
-        let n = study.size.cadences_s.len();
-        for (i, &cadence) in study.size.effort_cadences_s.iter().enumerate() {
-            let colour = PALETTE[(n + i) % PALETTE.len()];
-            for direction in [1.0, -1.0] {
-                let Some(e) = study.envelope.iter().find(|e| {
-                    e.flow == *flow
-                        && e.x0_m == 0.0
-                        && e.direction == direction
-                        && e.cadence_s == cadence
-                        && e.iterations == study.size.effort_iterations
-                }) else {
-                    continue;
-                };
-                let s = c
-                    .draw_series(DashedLineSeries::new(
-                        e.displacement_m.iter().enumerate().map(|(k, v)| (k as f64, *v)),
-                        5,
-                        3,
-                        colour.stroke_width(2),
-                    ))
-                    .map_err(plot_err)?;
-                if direction > 0.0 {
-                    let its = study.size.effort_iterations;
-                    s.label(format!("every {cadence} s, {its} iterations a plan (dashed)")).legend(
-                        move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
-                        },
-                    );
                 }
             }
         }

@@ -105,42 +105,36 @@ pub fn report(s: &SteeringStudy) -> String {
         r.max_iterations,
         s.size.refine_per_minute.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", then "),
         r.step_s));
+    // `x(T) − x₀` at the comparison horizon of the centreline's feedback run at cadence `c` with
+    // `its` PANOC iterations a plan.
+    let default_its = s.mpc.max_iterations;
+    let at_effort = |flow: &str, d: f64, c: f64, its: usize| {
+        s.envelope
+            .iter()
+            .find(|e| {
+                e.flow == flow
+                    && e.x0_m == 0.0
+                    && e.direction == d
+                    && e.cadence_s == c
+                    && e.iterations == its
+            })
+            .and_then(|e| e.displacement_m.get(t_cmp.round() as usize))
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
     let mut rows = Vec::new();
     for (flow, _) in FLOWS {
         for direction in [1.0, -1.0] {
             let mut row =
                 vec![flow.to_string(), if direction > 0.0 { "+".into() } else { "−".into() }];
-            for &c in &s.size.cadences_s {
-                let v = s
-                    .envelope
-                    .iter()
-                    .find(|e| {
-                        e.flow == flow
-                            && e.x0_m == 0.0
-                            && e.direction == direction
-                            && e.cadence_s == c
-                            && e.iterations == s.mpc.max_iterations
-                    })
-                    .and_then(|e| e.displacement_m.get(t_cmp.round() as usize))
-                    .copied()
-                    .unwrap_or(f64::NAN);
-                row.push(format!("{v:+.3}"));
-            }
-            for &c in &s.size.effort_cadences_s {
-                let v = s
-                    .envelope
-                    .iter()
-                    .find(|e| {
-                        e.flow == flow
-                            && e.x0_m == 0.0
-                            && e.direction == direction
-                            && e.cadence_s == c
-                            && e.iterations == s.size.effort_iterations
-                    })
-                    .and_then(|e| e.displacement_m.get(t_cmp.round() as usize))
-                    .copied()
-                    .unwrap_or(f64::NAN);
-                row.push(format!("{v:+.3}"));
+            let runs = s
+                .size
+                .cadences_s
+                .iter()
+                .map(|&c| (c, default_its))
+                .chain(s.size.effort_cadences_s.iter().map(|&c| (c, s.size.effort_iterations)));
+            for (c, its) in runs {
+                row.push(format!("{:+.3}", at_effort(flow, direction, c, its)));
             }
             let ol = s.open_loop.iter().find(|o| o.flow == flow && o.direction == direction);
             row.push(ol.map_or("—".into(), |o| {
@@ -186,21 +180,6 @@ pub fn report(s: &SteeringStudy) -> String {
     let finest = s.size.cadences_s.iter().copied().fold(f64::INFINITY, f64::min);
     let second =
         s.size.cadences_s.iter().copied().filter(|c| *c > finest).fold(f64::INFINITY, f64::min);
-    let default_its = s.mpc.max_iterations;
-    let at_effort = |flow: &str, d: f64, c: f64, its: usize| {
-        s.envelope
-            .iter()
-            .find(|e| {
-                e.flow == flow
-                    && e.x0_m == 0.0
-                    && e.direction == d
-                    && e.cadence_s == c
-                    && e.iterations == its
-            })
-            .and_then(|e| e.displacement_m.get(t_cmp.round() as usize))
-            .copied()
-            .unwrap_or(f64::NAN)
-    };
     let at = |flow: &str, d: f64, c: f64| at_effort(flow, d, c, default_its);
     let relative = |a: f64, b: f64| ((a - b) / a.abs().max(b.abs()).max(1e-9)).abs();
     let mut worst: f64 = 0.0;

@@ -101,13 +101,16 @@ impl Size {
             // A 0.05-s planning model: at the default 0.1 s, PANOC found schedules worth 0.2 m
             // more in the model than on the loop's integration (parabolic flow, 120/min); at
             // 0.05 s the two agree within 0.005 m.
-            refine: Search { step_s: 0.05, ..Search::new(0, 0, 0) },
+            refine: Search { step_s: 0.05, max_iterations: 200, ..Search::new(0, 0, 0) },
         }
     }
 
-    /// The full run (`make control-full`): 50 seeds.
+    /// The full run (`make control-full`): 50 seeds, and the refinement with PANOC's default
+    /// budget of 300 iterations (the pipeline's 200 keep the study inside its six minutes).
     pub fn full() -> Size {
-        Size { seeds: 50, ..Size::pipeline() }
+        let pipeline = Size::pipeline();
+        let refine = Search { max_iterations: 300, ..pipeline.refine };
+        Size { seeds: 50, refine, ..pipeline }
     }
 }
 
