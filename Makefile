@@ -399,7 +399,7 @@ $(CONTROL_OUTPUTS) &: $(CORE_SRC) $(COMPUTE_SRC) analysis/src/studies/control.rs
 	$(DRIFTER) control-study --csv $(SUMMARY)/control-modes.csv --report $(CONTROL_REPORT) --figures $(FIG)
 	@mkdir -p $(DATA) && touch $(DATA)/control-modes.stamp
 
-$(STEERING_OUTPUTS) &: $(CORE_SRC) $(COMPUTE_SRC) analysis/src/studies/steering.rs analysis/src/studies/steering/tables.rs analysis/src/report/steering.rs analysis/src/figures/steering_fig.rs | build
+$(STEERING_OUTPUTS) &: $(CORE_SRC) $(COMPUTE_SRC) analysis/src/studies/steering.rs $(wildcard analysis/src/studies/steering/*.rs) analysis/src/report/steering.rs analysis/src/figures/steering_fig.rs | build
 	$(DRIFTER) steering-study $(SEEDS_FLAG) --csv $(SUMMARY)/control.csv --envelope-csv $(SUMMARY)/control-envelope.csv \
 		--report $(STEERING_REPORT) --figures $(FIG)
 	@mkdir -p $(DATA) && touch $(DATA)/steering.stamp
