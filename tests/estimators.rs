@@ -11,7 +11,7 @@ use drifter::measurement::{Measurement, Sampled};
 use drifter::model::V2;
 use drifter::scenario::{Case, EstimatorConfig, Scenario};
 use drifter::simulate::{convergence_time, simulate_from, Outcome};
-use drifter::sweep::{superposition_basis, Grid};
+use drifter::sweep::{superposition_basis, superposition_basis_joint, Grid};
 use nalgebra::Matrix2;
 use proptest::prelude::*;
 
@@ -123,7 +123,11 @@ fn least_squares_without_forgetting_matches_its_closed_form() {
         integral += (info(&pair[0].phi) + info(&pair[1].phi)) * (0.5 * (pair[1].t - pair[0].t));
         if (k + 1) % 1000 == 0 {
             let closed = (Matrix2::identity() + integral * law.initial_gain).try_inverse().unwrap();
-            worst = worst.max((closed - basis.samples[k + 1].m).norm());
+            // The basis may be recorded more coarsely than the trajectory: its sample at that time.
+            let t = pair[1].t;
+            let b = &basis.samples[basis.samples.partition_point(|b| b.t <= t + 1e-9) - 1];
+            assert!((b.t - t).abs() < 1e-9, "no basis sample at {t} s");
+            worst = worst.max((closed - b.m).norm());
         }
     }
     assert!(worst < 1e-4, "largest ‖M − closed form‖_F = {worst:.3e}");
@@ -159,7 +163,10 @@ fn finite_time_drem_is_exact_once_its_gate_opens() {
     .unwrap();
     let open = drem.samples.iter().position(|b| b.m[(0, 0)] <= law.clip).expect("gate opens");
     assert!(open > 0);
-    for b in &basis.samples[open + 1..] {
+    // The two bases may be recorded at different intervals: compare by time, from the first
+    // sample after the one where the gate opened.
+    let opened = drem.samples[open].t;
+    for b in basis.samples.iter().filter(|b| b.t > opened + 1e-9) {
         assert!(b.m.norm() < 1e-6, "t = {}: M_FT = {}", b.t, b.m);
         assert!((b.c - theta_star).norm() < 1e-6, "t = {}: c = {:?}", b.t, b.c);
     }
@@ -342,7 +349,7 @@ fn settling_time_matches_samples(s: &Scenario, monotone: bool) {
 #[test]
 fn the_finite_time_post_processor_gives_a_flat_map_without_noise() {
     let s = Scenario::paper(Case::ParabolicConstant);
-    let post = superposition_basis(&s).unwrap().finite_time_post_processed(1e-2);
+    let post = superposition_basis_joint(&s).unwrap().finite_time_post_processed(1e-2);
     let target = s.theta_star();
     let grid = Grid::paper(11);
     let times: Vec<f64> = (0..grid.len())
@@ -360,7 +367,7 @@ fn the_finite_time_post_processor_gives_a_flat_map_without_noise() {
 #[test]
 fn post_processed_entry_with_block_skipping_equals_the_sample_by_sample_entry() {
     let s = Scenario::paper(Case::ParabolicConstant);
-    let post = superposition_basis(&s).unwrap().finite_time_post_processed(1e-2);
+    let post = superposition_basis_joint(&s).unwrap().finite_time_post_processed(1e-2);
     let target = s.theta_star();
     let grid = Grid::paper(11);
     let differ: Vec<_> = (0..grid.len())

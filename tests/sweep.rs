@@ -4,7 +4,10 @@ use drifter::estimator::Estimator;
 use drifter::model::V2;
 use drifter::scenario::{Case, Scenario};
 use drifter::simulate::{convergence_time, integrated_dim, simulate_from, Outcome, SIGNALS_DIM};
-use drifter::sweep::{basis_for, superposition_basis, sweep, Engine, Grid, SweepError};
+use drifter::sweep::{
+    basis_for, superposition_basis, superposition_basis_joint, sweep, sweep_on_basis, Engine, Grid,
+    SweepError,
+};
 use nalgebra::Matrix2;
 
 /// Agreement demanded between engines, s.
@@ -66,19 +69,85 @@ fn superposition_and_literal_engines_agree_on_random_grid_points() {
 #[test]
 fn superposed_estimate_equals_the_simulated_one_at_every_sample() {
     let s = Scenario::paper(Case::ParabolicSinusoidal);
-    let basis = superposition_basis(&s).unwrap();
     let theta0 = V2::new(-3.9, -4.1);
     let traj = simulate_from(&s, &theta0).unwrap();
-    assert_eq!(traj.samples.len(), basis.samples.len());
-    let worst = traj
-        .samples
-        .iter()
-        .zip(&basis.samples)
-        .map(|(x, b)| (x.theta - b.at(&theta0).0).norm())
-        .fold(0.0, f64::max);
-    // The two integrations have different state vectors, hence differently averaged error
-    // norms and step sequences; 2e-7 is about 10⁻⁷ relative to ‖Θ‖.
-    assert!(worst < 2e-7, "largest |Θ − (MΘ0 + c)| = {worst}");
+    for (engine, basis) in [
+        ("joint", superposition_basis_joint(&s).unwrap()),
+        ("split", superposition_basis(&s).unwrap()),
+    ] {
+        // The split basis is recorded more coarsely than the trajectory: compare at its samples.
+        let every = ((basis.samples[1].t - basis.samples[0].t) / s.integrator.output_interval_s)
+            .round() as usize;
+        assert_eq!((traj.samples.len() - 1) / every + 1, basis.samples.len(), "{engine}");
+        let worst = traj
+            .samples
+            .iter()
+            .step_by(every)
+            .zip(&basis.samples)
+            .map(|(x, b)| {
+                assert!((x.t - b.t).abs() < 1e-9, "{engine}: sample at {} against {}", b.t, x.t);
+                (x.theta - b.at(&theta0).0).norm()
+            })
+            .fold(0.0, f64::max);
+        // The integrations have different state vectors, hence differently averaged error norms
+        // and step sequences; 2e-7 is about 10⁻⁷ relative to ‖Θ‖.
+        assert!(worst < 2e-7, "{engine}: largest |Θ − (MΘ0 + c)| = {worst}");
+    }
+}
+
+/// The split integration (explicit driver, collocated affine block, 5-ms recording) locates
+/// every entry and settling time of the paper's four maps within a microsecond of a joint integration at a
+/// hundredth of the tolerances, and changes no point between converged and not: the rule under
+/// which a numerical refinement may replace the joint integration.
+#[test]
+fn split_basis_locates_entries_within_a_microsecond() {
+    let grid = Grid::paper(51);
+    for case in Case::ALL {
+        let s = Scenario::paper(case);
+        let mut fine = s.clone();
+        fine.integrator.rtol *= 1e-2;
+        fine.integrator.atol *= 1e-2;
+        let fine_basis = superposition_basis_joint(&fine).unwrap();
+        let reference = sweep_on_basis(&s, &grid, &fine_basis, &|_| {});
+        let split = superposition_basis(&s).unwrap();
+        assert!(split.stats.accepted_steps < 300, "{case}: {} steps", split.stats.accepted_steps);
+        let map = sweep_on_basis(&s, &grid, &split, &|_| {});
+        let mut worst: f64 = 0.0;
+        for (a, b) in reference.points.iter().zip(&map.points) {
+            match (a.outcome.time_s(), b.outcome.time_s()) {
+                (Some(x), Some(y)) => worst = worst.max((x - y).abs()),
+                (None, None) => {}
+                _ => {
+                    panic!("{case}: {:?} changed from {:?} to {:?}", a.theta0, a.outcome, b.outcome)
+                }
+            }
+        }
+        assert!(worst < 1e-6, "{case}: largest change of an entry time {worst:.2e} s");
+        // Settling into a band of 0.1 ("enter and stay", the studies' metric) likewise, except
+        // from a start on the band's edge (a Pythagorean offset of the grid, ‖Θ0 − Θ*‖ = 0.1 to
+        // rounding): the estimate barely moves in its first milliseconds, so it lingers within
+        // rounding of the edge and its settling time is set by where the samples fall, not by
+        // the integration; the joint integration sampled every 0.5 ms instead of 1 ms moves
+        // those by up to 2e-3 s.
+        let target = s.theta_star();
+        let mut settling: f64 = 0.0;
+        for k in 0..grid.len() {
+            let theta0 = grid.point(k).2;
+            if ((theta0 - target).norm() - 0.1).abs() < 1e-9 {
+                continue;
+            }
+            match (
+                fine_basis.settling_time(&theta0, &target, 0.1),
+                split.settling_time(&theta0, &target, 0.1),
+            ) {
+                (Some(x), Some(y)) => settling = settling.max((x - y).abs()),
+                (None, None) => {}
+                (a, b) => panic!("{case}: settling at {theta0:?} changed from {a:?} to {b:?}"),
+            }
+        }
+        assert!(settling < 1e-6, "{case}: largest change of a settling time {settling:.2e} s");
+        eprintln!("{case}: largest change of an entry time {worst:.2e} s, of a settling time {settling:.2e} s");
+    }
 }
 
 #[test]

@@ -78,8 +78,9 @@ fn every_relative_link_resolves() {
 
 /// Settings the documents state with a unit of time or size: they are chosen, not measured.
 /// Each phrase must still occur, so that a stale entry fails too.
-const SETTINGS: [(&str, &str); 5] = [
+const SETTINGS: [(&str, &str); 6] = [
     ("docs/choices.md", "samples every 1 ms"), // the scenario's output interval
+    ("docs/engines.md", "`RECORDING_S` = 5 ms"), // the split basis's recording interval
     ("docs/tests.md", "≤ 1 ms"),               // a tolerance of the engine-agreement test
     ("docs/layout.md", "exceeds\n8 GiB"),      // the default of --max-memory-gb
     ("docs/figures.md", "at or below 1 MB"),   // checked by figures_are_at_most_1_mb below

@@ -215,6 +215,11 @@ impl Estimator for FiniteTimeDrem {
             + (theta - theta0 * wc) * (dwc / ((1.0 - wc) * (1.0 - wc)))
     }
 
+    /// The clip of `w` at `μ_c` kinks `Θ̂` where `w` crosses it.
+    fn estimate_is_smooth(&self) -> bool {
+        false
+    }
+
     /// `M = (w − w_c)/(1 − w_c) I`, non-increasing.
     fn euclidean_error_is_nonincreasing(&self) -> bool {
         true

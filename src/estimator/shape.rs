@@ -63,6 +63,12 @@ pub trait Estimator {
         true
     }
 
+    /// True if `Θ = C(s) z` is as smooth in time as the state (no clip or switch in `C`): an
+    /// engine that records `Θ` coarsely and interpolates between samples relies on this.
+    fn estimate_is_smooth(&self) -> bool {
+        true
+    }
+
     /// True if, whenever `y = Φᵀ Θ*` exactly, `‖Θ − Θ*‖` (Euclidean) can never increase.
     /// Sweep engines may then find the first entry into the ball of eq (27) by bisection over
     /// the samples instead of a scan. The default is the safe `false`.

@@ -19,9 +19,10 @@
 //!   [`Estimator::is_affine_in_initial_estimate`] is true, and refuses the others. Laws with
 //!   projection, dead zones, saturation, or resets triggered by `ε` are not affine in `Θ0`.
 //!
-//! Both engines sample at the scenario's output interval and locate the entry into the ball of
-//! eq (27) between samples with the same cubic Hermite bisection
-//! ([`crate::simulate::crossing_in_interval`]).
+//! The literal engine samples at the scenario's output interval, the superposition engine's
+//! split integration every [`RECORDING_S`] (its joint one at the output interval), and
+//! both locate the entry into the ball of eq (27) between samples with the same cubic Hermite
+//! bisection ([`crate::simulate::crossing_in_interval`]).
 //!
 //! # Grid order
 //!
@@ -36,6 +37,7 @@
 //! | [`summary`] | counts and rank statistics of a map's convergence times |
 //! | [`literal`] | one simulation per grid point |
 //! | [`superposition`] | one integration per case: `M(t)`, `c(t)` and the entry search |
+//! | [`split`] | the same basis with the law's stiff affine block integrated apart from the rest |
 //! | [`trench`] | the trench predicted from `M(t)`, and the finite-time post-processor |
 //!
 //! Each imports only the core modules and the ones above it in this table; this file ties them
@@ -44,6 +46,7 @@
 mod error;
 mod grid;
 mod literal;
+mod split;
 mod summary;
 mod superposition;
 mod trench;
@@ -53,8 +56,14 @@ use serde::{Deserialize, Serialize};
 
 pub use error::SweepError;
 pub use grid::{Axis, Grid};
+pub use split::{
+    basis_for_split, recording_interval, superposition_basis_split, DRIVER_TOLERANCE_SCALE,
+    RECORDING_S,
+};
 pub use summary::Summary;
-pub use superposition::{basis_for, superposition_basis, Basis, BasisSample, Superposed};
+pub use superposition::{
+    basis_for, superposition_basis, superposition_basis_joint, Basis, BasisSample, Superposed,
+};
 pub use trench::Trench;
 
 use crate::plane::V2;

@@ -80,6 +80,10 @@ impl<E: Estimator> Estimator for Superposed<E> {
     fn is_affine_in_initial_estimate(&self) -> bool {
         false
     }
+
+    fn estimate_is_smooth(&self) -> bool {
+        self.0.estimate_is_smooth()
+    }
 }
 
 /// `M`, `c` and their rates at one sample.
@@ -428,8 +432,22 @@ fn first_inside(n: usize, outside: impl Fn(usize) -> bool) -> usize {
     lo
 }
 
-/// Integrates plant, filters and the superposed estimator once and samples `M`, `c`.
+/// Integrates plant, filters and the superposed estimator once and samples `M`, `c`: by the
+/// split integration of [`super::basis_for_split`] where it applies (every law without jumps whose
+/// estimate is smooth in time, under an exact measurement), recorded every
+/// [`super::recording_interval`]; otherwise by [`superposition_basis_joint`].
 pub fn superposition_basis(scenario: &Scenario) -> Result<Basis, SweepError> {
+    let recording = super::split::recording_interval(scenario);
+    match super::split::superposition_basis_split(scenario, recording)? {
+        Some(basis) => Ok(basis),
+        None => superposition_basis_joint(scenario),
+    }
+}
+
+/// The basis by one joint integration of plant, filters and the superposed law, sampled at the
+/// scenario's output interval: the reference of the split integration, and the basis of a
+/// post-processed estimate, whose jump where its gate opens is located only to a sample.
+pub fn superposition_basis_joint(scenario: &Scenario) -> Result<Basis, SweepError> {
     scenario.validate()?;
     let angular = scenario.regression.outputs.uses_angular();
     crate::with_estimator!(angular: angular; &scenario.estimator, est, LIT, SUP, {

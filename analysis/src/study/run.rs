@@ -72,7 +72,9 @@ fn run_jobs<T: Send>(
     jobs.par_iter()
         .map(|&(m, label)| {
             let (s, grid) = study.member_scenario(m, label)?;
-            let mut basis = drifter::sweep::superposition_basis(&s)
+            // The joint integration, as the joint search's committed rows were made (CI replays
+            // them byte for byte), and the post-processor's gate needs its finer samples.
+            let mut basis = drifter::sweep::superposition_basis_joint(&s)
                 .map_err(|e| Error::invalid(format!("member {m}, {label}: {e}")))?;
             if let Some(eta) = study.post_processor_gate(m)? {
                 basis = basis.finite_time_post_processed(eta);

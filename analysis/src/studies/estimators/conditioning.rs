@@ -68,8 +68,9 @@ pub fn conditioning(case: Case) -> Result<Conditioning> {
             out.t.push(x.t);
             out.lambda_min.push(lo.max(0.0));
             out.lambda_max.push(hi);
-            out.gate_margin
-                .push((Matrix2::identity() - basis.samples[k].m).singular_values().min());
+            // The basis may be recorded more coarsely than the trajectory: its sample at x.t.
+            let b = &basis.samples[basis.samples.partition_point(|b| b.t <= x.t + 1e-9) - 1];
+            out.gate_margin.push((Matrix2::identity() - b.m).singular_values().min());
         }
     }
     Ok(out)

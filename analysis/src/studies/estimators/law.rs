@@ -3,7 +3,7 @@
 
 use drifter::measurement::{Measurement, Sampled};
 use drifter::scenario::{Case, EstimatorConfig, Scenario};
-use drifter::sweep::{superposition_basis, Basis};
+use drifter::sweep::{superposition_basis, superposition_basis_joint, Basis};
 
 use crate::error::{Error, Result};
 
@@ -81,10 +81,13 @@ impl Law {
 
     /// The superposition basis of this law for `s` (whose estimator must be this law's).
     pub fn basis(&self, s: &Scenario) -> Result<Basis> {
-        let b = superposition_basis(s).map_err(Error::of(s.name.clone()))?;
         Ok(match self {
-            Law::Native(_) => b,
-            Law::PostProcessed(_) => b.finite_time_post_processed(POST_PROCESSOR_GATE),
+            Law::Native(_) => superposition_basis(s).map_err(Error::of(s.name.clone()))?,
+            // The post-processed estimate jumps where its gate opens: located only to a sample,
+            // so on the joint integration's finer ones.
+            Law::PostProcessed(_) => superposition_basis_joint(s)
+                .map_err(Error::of(s.name.clone()))?
+                .finite_time_post_processed(POST_PROCESSOR_GATE),
         })
     }
 }
