@@ -182,14 +182,30 @@ pub fn basis_for_split<E: Estimator + Copy, const D: usize>(
             let mut rate = vec![0.0; E::SIGNAL_DIM + 3 * n];
             let mut samples = Vec::with_capacity(xs.len() / 2 + 1);
             let mut prev = coefficients(&driver, law, xs[0].as_slice());
-            samples.push(sample_of(law, ts[0], sig(0), &prev, &flat(&z, n)[..3 * n], &mut rate));
+            samples.push(BasisSample::of(
+                law,
+                ts[0],
+                &prev.phi,
+                &prev.y,
+                sig(0),
+                &flat(&z, n)[..3 * n],
+                &mut rate,
+            ));
             // One step over each pair of the driver's intervals.
             for k in (0..xs.len().saturating_sub(2)).step_by(2) {
                 let mid = coefficients(&driver, law, xs[k + 1].as_slice());
                 let end = coefficients(&driver, law, xs[k + 2].as_slice());
                 z = step(&z, recording_s, &prev, &mid, &end);
                 let zf = flat(&z, n);
-                samples.push(sample_of(law, ts[k + 2], sig(k + 2), &end, &zf[..3 * n], &mut rate));
+                samples.push(BasisSample::of(
+                    law,
+                    ts[k + 2],
+                    &end.phi,
+                    &end.y,
+                    sig(k + 2),
+                    &zf[..3 * n],
+                    &mut rate,
+                ));
                 prev = end;
             }
             samples
@@ -254,35 +270,6 @@ fn flat(z: &Columns, n: usize) -> [f64; 3 * MAX_AFFINE] {
         }
     }
     out
-}
-
-/// The basis sample at `t` of the law's signal state `sig` and superposed affine state `z`
-/// (`[c | m_1 | m_2]`), with the regression of `at`: `M`, `c` and their rates.
-fn sample_of<E: Estimator + Copy>(
-    law: &E,
-    t: f64,
-    sig: &[f64],
-    at: &Coefficients,
-    z: &[f64],
-    rate: &mut [f64],
-) -> BasisSample {
-    let n = E::AFFINE_DIM;
-    let sup = Superposed(*law);
-    // Every entry of `rate` is written by the law.
-    let (ds, dz) = rate.split_at_mut(E::SIGNAL_DIM);
-    sup.derivative(&at.phi, &at.y, sig, z, ds, dz);
-    let est = |j: usize| law.estimate(sig, &z[j * n..(j + 1) * n]);
-    let est_rate = |j: usize| {
-        let r = j * n..(j + 1) * n;
-        law.estimate_rate(sig, ds, &z[r.clone()], &dz[r])
-    };
-    BasisSample {
-        t,
-        m: Matrix2::from_columns(&[est(1), est(2)]),
-        c: est(0),
-        m_rate: Matrix2::from_columns(&[est_rate(1), est_rate(2)]),
-        c_rate: est_rate(0),
-    }
 }
 
 /// [`basis_for_split`] of the scenario's law.

@@ -102,6 +102,35 @@ pub struct BasisSample {
 }
 
 impl BasisSample {
+    /// The sample at `t` of `law` with signal state `sig`, superposed affine state `z`
+    /// (`[c | m_1 | m_2]`) and regression `(Φ, y)`; `rate` (`SIGNAL_DIM + 3 AFFINE_DIM` entries,
+    /// all written by the law) holds the superposed rates.
+    pub(super) fn of<E: Estimator + Copy>(
+        law: &E,
+        t: f64,
+        phi: &Matrix2<f64>,
+        y: &V2,
+        sig: &[f64],
+        z: &[f64],
+        rate: &mut [f64],
+    ) -> BasisSample {
+        let n = E::AFFINE_DIM;
+        let (ds, dz) = rate.split_at_mut(E::SIGNAL_DIM);
+        Superposed(*law).derivative(phi, y, sig, z, ds, dz);
+        let est = |j: usize| law.estimate(sig, &z[j * n..(j + 1) * n]);
+        let est_rate = |j: usize| {
+            let r = j * n..(j + 1) * n;
+            law.estimate_rate(sig, ds, &z[r.clone()], &dz[r])
+        };
+        BasisSample {
+            t,
+            m: Matrix2::from_columns(&[est(1), est(2)]),
+            c: est(0),
+            m_rate: Matrix2::from_columns(&[est_rate(1), est_rate(2)]),
+            c_rate: est_rate(0),
+        }
+    }
+
     /// `(Θ, Θ̇)` for initial estimate `theta0`.
     #[inline]
     pub fn at(&self, theta0: &V2) -> (V2, V2) {
@@ -487,20 +516,15 @@ pub fn basis_for<E: Estimator + Copy, const D: usize>(
                     let x = x.as_slice();
                     let (phi, y) = cl.regression_at(x);
                     let (sig, z) = estimator_parts::<Superposed<E>>(x);
-                    let (ds, dz) = rate[..E::SIGNAL_DIM + 3 * n].split_at_mut(E::SIGNAL_DIM);
-                    sup.derivative(&phi, &y, sig, z, ds, dz);
-                    let est = |j: usize| estimator.estimate(sig, &z[j * n..(j + 1) * n]);
-                    let est_rate = |j: usize| {
-                        let r = j * n..(j + 1) * n;
-                        estimator.estimate_rate(sig, ds, &z[r.clone()], &dz[r])
-                    };
-                    BasisSample {
+                    BasisSample::of(
+                        estimator,
                         t,
-                        m: Matrix2::from_columns(&[est(1), est(2)]),
-                        c: est(0),
-                        m_rate: Matrix2::from_columns(&[est_rate(1), est_rate(2)]),
-                        c_rate: est_rate(0),
-                    }
+                        &phi,
+                        &y,
+                        sig,
+                        z,
+                        &mut rate[..E::SIGNAL_DIM + 3 * n],
+                    )
                 })
                 .collect()
         },
