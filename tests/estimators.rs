@@ -125,7 +125,7 @@ fn least_squares_without_forgetting_matches_its_closed_form() {
             let closed = (Matrix2::identity() + integral * law.initial_gain).try_inverse().unwrap();
             // The basis may be recorded more coarsely than the trajectory: its sample at that time.
             let t = pair[1].t;
-            let b = &basis.samples[basis.samples.partition_point(|b| b.t <= t + 1e-9) - 1];
+            let b = basis.sample_at(t);
             assert!((b.t - t).abs() < 1e-9, "no basis sample at {t} s");
             worst = worst.max((closed - b.m).norm());
         }

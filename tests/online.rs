@@ -117,3 +117,20 @@ fn the_ukf_keeps_its_sigma_points_physical_under_a_wide_prior() {
     let end = track.theta.last().unwrap();
     assert!(end.iter().all(|b| b.is_finite() && *b < 0.0), "Θ̂ = {end:?}");
 }
+
+/// `Track::index_at` is the last update at or before a time (`None` before the first): the
+/// online study and the identifiability study read a recursive estimate at their report times
+/// through it, so an off-by-one there would shift every row by a sample.
+#[test]
+fn track_index_at_is_the_last_update_at_or_before_a_time() {
+    let track = drifter::identify::online::Track {
+        t: vec![0.1, 0.2, 0.30000000000000004],
+        theta: vec![V2::zeros(); 3],
+        covariance: vec![nalgebra::Matrix2::zeros(); 3],
+    };
+    assert_eq!(track.index_at(0.05), None);
+    assert_eq!(track.index_at(0.1), Some(0));
+    assert_eq!(track.index_at(0.15), Some(0));
+    assert_eq!(track.index_at(0.3), Some(2), "a report time a rounding below its sample");
+    assert_eq!(track.index_at(5.0), Some(2));
+}

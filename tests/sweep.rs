@@ -293,3 +293,22 @@ fn basis_rates_are_the_derivative_of_its_samples_for_every_affine_law() {
     }
     assert!(checked >= 5, "only {checked} affine laws checked");
 }
+
+/// `Basis::sample_at` is the last sample at or before a time: a sample's own time finds that
+/// sample (even off by rounding), a time between two finds the earlier, and times outside the
+/// record clamp to its ends; the studies read estimates at report times through it.
+#[test]
+fn sample_at_finds_the_last_sample_at_or_before_a_time() {
+    let basis = superposition_basis(&Scenario::paper(Case::UniformConstant)).unwrap();
+    let s = &basis.samples;
+    for k in 0..s.len() {
+        assert_eq!(basis.sample_at(s[k].t).t, s[k].t, "own time of sample {k}");
+        assert_eq!(basis.sample_at(s[k].t - 1e-12).t, s[k].t, "sample {k} off by rounding");
+        if k + 1 < s.len() {
+            let mid = 0.5 * (s[k].t + s[k + 1].t);
+            assert_eq!(basis.sample_at(mid).t, s[k].t, "between samples {k} and {}", k + 1);
+        }
+    }
+    assert_eq!(basis.sample_at(-1.0).t, s[0].t);
+    assert_eq!(basis.sample_at(1e6).t, s[s.len() - 1].t);
+}

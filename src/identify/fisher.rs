@@ -85,12 +85,8 @@ pub struct FisherRecord {
 impl FisherRecord {
     /// `F` at the last instant at or before `t` (zero before the first sample).
     pub fn at(&self, t: f64) -> Matrix2<f64> {
-        let k = self.t.partition_point(|&x| x <= t + 1e-9);
-        if k == 0 {
-            Matrix2::zeros()
-        } else {
-            self.information[k - 1]
-        }
+        crate::simulate::last_at_or_before(&self.t, |&x| x, t)
+            .map_or_else(Matrix2::zeros, |k| self.information[k])
     }
 }
 

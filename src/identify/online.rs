@@ -82,6 +82,14 @@ pub struct Track {
     pub covariance: Vec<Matrix2<f64>>,
 }
 
+impl Track {
+    /// Index of the last sample at or before `t` (within a nanosecond, so that a sample's own
+    /// time finds it), `None` before the first.
+    pub fn index_at(&self, t: f64) -> Option<usize> {
+        crate::simulate::last_at_or_before(&self.t, |&tk| tk, t)
+    }
+}
+
 /// Feeds `record` to `estimator` sample by sample.
 pub fn drive(estimator: &mut dyn Recursive, record: &Record) -> Result<Track, IdentifyError> {
     record.check()?;

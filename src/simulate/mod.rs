@@ -48,3 +48,11 @@ pub use layout::{
 };
 pub use record::{simulate, simulate_from, Sample, Trajectory};
 pub use replay::replay;
+
+/// Index of the last of `items` (in time order, `time` giving each one's time, s) at or before
+/// `t`, `None` before the first. Within a nanosecond, so that a time read back from a sample
+/// finds that sample: the one lookup of a basis, a recursive estimator's track and a bound by
+/// report time.
+pub fn last_at_or_before<T>(items: &[T], time: impl Fn(&T) -> f64, t: f64) -> Option<usize> {
+    items.partition_point(|x| time(x) <= t + 1e-9).checked_sub(1)
+}

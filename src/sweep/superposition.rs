@@ -329,6 +329,13 @@ impl Basis {
 }
 
 impl Basis {
+    /// The last sample at or before `t` (within a nanosecond, so that a time read back from a
+    /// sample finds that sample), or the first sample for an earlier `t`.
+    pub fn sample_at(&self, t: f64) -> &BasisSample {
+        let k = crate::simulate::last_at_or_before(&self.samples, |b| b.t, t);
+        &self.samples[k.unwrap_or(0)]
+    }
+
     /// `‖Θ(T) − target‖` at the last sample (the horizon) for initial estimate `theta0`.
     pub fn final_error(&self, theta0: &V2, target: &V2) -> f64 {
         let last = self.samples.last().expect("at least the initial sample");

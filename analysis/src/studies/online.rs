@@ -159,7 +159,7 @@ fn at_times(track: &Track, times: &[f64], star: &V2) -> Outcome {
     times
         .iter()
         .map(|&t| {
-            let k = track.t.partition_point(|&tk| tk <= t + 1e-9).checked_sub(1)?;
+            let k = track.index_at(t)?;
             let (theta, p) = (track.theta[k], track.covariance[k]);
             let e = theta - star;
             let nees = p.try_inverse().map(|i| (e.transpose() * i * e)[0])?;

@@ -31,8 +31,8 @@ pub struct Conditioning {
 impl Conditioning {
     /// `λ_min` at the last sample at or before `t`.
     pub fn lambda_min_at(&self, t: f64) -> f64 {
-        let k = self.t.partition_point(|&x| x <= t + 1e-9).max(1) - 1;
-        self.lambda_min[k]
+        let k = drifter::simulate::last_at_or_before(&self.t, |&x| x, t);
+        self.lambda_min[k.unwrap_or(0)]
     }
 }
 
@@ -69,7 +69,7 @@ pub fn conditioning(case: Case) -> Result<Conditioning> {
             out.lambda_min.push(lo.max(0.0));
             out.lambda_max.push(hi);
             // The basis may be recorded more coarsely than the trajectory: its sample at x.t.
-            let b = &basis.samples[basis.samples.partition_point(|b| b.t <= x.t + 1e-9) - 1];
+            let b = basis.sample_at(x.t);
             out.gate_margin.push((Matrix2::identity() - b.m).singular_values().min());
         }
     }

@@ -121,8 +121,8 @@ pub fn runs(case: Case, factor: f64, seed: u64) -> Result<Vec<Run>> {
             Ok(track) => times_of(Kind::Ekf.name())
                 .iter()
                 .map(|&t| {
-                    let k = track.t.partition_point(|&x| x <= t + 1e-9);
-                    (k > 0).then(|| (track.theta[k - 1] - star).norm()).filter(|e| e.is_finite())
+                    let k = track.index_at(t)?;
+                    Some((track.theta[k] - star).norm()).filter(|e| e.is_finite())
                 })
                 .collect(),
             Err(_) => vec![None; 30],
@@ -177,8 +177,7 @@ pub fn errors_at(basis: &Basis, start: &V2, star: &V2, times: &[f64]) -> Vec<Opt
     times
         .iter()
         .map(|&t| {
-            let k = basis.samples.partition_point(|b| b.t <= t + 1e-9);
-            let theta: V2 = basis.samples[k.max(1) - 1].at(start).0;
+            let theta: V2 = basis.sample_at(t).at(start).0;
             Some((theta - star).norm()).filter(|e| e.is_finite())
         })
         .collect()
