@@ -312,3 +312,50 @@ fn sample_at_finds_the_last_sample_at_or_before_a_time() {
     assert_eq!(basis.sample_at(-1.0).t, s[0].t);
     assert_eq!(basis.sample_at(1e6).t, s[s.len() - 1].t);
 }
+
+/// Under the paper's sampled measurement (GNSS/IMU at 10 Hz: the filters move by impulses at
+/// the sample instants, which fall on the split's 5-ms steps) the basis for reading `Θ(t)`
+/// follows a joint integration at a hundredth of the tolerances, for every law at the estimation
+/// tolerances of the identifiability and design studies: from the grid corner, at every second,
+/// within 1e-5 of the initial error. The laws the split does not take (jumps, a clip) are
+/// joint integrations, and the maps' basis keeps the joint integration under this measurement,
+/// sampled at the output interval.
+#[test]
+fn split_basis_under_a_sampled_measurement_reads_as_a_fine_joint_integration() {
+    use drifter::estimator::EstimatorConfig;
+    use drifter::measurement::{Measurement, Sampled};
+    use drifter::sweep::superposition_basis_for_reading;
+    let mut split_laws = 0;
+    for (k, case) in Case::ALL.into_iter().enumerate() {
+        for law in EstimatorConfig::all_defaults() {
+            let mut s = Scenario::paper(case);
+            s.estimator = law;
+            s.measurement = Measurement::Sampled(Sampled::gnss_imu(4100 + k as u64));
+            (s.integrator.rtol, s.integrator.atol) = drifter::identify::ESTIMATION_TOLERANCES;
+            let basis = superposition_basis_for_reading(&s).unwrap();
+            let mut fine = s.clone();
+            fine.integrator.rtol *= 1e-2;
+            fine.integrator.atol *= 1e-2;
+            let reference = superposition_basis_joint(&fine).unwrap();
+            let spacing = |b: &drifter::sweep::Basis| b.samples[1].t - b.samples[0].t;
+            let split = spacing(&basis) > 2.0 * s.integrator.output_interval_s;
+            split_laws += usize::from(split);
+            if !split {
+                continue;
+            }
+            let maps = superposition_basis(&s).unwrap();
+            assert!((spacing(&maps) - s.integrator.output_interval_s).abs() < 1e-12, "maps' basis");
+            let (start, star) = (s.initial_estimate(), s.theta_star());
+            let scale = (start - star).norm();
+            let mut worst: f64 = 0.0;
+            for t in 1..=30 {
+                let at = |b: &drifter::sweep::Basis| b.sample_at(t as f64).at(&start).0;
+                worst = worst.max((at(&basis) - at(&reference)).norm() / scale);
+            }
+            eprintln!("{case} {}: Θ(t) within {worst:.2e} of the initial error", law.name());
+            assert!(worst < 1e-5, "{case} {}: Θ(t) off by {worst:.2e}", law.name());
+        }
+    }
+    // Six of the eight laws in each case: all but concurrent learning and finite-time DREM.
+    assert_eq!(split_laws, 24, "laws integrated by the split");
+}

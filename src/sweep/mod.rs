@@ -62,7 +62,8 @@ pub use split::{
 };
 pub use summary::Summary;
 pub use superposition::{
-    basis_for, superposition_basis, superposition_basis_joint, Basis, BasisSample, Superposed,
+    basis_for, superposition_basis, superposition_basis_for_reading, superposition_basis_joint,
+    Basis, BasisSample, Superposed,
 };
 pub use trench::Trench;
 

@@ -13,9 +13,17 @@
 //! stage equations, linear in `z`, are solved directly. The basis is recorded at the steps
 //! ([`RECORDING_S`]).
 //!
-//! Laws with jumps (concurrent learning), a sampled measurement (its held samples jump), and laws
-//! whose estimate is not smooth in time ([`Estimator::estimate_is_smooth`]) keep the joint
-//! integration of [`super::superposition_basis_joint`].
+//! A sampled measurement drives the filters by impulses at its instants ([`crate::measurement`]):
+//! the filters' outputs, and with them `Φ`, `y`, `H` and `f`, stay continuous there and only
+//! their rates jump. The driver's integration already restarts at those instants, and where each
+//! instant is a step boundary (a sampling period that is a whole number of recording intervals)
+//! the collocation sees smooth coefficients within every step and keeps its order. Such a basis is
+//! read at chosen times ([`super::superposition_basis_for_reading`]); the maps keep the joint
+//! integration under a sampled measurement ([`super::superposition_basis`] says why).
+//!
+//! Laws with jumps (concurrent learning), a sampled measurement whose instants fall inside a step,
+//! and laws whose estimate is not smooth in time ([`Estimator::estimate_is_smooth`]) keep the
+//! joint integration of [`super::superposition_basis_joint`].
 
 use nalgebra::{Matrix2, SMatrix, SVector};
 
@@ -127,9 +135,9 @@ where
 }
 
 /// [`super::basis_for`] by the split integration, recorded every `2 δ` (`δ = recording / 2`);
-/// `None` (the joint integration's case) for a law whose estimate is not smooth in time, for
-/// jumps (a sampled measurement, a law that records data), and for a horizon that is not a
-/// whole number of recording intervals.
+/// `None` (the joint integration's case) for a law whose estimate is not smooth in time, for a
+/// law that records data (its jumps), for a sampled measurement whose period is not a whole
+/// number of recording intervals, and for a horizon that is not a whole number of them.
 pub fn basis_for_split<E: Estimator + Copy, const D: usize>(
     scenario: &Scenario,
     law: &E,
@@ -140,8 +148,15 @@ pub fn basis_for_split<E: Estimator + Copy, const D: usize>(
     }
     let horizon = scenario.convergence.horizon_s;
     let intervals = (horizon / recording_s).round();
-    let exact = matches!(scenario.measurement, crate::measurement::Measurement::Exact);
-    if !exact
+    // The instants of a sampled measurement on step boundaries: see the module documentation.
+    let instants_on_steps = match scenario.measurement {
+        crate::measurement::Measurement::Exact => true,
+        crate::measurement::Measurement::Sampled(m) => {
+            let steps = m.period_s() / recording_s;
+            steps.round() >= 1.0 && (steps - steps.round()).abs() < 1e-9 * steps
+        }
+    };
+    if !instants_on_steps
         || law.jump_period_s().is_some()
         || !law.estimate_is_smooth()
         || (intervals * recording_s - horizon).abs() > 1e-9 * horizon

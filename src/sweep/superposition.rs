@@ -472,7 +472,31 @@ fn first_inside(n: usize, outside: impl Fn(usize) -> bool) -> usize {
 /// split integration of [`super::basis_for_split`] where it applies (every law without jumps whose
 /// estimate is smooth in time, under an exact measurement), recorded every
 /// [`super::recording_interval`]; otherwise by [`superposition_basis_joint`].
+///
+/// Under a sampled measurement the maps keep the joint integration's samples at the output
+/// interval: the noisy estimate can cross the ball of eq (27) between two samples of the split's
+/// 5-ms recording and leave it again (seen on the paper's parabolic-constant flow with the
+/// normalised gradient law from `(−4.3, −4.2)`: it enters at 0.2378 s and is out again at the
+/// next 5-ms sample, 0.240 s), which the entry search, reading the samples, would miss. [`superposition_basis_for_reading`] takes the split there too.
 pub fn superposition_basis(scenario: &Scenario) -> Result<Basis, SweepError> {
+    if !matches!(scenario.measurement, crate::measurement::Measurement::Exact) {
+        return superposition_basis_joint(scenario);
+    }
+    let recording = super::split::recording_interval(scenario);
+    match super::split::superposition_basis_split(scenario, recording)? {
+        Some(basis) => Ok(basis),
+        None => superposition_basis_joint(scenario),
+    }
+}
+
+/// The basis for reading `Θ(t)` at chosen times ([`Basis::sample_at`]), never for locating an
+/// entry of eq (27): [`superposition_basis`], except that a sampled measurement whose period is
+/// a whole number of recording intervals also goes through the split integration (the filters
+/// move by impulses at the sample instants, which then fall on the collocation's steps). The
+/// identifiability, regression and design studies read their laws' errors this way; the test
+/// `split_basis_under_a_sampled_measurement_reads_as_a_fine_joint_integration` holds it to the
+/// joint integration at a hundredth of the tolerances.
+pub fn superposition_basis_for_reading(scenario: &Scenario) -> Result<Basis, SweepError> {
     let recording = super::split::recording_interval(scenario);
     match super::split::superposition_basis_split(scenario, recording)? {
         Some(basis) => Ok(basis),

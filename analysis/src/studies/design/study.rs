@@ -526,7 +526,7 @@ fn monte_carlo(rows: &[Row], size: &Size, progress: &(dyn Fn() + Sync)) -> Resul
                 ls.estimator = law;
                 ls.measurement = Measurement::Sampled(noise);
                 (ls.integrator.rtol, ls.integrator.atol) = drifter::identify::ESTIMATION_TOLERANCES;
-                out[2] = drifter::sweep::superposition_basis(&ls)
+                out[2] = drifter::sweep::superposition_basis_for_reading(&ls)
                     .ok()
                     .and_then(|b| errors_at(&b, &start, &star, &[30.0])[0]);
             }

@@ -3,7 +3,9 @@
 
 use drifter::measurement::{Measurement, Sampled};
 use drifter::scenario::{Case, EstimatorConfig, Scenario};
-use drifter::sweep::{superposition_basis, superposition_basis_joint, Basis};
+use drifter::sweep::{
+    superposition_basis, superposition_basis_for_reading, superposition_basis_joint, Basis,
+};
 
 use crate::error::{Error, Result};
 
@@ -89,6 +91,16 @@ impl Law {
                 .map_err(Error::of(s.name.clone()))?
                 .finite_time_post_processed(POST_PROCESSOR_GATE),
         })
+    }
+
+    /// [`Law::basis`] for reading `Θ(t)` at chosen times only, never for an entry search: a
+    /// native law through [`superposition_basis_for_reading`] (the split integration also under
+    /// a sampled measurement).
+    pub fn basis_for_reading(&self, s: &Scenario) -> Result<Basis> {
+        match self {
+            Law::Native(_) => superposition_basis_for_reading(s).map_err(Error::of(s.name.clone())),
+            Law::PostProcessed(_) => self.basis(s),
+        }
     }
 }
 

@@ -156,7 +156,9 @@ pub fn law_bases(
                     let mut ls = law.scenario(case, measurement);
                     ls.regression = regression;
                     (ls.integrator.rtol, ls.integrator.atol) = ESTIMATION_TOLERANCES;
-                    let b = law.basis(&ls).ok();
+                    // Read at report times only: the split integration under the sampled
+                    // measurement too (`superposition_basis_for_reading`).
+                    let b = law.basis_for_reading(&ls).ok();
                     native.push((e.name().to_string(), b.clone()));
                     b
                 }
