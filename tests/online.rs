@@ -134,3 +134,55 @@ fn track_index_at_is_the_last_update_at_or_before_a_time() {
     assert_eq!(track.index_at(0.3), Some(2), "a report time a rounding below its sample");
     assert_eq!(track.index_at(5.0), Some(2));
 }
+
+/// The first-order carry of the moving-horizon solves (evaluations near the last integration
+/// point reuse it) must not move the estimate: at every update of one record per case (30 s,
+/// default noise) and of twelve records of a GNSS receiver alone (1 Hz, 60 s,
+/// parabolic-constant, where the response to `Θ` bends most over the record) the carried `Θ̂` is
+/// within a tenth of a standard deviation of the one that integrates every evaluation (in that
+/// one's covariance; such a shift adds at most 1 % to the mean squared error), while integrating
+/// at most half as many samples in each group. With ten times the default relative radius the
+/// receiver-alone records move by more, so the check can fail.
+#[test]
+fn mhe_carry_moves_the_estimate_by_a_small_part_of_its_deviation_for_less_work() {
+    let gnss = Sampled { rate_hz: 1.0, ..Sampled::gnss_imu(0) };
+    let position = Measured { position: true, velocity: false, heading: false, turn_rate: false };
+    /// Records of one case: noise, what is measured, length (s).
+    type Records = Vec<(Sampled, Measured, f64)>;
+    let mut groups: Vec<(Case, Records)> = Case::ALL
+        .into_iter()
+        .enumerate()
+        .map(|(k, case)| (case, vec![(Sampled::gnss_imu(9100 + k as u64), Measured::ALL, 30.0)]))
+        .collect();
+    groups.push((
+        Case::ParabolicConstant,
+        (0..12).map(|k| (Sampled { seed: 9200 + k, ..gnss }, position, 60.0)).collect(),
+    ));
+    for (case, records) in groups {
+        let s = Scenario::paper(case);
+        let (mut worst, mut work, mut full): (f64, usize, usize) = (0.0, 0, 0);
+        for (noise, measured, length) in records {
+            let record = simulate_record(&s, &noise, measured, length).unwrap();
+            let start = |sigmas: f64| {
+                let theta0 = s.initial_estimate();
+                let mut m = Mhe::new(&s, record.measured, &record.noise, &theta0, Tuning::rule(&s))
+                    .unwrap();
+                m.carry_sigmas = sigmas;
+                m
+            };
+            let (mut carried, mut exact) = (start(Mhe::DEFAULT_CARRY_SIGMAS), start(0.0));
+            for (t, z) in record.t.iter().zip(&record.z) {
+                let a = carried.update(*t, z).unwrap();
+                let b = exact.update(*t, z).unwrap();
+                let d = a.theta - b.theta;
+                let q = (d.transpose() * b.covariance.try_inverse().unwrap() * d)[0];
+                worst = worst.max(q.sqrt());
+            }
+            work += carried.integrated_samples();
+            full += exact.integrated_samples();
+        }
+        eprintln!("{case}: largest move {worst:.2e} sd, {work} samples integrated against {full}");
+        assert!(worst < 0.1, "{case}: the carry moved Θ̂ by {worst:.3} standard deviations");
+        assert!(2 * work <= full, "{case}: {work} samples integrated against {full}");
+    }
+}

@@ -15,8 +15,24 @@
 //! `S(t_a) = S_a`, so that the Jacobian is the total derivative. A solve starts at the last
 //! one's `Θ̂`, where the window is already integrated up to the new samples (only those are
 //! integrated), and stops when the Gauss–Newton step left is below [`NEWTON_DECREMENT`] in the
-//! window's information metric (or by the solver's own tolerances, [`SOLVE_TOLERANCE`]). When samples leave the window
-//! they are folded into the arrival cost at the current `Θ̂` (Gauss–Newton):
+//! window's information metric (or by the solver's own tolerances, [`SOLVE_TOLERANCE`]).
+//!
+//! A solve's evaluation near the last point `Θ_c` at which the window was integrated does not
+//! integrate it again: it carries that integration to first order,
+//! `x(t_k; Θ) ≈ x(t_k; Θ_c) + S_k (Θ − Θ_c)`, the sensitivities `S_k` unchanged, and integrates
+//! (exactly, at `Θ_c`) only the samples that arrived since. Near means within a radius in
+//! standard deviations of the last solve's covariance ([`Mhe::carry_sigmas`] at most), within
+//! [`Mhe::carry_relative`] of `|Θ_c|`, and while the window has grown by less than
+//! [`CARRY_GROWTH`] since `Θ_c` was integrated. Each fresh integration measures what the carry
+//! would have got wrong over its move and shortens the radius so that the carry's shift of the
+//! minimiser stays below [`CARRY_ERROR_SD`]; the relative bound keeps the first moves, before any
+//! such measurement, small against the scale on which the plant's response bends (short for long
+//! records of positions alone, whose response to `Θ` compounds over time). Without the carry
+//! every solve would integrate the whole window at least once, and a window that holds the whole
+//! record (the hold, below) would cost a solve in proportion to the record.
+//!
+//! When samples leave the window they are folded into the arrival cost at the current `Θ̂`
+//! (Gauss–Newton):
 //!
 //! ```text
 //! F_a ← F_a + Σ S_kᵀ Hᵀ R⁻¹ H S_k,     m_a ← Θ̂ − F_a⁻¹ g,   g = ∇ (old arrival + dropped samples) at Θ̂
@@ -121,7 +137,41 @@ pub struct Mhe<'a> {
     integrated: std::cell::RefCell<Vec<Integrated>>,
     /// Residual evaluations of the last solve (0 when the update did not solve).
     pub evaluations: usize,
+    /// The linearisation point `Θ_c` of the solves' carried evaluations: the last `Θ` at which a
+    /// solve integrated the window. Cleared with the integrations.
+    carried_from: std::cell::Cell<Option<V2>>,
+    /// How far from `Θ_c`, in standard deviations of the last solve's covariance, a solve's
+    /// evaluation is carried to first order instead of integrated (see the module
+    /// documentation); 0 integrates every evaluation. The paper is silent;
+    /// [`Mhe::DEFAULT_CARRY_SIGMAS`].
+    pub carry_sigmas: f64,
+    /// Largest move from the linearisation point `Θ_c`, relative to `|Θ_c|`, that a solve's
+    /// evaluation carries to first order: while the estimate is still far from the bound (its
+    /// standard deviation a large part of `|Θ|`), the standard-deviation rule alone would carry
+    /// moves across which the plant is not linear in `Θ`. [`Mhe::DEFAULT_CARRY_RELATIVE`].
+    pub carry_relative: f64,
+    /// Samples integrated with their sensitivities so far, every integration counted: the
+    /// estimator's work.
+    integrated_samples: std::cell::Cell<usize>,
+    /// The carry's radius now, standard deviations: [`Mhe::carry_sigmas`] at most, shortened
+    /// where the last fresh integration found the carry's error too large (see
+    /// [`CARRY_ERROR_SD`]).
+    carry_radius: std::cell::Cell<f64>,
+    /// Samples in the window when `Θ_c` was integrated: the carry ends when the window has
+    /// grown by [`CARRY_GROWTH`] since.
+    carried_len: std::cell::Cell<usize>,
 }
+
+/// How much the window may grow past the linearisation point's integration before an evaluation
+/// is integrated afresh: the samples added since are integrated at `Θ_c` and carried, and the
+/// carry's error in them grows with their distance in time from the samples that measured it.
+pub const CARRY_GROWTH: f64 = 1.5;
+
+/// The largest shift of the minimiser, in standard deviations, that the first-order carry may
+/// cause: a hundredth, which adds at most 10⁻⁴ of the estimate's own variance. Each fresh
+/// integration of the window near the linearisation point measures what the carry would have
+/// got wrong there and sets the radius of the next carries so that their error stays below it.
+pub const CARRY_ERROR_SD: f64 = 1e-2;
 
 /// The plant state and sensitivity at the window's first samples, integrated from the anchor
 /// at `theta`.
@@ -154,6 +204,17 @@ impl<'a> Mhe<'a> {
     /// Default first exact recomputation of the anchor, s: twice the hold, so that records of
     /// the online study (30 and 60 s) never need one before their last estimate.
     pub const DEFAULT_REANCHOR_S: f64 = 60.0;
+    /// Default [`Mhe::carry_sigmas`]: three standard deviations, about what `Θ̂` moves while the
+    /// record's length doubles, so that the window is integrated a number of times that grows
+    /// with the logarithm of the record's length rather than once per solve. The paper is
+    /// silent on online estimation; both defaults are this module's choices.
+    pub const DEFAULT_CARRY_SIGMAS: f64 = 3.0;
+    /// Default [`Mhe::carry_relative`]: 3 × 10⁻³. With a GNSS receiver alone at 1 Hz over 60 s
+    /// a relative radius of 10⁻² carried some records of parabolic-constant into another minimum;
+    /// at 3 × 10⁻³ the test `mhe_carry_moves_the_estimate_by_a_small_part_of_its_deviation_for_less_work`
+    /// (`tests/online.rs`) holds such records, and those of the full sensor, to a tenth of a
+    /// standard deviation of the estimate that integrates every evaluation.
+    pub const DEFAULT_CARRY_RELATIVE: f64 = 3e-3;
 
     /// The estimator at `t = 0` from `theta0`, for records of `measured` with `noise`.
     pub fn new(
@@ -192,12 +253,24 @@ impl<'a> Mhe<'a> {
             tip: std::cell::Cell::new(None),
             integrated: std::cell::RefCell::new(Vec::new()),
             evaluations: 0,
+            carried_from: std::cell::Cell::new(None),
+            carry_sigmas: Self::DEFAULT_CARRY_SIGMAS,
+            carry_relative: Self::DEFAULT_CARRY_RELATIVE,
+            integrated_samples: std::cell::Cell::new(0),
+            carry_radius: std::cell::Cell::new(Self::DEFAULT_CARRY_SIGMAS),
+            carried_len: std::cell::Cell::new(0),
         })
     }
 
     /// Samples held in the window (the estimator's only memory that grows with data).
     pub fn window_len(&self) -> usize {
         self.window.len()
+    }
+
+    /// Samples integrated with their sensitivities so far, over every integration of the
+    /// window: the estimator's work, which the first-order carry of [`Mhe::carry_sigmas`] cuts.
+    pub fn integrated_samples(&self) -> usize {
+        self.integrated_samples.get()
     }
 
     /// Residuals and Jacobian of the window's samples `samples` at `theta`, from the anchor.
@@ -210,6 +283,7 @@ impl<'a> Mhe<'a> {
         if reused < samples.len() {
             let plant = self.plant.with_theta(theta)?;
             let times: Vec<f64> = samples[reused..].iter().map(|(t, _)| *t).collect();
+            self.integrated_samples.set(self.integrated_samples.get() + times.len());
             let fresh = match found.filter(|_| reused > 0) {
                 Some(i) => {
                     let last = &kept[i].out[reused - 1];
@@ -235,7 +309,10 @@ impl<'a> Mhe<'a> {
                 None => kept.push(Integrated { theta: *theta, out: fresh }),
             }
             if kept.len() > KEPT_INTEGRATIONS {
-                kept.remove(0);
+                // The oldest, unless it is the linearisation point's.
+                let c = self.carried_from.get();
+                let old = kept.iter().position(|e| c.is_none_or(|c| !same_bits(&e.theta, &c)));
+                kept.remove(old.unwrap_or(0));
             }
         }
         let entry = kept.iter().find(|c| same_bits(&c.theta, theta))?;
@@ -255,6 +332,56 @@ impl<'a> Mhe<'a> {
         let mut x_end = [0.0; 6];
         x_end.copy_from_slice(last.x.as_slice());
         Some((r, j, x_end, Matrix62::from_column_slice(last.s.as_slice())))
+    }
+
+    /// A solve's evaluation at `theta`: the window's integration there if one is kept; else,
+    /// near the linearisation point `Θ_c` (see the module documentation), `Θ_c`'s carried to
+    /// first order (`r ← r + J (Θ − Θ_c)`, the end state moved by `S (Θ − Θ_c)`); else a new
+    /// integration at `theta`, which becomes `Θ_c`.
+    fn solve_residuals(&self, theta: &V2, samples: &[(f64, [f64; 6])]) -> Option<WindowFit> {
+        let kept = self.integrated.borrow().iter().any(|c| same_bits(&c.theta, theta));
+        let Some(c) = self.carried_from.get().filter(|_| !kept) else {
+            let fit = self.window_residuals(theta, samples)?;
+            if !kept {
+                self.carried_from.set(Some(*theta));
+                self.carried_len.set(samples.len());
+            }
+            return Some(fit);
+        };
+        let d = theta - c;
+        let dv = DVector::from_column_slice(d.as_slice());
+        let (r, j, x_end, s_end) = self.window_residuals(&c, samples)?;
+        let sigmas = self.estimate.covariance.try_inverse().map(|i| (d.transpose() * i * d)[0]);
+        let near = sigmas
+            .is_some_and(|q| q <= self.carry_radius.get().min(self.carry_sigmas).powi(2))
+            && d.norm() <= self.carry_relative * c.norm()
+            && samples.len() as f64 <= CARRY_GROWTH * self.carried_len.get() as f64;
+        if near {
+            let dx = s_end * d;
+            let mut x = x_end;
+            for (xi, di) in x.iter_mut().zip(dx.iter()) {
+                *xi += di;
+            }
+            return Some((r + &j * dv, j, x, s_end));
+        }
+        // Integrated afresh: what the carry would have got wrong over this move, `δ = r(Θ) −
+        // r(Θ_c) − J_c (Θ − Θ_c)`, moves the minimiser by `‖δ‖` projected on `J`'s columns, in
+        // standard deviations of the window's information. That error grows as the move's
+        // square, so the largest move whose error stays [`CARRY_ERROR_SD`] sets the radius.
+        let fit = self.window_residuals(theta, samples)?;
+        let delta = &fit.0 - (r + &j * &dv);
+        let (jt, info) = (fit.1.transpose(), fit.1.transpose() * &fit.1);
+        let g = &jt * delta;
+        let error = info.clone().try_inverse().map(|i| (g.transpose() * i * &g)[0].sqrt());
+        let moved = (dv.transpose() * info * &dv)[0].sqrt();
+        let radius = match error {
+            Some(e) if e > 0.0 && moved.is_finite() => moved * (CARRY_ERROR_SD / e).sqrt(),
+            _ => self.carry_sigmas,
+        };
+        self.carry_radius.set(radius.min(self.carry_sigmas));
+        self.carried_from.set(Some(*theta));
+        self.carried_len.set(samples.len());
+        Some(fit)
     }
 
     /// Re-solves the window from the last estimate.
@@ -295,7 +422,11 @@ impl<'a> Mhe<'a> {
         })?;
         self.estimate = Estimate { theta, covariance };
         self.evaluations = evaluations;
-        self.integrated.borrow_mut().retain(|c| same_bits(&c.theta, &theta));
+        // The solution's integration and the linearisation point's, whichever are kept.
+        let c = self.carried_from.get();
+        self.integrated
+            .borrow_mut()
+            .retain(|e| same_bits(&e.theta, &theta) || c.is_some_and(|c| same_bits(&e.theta, &c)));
         Ok(())
     }
 
@@ -341,6 +472,11 @@ impl<'a> Mhe<'a> {
         {
             let mut kept = self.integrated.borrow_mut();
             kept.retain(|c| same_bits(&c.theta, &theta) && c.out.len() >= n_old);
+            // Integrations from the old anchor at another `Θ` are gone, `Θ_c`'s with them
+            // (unless it is `Θ̂`, whose integration is kept).
+            if self.carried_from.get().is_some_and(|c| !same_bits(&c, &theta)) {
+                self.carried_from.set(None);
+            }
             for c in kept.iter_mut() {
                 c.out.drain(..n_old);
             }
@@ -367,6 +503,7 @@ impl<'a> Mhe<'a> {
         let s0 = DMatrix::zeros(6, 2);
         let out = sensitivities_at_step_from(&plant, 0.0, &x0, &s0, &[self.t_a], self.step_s)?;
         self.integrated.borrow_mut().clear();
+        self.carried_from.set(None);
         self.x_a.copy_from_slice(out[0].x.as_slice());
         self.s_a = Matrix62::from_column_slice(out[0].s.as_slice());
         Ok(())
@@ -457,6 +594,7 @@ impl Recursive for Mhe<'_> {
 
     fn follow(&mut self, log: super::plant::AngleLog) {
         self.integrated.borrow_mut().clear();
+        self.carried_from.set(None);
         self.tip.set(None);
         self.plant.follow(log);
     }
@@ -476,7 +614,7 @@ struct Window<'m, 'a> {
 impl Window<'_, '_> {
     fn evaluate(&mut self) {
         self.evaluations += 1;
-        self.at = self.mhe.window_residuals(&self.theta, self.samples).map(|(r, j, _, _)| {
+        self.at = self.mhe.solve_residuals(&self.theta, self.samples).map(|(r, j, _, _)| {
             let m = r.len() + 2;
             let arrival = self.arrival * (self.theta - self.mhe.m_a);
             let mut rr = DVector::zeros(m);
