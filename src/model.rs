@@ -413,13 +413,7 @@ impl Drifter {
                 dq[c] = d.x * dv[(1, c)] - d.y * dv[(0, c)];
             }
             dq[4] += cross(&(quarter * d), &vr);
-            let sign = if q > 0.0 {
-                1.0
-            } else if q < 0.0 {
-                -1.0
-            } else {
-                0.0
-            };
+            let sign = crate::plane::sign_or_zero(q);
             let dg = vr * (dq * sign) + dv * q.abs();
             let mut rows = j.fixed_view_mut::<2, 6>(2, 0);
             rows += dg * self.beta(i);

@@ -19,6 +19,19 @@ pub fn cross(a: &V2, b: &V2) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
+/// The sign of `x` with `sign(0) = 0`: the mean of the one-sided derivatives of `|x|` at its
+/// corner, taken wherever a rudder is edge-on to its water (`q_i = 0` in eq (10)).
+#[inline]
+pub fn sign_or_zero(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
 /// `(λ_min, λ_max)` of a symmetric 2×2 matrix, in closed form.
 #[inline]
 pub fn symmetric_eigenvalues(m: &Matrix2<f64>) -> (f64, f64) {

@@ -44,24 +44,42 @@ pub struct MpcTuning {
     pub tolerance: f64,
     /// The planning model's step, s ([`Predictor::step_s`]).
     pub step_s: f64,
+    /// For a heading target, the end error counts the turn rate left at the horizon's end as
+    /// the heading it would add over this many seconds: a drifter that has spent its speed
+    /// through the water cannot brake a turn later.
+    pub heading_drift_s: f64,
 }
 
 impl MpcTuning {
     /// The defaults: re-plan every second over 10 s in ten 1-s segments, the end error weighted
     /// as much as the mean, a command change of a radian costing as much as a centimetre of
-    /// error held over the horizon, 10 PANOC iterations, a 0.2-s planning step. Chosen on the
-    /// parabolic flow's push to ±100 m from the centreline (60 s, Θ known, default noise):
-    /// 5-s segments over 30 s reached +0.71/−0.81 m, 1-s segments over 10, 15 or 20 s
-    /// +1.6 to +1.7/−1.7 to −2.0 m, the shortest at a tenth of the cost.
+    /// error held over the horizon, 30 PANOC iterations on a 0.2-s planning step, and a heading's
+    /// end error counting 30 s of the turn rate left. Chosen on the push to ±100 m from the
+    /// centreline (60 s, `Θ` known, no noise) of both flows and on the study's tasks: 5-s
+    /// segments over 30 s reached +0.71/−0.81 m in the parabolic flow; 1-s segments over 10,
+    /// 15 or 20 s gain little from the longer horizons at up to twice the cost; what moves the
+    /// push is the effort per plan (PANOC rarely meets its tolerance here, so a plan ends on its
+    /// budget): 10 iterations reached +1.82/−1.60 m (parabolic) and +1.69/−1.66 m (uniform),
+    /// 30 iterations +1.96/−2.23 and +2.09/−2.13 m, 40 to 100 iterations up to +2.63/−2.68 m
+    /// in the parabolic flow but no more than +2.13/−2.22 m in the uniform one, at 1.3 to 3.5
+    /// times the cost of 30; the steering study with 60 iterations (and 120 for its effort
+    /// runs) set the parabolic envelope with the default itself but held the parabolic heading
+    /// in none of its seeded runs, and 120 iterations pushed less far than 60. The study's five lane changes (one seeded run each, `Θ` known)
+    /// reached their lanes 0.4 to 6.6 s sooner with 30 iterations than with 10. With 30 iterations and no drift term the heading
+    /// hold of the uniform flow turned past its target at about 0.5°/s from 10 s on, the
+    /// drifter too slow through the water to stop it; counting 10 s of the turn rate held it
+    /// within 1° but let the parabolic flow's drift 19° after 90 s, 30 s held both within 3°
+    /// from 30 s on (one noise-free run each).
     pub const DEFAULT: MpcTuning = MpcTuning {
         period_s: 1.0,
         segment_s: 1.0,
         segments: 10,
         terminal_weight: 1.0,
         change_weight: 1e-4,
-        max_iterations: 10,
+        max_iterations: 30,
         tolerance: 1e-6,
         step_s: 0.2,
+        heading_drift_s: 30.0,
     };
 }
 
@@ -123,9 +141,18 @@ struct Tracking {
     row: usize,
     steps: usize,
     terminal_weight: f64,
+    /// Seconds over which the turn rate left at the horizon's end is counted into a heading's
+    /// end error (zero for a lateral target).
+    drift_s: f64,
 }
 
 impl Tracking {
+    /// The end error: the tracked error, for a heading plus the turn it is still making over
+    /// [`Tracking::drift_s`].
+    fn end_error(&self, p: &Point) -> f64 {
+        self.error(p) + self.drift_s * p.0[crate::model::row::TURN_RATE]
+    }
+
     fn error(&self, p: &Point) -> f64 {
         let e = p.0[self.row] - self.target;
         if self.row == crate::model::row::HEADING {
@@ -141,7 +168,19 @@ impl Objective for Tracking {
         self.error(p).powi(2) / self.steps as f64
     }
     fn terminal(&self, p: &Point) -> f64 {
-        self.terminal_weight * self.error(p).powi(2)
+        self.terminal_weight * self.end_error(p).powi(2)
+    }
+    fn stage_gradient(&self, _k: usize, p: &Point) -> Option<[f64; 6]> {
+        let mut g = [0.0; 6];
+        g[self.row] = 2.0 * self.error(p) / self.steps as f64;
+        Some(g)
+    }
+    fn terminal_gradient(&self, p: &Point) -> Option<[f64; 6]> {
+        let mut g = [0.0; 6];
+        let e = 2.0 * self.terminal_weight * self.end_error(p);
+        g[self.row] = e;
+        g[crate::model::row::TURN_RATE] += self.drift_s * e;
+        Some(g)
     }
 }
 
@@ -202,15 +241,16 @@ impl Mpc {
             Some(h) => (h, crate::model::row::HEADING),
             None => (self.target_x_m, crate::model::row::POSITION_X),
         };
-        let objective = Tracking { target, row, steps, terminal_weight: tuning.terminal_weight };
+        let drift_s = if row == crate::model::row::HEADING { tuning.heading_drift_s } else { 0.0 };
+        let terminal_weight = tuning.terminal_weight;
+        let objective = Tracking { target, row, steps, terminal_weight, drift_s };
         let shooting = Shooting { predictor: &self.predictor, start, schedule, objective, steps };
         let changes = Changes { weight: tuning.change_weight, angles: start.1 };
         let others: Vec<(f64, Shooting<'_, PiecewiseConstant, Tracking>)> = self
             .others
             .iter()
             .map(|(w, predictor)| {
-                let objective =
-                    Tracking { target, row, steps, terminal_weight: tuning.terminal_weight };
+                let objective = Tracking { target, row, steps, terminal_weight, drift_s };
                 (*w, Shooting { predictor, start, schedule, objective, steps })
             })
             .collect();

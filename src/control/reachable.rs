@@ -213,6 +213,12 @@ impl Objective for Displacement {
     fn terminal(&self, p: &Point) -> f64 {
         -self.direction * (p.0[0] - self.x0)
     }
+    fn stage_gradient(&self, _k: usize, _p: &Point) -> Option<[f64; 6]> {
+        Some([0.0; 6])
+    }
+    fn terminal_gradient(&self, _p: &Point) -> Option<[f64; 6]> {
+        Some([-self.direction, 0.0, 0.0, 0.0, 0.0, 0.0])
+    }
 }
 
 /// The start of a reachability problem: the scenario's initial state at `x₀`, the rudders at its

@@ -3,12 +3,16 @@
 //! the rudder limits by PANOC (`optimization_engine`, a proximal quasi-Newton method for
 //! box-constrained nonlinear programmes made for embedded model-predictive control).
 //!
-//! The gradient is by forward differences (step [`DIFFERENCE_STEP_RAD`]). A piecewise-constant
-//! command acts only from its segment on, so its difference is rolled out from the stored point at
-//! its segment's start: the gradient of `n` segments costs about `n/2` rollouts, not `2n`. The
-//! servo's slew limit makes the rollout piecewise smooth in the commands (a command the servo is
-//! still slewing toward moves only the instant the ramp ends), so a difference is one-sided
-//! where the ramp ends inside a step; PANOC's line search tolerates that.
+//! The gradient is the discrete adjoint of the rollout where the objective gives its own
+//! gradients ([`Objective::stage_gradient`]): one rollout that keeps each step's linearisation
+//! and one backward sweep ([`super::prediction::StepLinearisation::pullback`]), whatever the
+//! number of parameters. Otherwise it is by forward differences (step [`DIFFERENCE_STEP_RAD`]):
+//! a piecewise-constant command acts only from its segment on, so its difference is rolled out
+//! from the stored point at its segment's start, and the gradient of `n` segments costs about
+//! `n/2` rollouts, not `2n`. The servo's slew limit makes the rollout piecewise smooth in the
+//! commands (a command the servo is still slewing toward moves only the instant the ramp ends);
+//! the adjoint takes the derivative of the branch the servo is on, a difference is one-sided
+//! where the ramp ends inside a step, and PANOC's line search tolerates either.
 
 use optimization_engine::constraints::Rectangle;
 use optimization_engine::core::ExitStatus;
@@ -32,6 +36,8 @@ pub trait Schedule {
     fn command(&self, u: &[f64], k: usize) -> [f64; 2];
     /// The first step parameter `i` acts on.
     fn first_step(&self, i: usize) -> usize;
+    /// Adds `c̄ᵀ ∂c_k/∂u` (the command at step `k` pulled back to the parameters) to `grad`.
+    fn add_command_gradient(&self, u: &[f64], k: usize, c_bar: [f64; 2], grad: &mut [f64]);
 }
 
 /// Commands constant over `segments` segments of `steps_per_segment` steps each (the last one
@@ -59,6 +65,11 @@ impl Schedule for PiecewiseConstant {
     }
     fn first_step(&self, i: usize) -> usize {
         (i / 2) * self.steps_per_segment
+    }
+    fn add_command_gradient(&self, _u: &[f64], k: usize, c_bar: [f64; 2], grad: &mut [f64]) {
+        let j = (k / self.steps_per_segment).min(self.segments - 1);
+        grad[2 * j] += c_bar[0];
+        grad[2 * j + 1] += c_bar[1];
     }
 }
 
@@ -105,6 +116,18 @@ impl Schedule for Sinusoids {
     fn first_step(&self, _i: usize) -> usize {
         0
     }
+    fn add_command_gradient(&self, _u: &[f64], k: usize, c_bar: [f64; 2], grad: &mut [f64]) {
+        let per = 1 + 2 * self.harmonics;
+        let w = std::f64::consts::TAU / self.period_s * (k as f64 * self.step_s);
+        for (r, c) in c_bar.iter().enumerate() {
+            grad[r * per] += c;
+            for h in 1..=self.harmonics {
+                let (s, co) = (h as f64 * w).sin_cos();
+                grad[r * per + 2 * h - 1] += c * s;
+                grad[r * per + 2 * h] += c * co;
+            }
+        }
+    }
 }
 
 /// What a rollout is scored by: `Σ_k stage(k, point after step k) + terminal(last point)`.
@@ -113,6 +136,15 @@ pub trait Objective {
     fn stage(&self, k: usize, point: &Point) -> f64;
     /// The cost of the last point.
     fn terminal(&self, point: &Point) -> f64;
+    /// `∂ stage(k, ·)/∂x` at `point` (the cost may not depend on the angles), if the objective
+    /// has it in closed form; `None` (the default) makes the gradient one of differences.
+    fn stage_gradient(&self, _k: usize, _point: &Point) -> Option<[f64; 6]> {
+        None
+    }
+    /// `∂ terminal/∂x` at `point`, with [`Objective::stage_gradient`].
+    fn terminal_gradient(&self, _point: &Point) -> Option<[f64; 6]> {
+        None
+    }
 }
 
 /// A cost on the parameters themselves, added to the rollout's (a command-change penalty).
@@ -200,8 +232,44 @@ impl<S: Schedule, O: Objective> Shooting<'_, S, O> {
         self.rollout(u, &mut Vec::new(), &mut Vec::new())
     }
 
-    /// The forward-difference gradient of the cost at `u` into `grad`; the cost.
+    /// The gradient of the cost at `u` into `grad`, by the adjoint where the objective has its
+    /// own gradients and by differences otherwise; the cost.
     pub fn gradient(&self, u: &[f64], grad: &mut [f64]) -> f64 {
+        self.gradient_by_adjoint(u, grad).unwrap_or_else(|| self.gradient_by_differences(u, grad))
+    }
+
+    /// The gradient by the discrete adjoint of the rollout into `grad`, and the cost; `None`
+    /// (and `grad` untouched) if the objective gives no gradients.
+    pub fn gradient_by_adjoint(&self, u: &[f64], grad: &mut [f64]) -> Option<f64> {
+        let mut steps = Vec::with_capacity(self.steps);
+        let mut points = Vec::with_capacity(self.steps);
+        let mut p = self.start;
+        let mut sum = 0.0;
+        for k in 0..self.steps {
+            let (next, lin) = self.predictor.step_linearised(p, self.schedule.command(u, k));
+            p = next;
+            sum += self.objective.stage(k, &p);
+            steps.push(lin);
+            points.push(p);
+        }
+        let cost = sum + self.objective.terminal(&p);
+        let mut lambda = self.objective.terminal_gradient(&p)?;
+        let mut mu = [0.0; 2];
+        grad.fill(0.0);
+        for k in (0..self.steps).rev() {
+            let stage = self.objective.stage_gradient(k, &points[k])?;
+            for (l, s) in lambda.iter_mut().zip(stage) {
+                *l += s;
+            }
+            let (before, angles, command) = steps[k].pullback(&lambda, &mu);
+            self.schedule.add_command_gradient(u, k, command, grad);
+            (lambda, mu) = (before, angles);
+        }
+        Some(cost)
+    }
+
+    /// The forward-difference gradient of the cost at `u` into `grad`; the cost.
+    pub fn gradient_by_differences(&self, u: &[f64], grad: &mut [f64]) -> f64 {
         let (mut points, mut prefix) = (Vec::new(), Vec::new());
         let f0 = self.rollout(u, &mut points, &mut prefix);
         let (_, upper) = self.schedule.bounds();
@@ -297,6 +365,66 @@ mod tests {
         }
         fn terminal(&self, p: &Point) -> f64 {
             -p.0[0]
+        }
+    }
+
+    /// A cost on the lateral position and the heading, with its gradients.
+    struct Quadratic;
+    impl Objective for Quadratic {
+        fn stage(&self, _k: usize, p: &Point) -> f64 {
+            (p.0[0] - 0.3).powi(2) + 0.1 * (p.0[4] - 0.5).powi(2)
+        }
+        fn terminal(&self, p: &Point) -> f64 {
+            3.0 * (p.0[0] - 0.3).powi(2) + (p.0[5] - 0.01).powi(2)
+        }
+        fn stage_gradient(&self, _k: usize, p: &Point) -> Option<[f64; 6]> {
+            Some([2.0 * (p.0[0] - 0.3), 0.0, 0.0, 0.0, 0.2 * (p.0[4] - 0.5), 0.0])
+        }
+        fn terminal_gradient(&self, p: &Point) -> Option<[f64; 6]> {
+            Some([6.0 * (p.0[0] - 0.3), 0.0, 0.0, 0.0, 0.0, 2.0 * (p.0[5] - 0.01)])
+        }
+    }
+
+    /// The adjoint gradient is the derivative of the rollout's cost: it matches central
+    /// differences of whole rollouts in both flows, for piecewise-constant and sinusoidal
+    /// schedules whose commands make the servo both slew and follow (a wrong pull-back of a
+    /// stage, of the servo or of the schedule moves some component by far more than 1e-5). The
+    /// commands keep clear of the servo's one kink, a command exactly one step's slew from the
+    /// angle, where the derivative has two sides.
+    #[test]
+    fn the_adjoint_gradient_is_the_derivative_of_the_rollouts_cost() {
+        for case in [Case::ParabolicConstant, Case::UniformConstant] {
+            let s = Scenario::paper(case);
+            let servo = Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: 1.0 };
+            let p = Predictor::new(&s, &s.drifter().theta_star(), servo, 0.25).unwrap();
+            let start = ([0.1, 0.0, 0.05, -0.2, 0.3, 0.02], [1.5, 1.5]);
+            let pc =
+                PiecewiseConstant { segments: 5, steps_per_segment: 8, limits_rad: [0.0, 3.0] };
+            let sin =
+                Sinusoids { harmonics: 2, period_s: 10.0, step_s: 0.25, limits_rad: [0.0, 3.0] };
+            let u_pc = [1.4, 0.4, 2.5, 1.8, 0.3, 2.9, 1.03, 1.07, 1.9, 0.6];
+            let u_sin = [1.2, 0.5, -0.3, 0.2, 0.1, 1.9, -0.4, 0.35, 0.6, -0.2];
+            fn check<S: Schedule + Copy>(p: &Predictor, start: Point, schedule: S, u: &[f64]) {
+                let shooting =
+                    Shooting { predictor: p, start, schedule, objective: Quadratic, steps: 40 };
+                let mut g = vec![0.0; u.len()];
+                let cost = shooting.gradient_by_adjoint(u, &mut g).unwrap();
+                assert_eq!(cost, shooting.cost(u));
+                let h = 1e-6;
+                for i in 0..u.len() {
+                    let (mut a, mut b) = (u.to_vec(), u.to_vec());
+                    a[i] += h;
+                    b[i] -= h;
+                    let whole = (shooting.cost(&a) - shooting.cost(&b)) / (2.0 * h);
+                    assert!(
+                        (whole - g[i]).abs() <= 1e-5 * whole.abs().max(1e-2),
+                        "parameter {i}: differences {whole}, adjoint {}",
+                        g[i]
+                    );
+                }
+            }
+            check(&p, start, pc, &u_pc);
+            check(&p, start, sin, &u_sin);
         }
     }
 

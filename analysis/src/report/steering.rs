@@ -276,8 +276,10 @@ pub fn report(s: &SteeringStudy) -> String {
     let effort = s.size.effort_iterations;
     let has_effort = s.size.effort_cadences_s.contains(&default);
     let mut rows = Vec::new();
+    let (mut met, mut met_effort, mut short) = (0, 0, Vec::new());
     for (flow, _) in FLOWS {
-        let ((hi, _), (lo, _)) = envelope_at(s, flow, 0.0, t_cmp);
+        let (hi_by, lo_by) = envelope_at(s, flow, 0.0, t_cmp);
+        let ((hi, _), (lo, _)) = (hi_by.clone(), lo_by.clone());
         let (a, b) = (at(flow, 1.0, default), at(flow, -1.0, default));
         let mut row = vec![
             flow.to_string(),
@@ -288,6 +290,13 @@ pub fn report(s: &SteeringStudy) -> String {
             let (a, b) =
                 (at_effort(flow, 1.0, default, effort), at_effort(flow, -1.0, default, effort));
             row.push(format!("{:.0} % / {:.0} %", 100.0 * a / hi, 100.0 * b / lo));
+            met_effort += usize::from(a / hi >= 0.9) + usize::from(b / lo >= 0.9);
+        }
+        met += usize::from(a / hi >= 0.9) + usize::from(b / lo >= 0.9);
+        for (ratio, (_, by), side) in [(a / hi, hi_by, "largest"), (b / lo, lo_by, "smallest")] {
+            if ratio < 0.9 {
+                short.push(format!("{flow} {side} ({by})"));
+            }
         }
         rows.push(row);
     }
@@ -298,6 +307,23 @@ pub fn report(s: &SteeringStudy) -> String {
         header.push(&effort_header);
     }
     out.push_str(&table(&header, &rows));
+    let pairs = 2 * FLOWS.len();
+    let with_effort = if has_effort {
+        format!(", the same controller with {effort} iterations a plan in {met_effort} of {pairs}")
+    } else {
+        String::new()
+    };
+    let shortfall = if short.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " Short of it: {}, each set by the run in brackets: the envelope there comes from more effort per plan, a finer cadence or finer open-loop segments than the default controller's.",
+            short.join(", ")
+        )
+    };
+    out.push_str(&format!(
+        "\nThe default reaches 90 % of the envelope in {met} of {pairs} directions{with_effort}.{shortfall}\n"
+    ));
     // Tasks.
     out.push_str(&format!(
         "\n## Lane changes and heading holds\n\nLane changes in the parabolic flow, and a turn to a heading of {:.0}° (from the presets' 0) held in each flow by the MPC (the rule steers across the stream only). Each run starts from rest and holds its target to the end of a {:.0}-s record; {} seeded runs per row at the default GNSS/IMU noise (seed stream `steering`, per task, controller and Θ source) and one noise-free run. *Time to target*: the first time after which the true x stays within {LANE_TOLERANCE_M} m of the lane, or the heading within {:.0}° of its target (a run that never does counts as the record's length in the median). Every run is in `results/control.csv`.\n\n",
@@ -359,6 +385,7 @@ pub fn report(s: &SteeringStudy) -> String {
     let mut rows = Vec::new();
     let (mut worst_ratio, mut worst_cautious): (f64, f64) = (0.0, 0.0);
     let mut against_own: Vec<f64> = Vec::new();
+    let mut around_star: Vec<f64> = Vec::new();
     let mut sooner = 0;
     for task in TASKS {
         let time = |source| lane_time(s, task, ControllerKind::Mpc, source).0;
@@ -371,6 +398,7 @@ pub fn report(s: &SteeringStudy) -> String {
             worst_ratio = worst_ratio.max(a / o);
             worst_cautious = worst_cautious.max(c / o);
             against_own.push(c / co);
+            around_star.push(co / o);
             sooner += usize::from(co < o);
         }
         rows.push(vec![
@@ -385,15 +413,22 @@ pub fn report(s: &SteeringStudy) -> String {
     let (lo, hi) = against_own
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
-    let verdict = if hi <= 1.2 {
-        " The gain is the plan's, made in the first seconds, when the drifter moves fastest through the water, not the estimate's."
+    let best_around = around_star.iter().copied().fold(f64::INFINITY, f64::min);
+    // The plan around Θ* counts as a gain over Θ* alone only where it is 5 % sooner or more: the
+    // medians of a few seeds move by a few per cent.
+    let plan = if best_around <= 0.95 {
+        let verdict = if hi <= 1.2 {
+            " The gain is the plan's, made in the first seconds, when the drifter moves fastest through the water, not the estimate's."
+        } else {
+            ""
+        };
+        format!("The oracle is not a bound on these times: the same cautious plan with its sigma points centred on Θ* (the estimator's covariance kept) reaches the lane sooner than the plan with Θ* alone in {sooner} of {} lane changes, and the cautious adaptive loop takes {lo:.2}–{hi:.2} × its time.{verdict}", against_own.len())
     } else {
-        ""
+        format!("The same cautious plan with its sigma points centred on Θ* (the estimator's covariance kept) takes at least {best_around:.2} × the time of the plan with Θ* alone (sooner in {sooner} of {} lane changes, by less than 5 %): planning for the mean cost over Θ's uncertainty neither gains nor loses much against planning with Θ* alone, and the cautious adaptive loop takes {lo:.2}–{hi:.2} × the time of that plan.", against_own.len())
     };
     out.push_str(&format!(
-        "\n**The estimate in the loop.** Median time to the target of the MPC over {} seeds. The adaptive MPC's lane changes are asked to take at most 1.2 × the oracle's: with certainty equivalence the largest ratio over the lane changes is {worst_ratio:.2}; with the cautious plan (the mean cost over Θ̂'s five sigma points while √tr P_Θ > {CAUTIOUS_ABOVE} 1/m, `control::mpc::Cautious`) it is {worst_cautious:.2}. The oracle is not a bound on these times: the same cautious plan with its sigma points centred on Θ* (the estimator's covariance kept) reaches the lane sooner than the plan with Θ* alone in {sooner} of {} lane changes, and the cautious adaptive loop takes {lo:.2}–{hi:.2} × its time.{verdict}\n\n",
+        "\n**The estimate in the loop.** Median time to the target of the MPC over {} seeds. The adaptive MPC's lane changes are asked to take at most 1.2 × the oracle's: with certainty equivalence the largest ratio over the lane changes is {worst_ratio:.2}; with the cautious plan (the mean cost over Θ̂'s five sigma points while √tr P_Θ > {CAUTIOUS_ABOVE} 1/m, `control::mpc::Cautious`) it is {worst_cautious:.2}. {plan}\n\n",
         s.size.seeds,
-        against_own.len()
     ));
     out.push_str(&table(
         &[

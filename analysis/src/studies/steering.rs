@@ -96,7 +96,7 @@ impl Size {
             horizons_s: vec![30.0, 60.0, 120.0, 180.0],
             cadences_s: vec![5.0, 2.0, 1.0, 0.5],
             effort_cadences_s: vec![1.0, 0.5],
-            effort_iterations: 30,
+            effort_iterations: 60,
             open_loop_horizon_s: 60.0,
             open_loop: Search::new(4, 2, Stream::new("steering-open-loop").seed(0)),
             refine_per_minute: vec![120, 240],
