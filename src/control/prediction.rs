@@ -68,15 +68,27 @@ impl Predictor {
 
     /// One step toward `command`: the servo moves the angles, the plant is integrated with them
     /// linear across the step.
-    pub fn step(&self, (x, phi): Point, command: [f64; 2]) -> Point {
+    pub fn step(&self, point: Point, command: [f64; 2]) -> Point {
+        self.runge_kutta(point, command, |x, phi| self.rhs(x, phi))
+    }
+
+    /// One classical Runge–Kutta step toward `command` with `f` evaluated by `stage` at
+    /// `(x, φ)`, in stage order: the servo moves the angles, and the stages see them linear
+    /// across the step (`φ` at the start, their mean at the middle, `φ'` at the end).
+    fn runge_kutta(
+        &self,
+        (x, phi): Point,
+        command: [f64; 2],
+        mut stage: impl FnMut(&[f64; 6], &[f64; 2]) -> [f64; 6],
+    ) -> Point {
         let next = self.servo.step(phi, command, self.step_s);
         let mid = [0.5 * (phi[0] + next[0]), 0.5 * (phi[1] + next[1])];
         let h = self.step_s;
         let add = |a: &[f64; 6], k: &[f64; 6], c: f64| std::array::from_fn(|i| a[i] + c * k[i]);
-        let k1 = self.rhs(&x, &phi);
-        let k2 = self.rhs(&add(&x, &k1, 0.5 * h), &mid);
-        let k3 = self.rhs(&add(&x, &k2, 0.5 * h), &mid);
-        let k4 = self.rhs(&add(&x, &k3, h), &next);
+        let k1 = stage(&x, &phi);
+        let k2 = stage(&add(&x, &k1, 0.5 * h), &mid);
+        let k3 = stage(&add(&x, &k2, 0.5 * h), &mid);
+        let k4 = stage(&add(&x, &k3, h), &next);
         let out =
             std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
         (out, next)
@@ -111,27 +123,17 @@ impl Predictor {
     }
 
     /// [`Self::step`] (the same arithmetic, the same point) with its linearisation.
-    pub fn step_linearised(
-        &self,
-        (x, phi): Point,
-        command: [f64; 2],
-    ) -> (Point, StepLinearisation) {
-        let next = self.servo.step(phi, command, self.step_s);
-        let mid = [0.5 * (phi[0] + next[0]), 0.5 * (phi[1] + next[1])];
-        let h = self.step_s;
-        let add = |a: &[f64; 6], k: &[f64; 6], c: f64| std::array::from_fn(|i| a[i] + c * k[i]);
-        let s1 = self.stage(&x, &phi);
-        let s2 = self.stage(&add(&x, &s1.f, 0.5 * h), &mid);
-        let s3 = self.stage(&add(&x, &s2.f, 0.5 * h), &mid);
-        let s4 = self.stage(&add(&x, &s3.f, h), &next);
-        let out = std::array::from_fn(|i| {
-            x[i] + h / 6.0 * (s1.f[i] + 2.0 * s2.f[i] + 2.0 * s3.f[i] + s4.f[i])
+    pub fn step_linearised(&self, point: Point, command: [f64; 2]) -> (Point, StepLinearisation) {
+        let mut stages = [(SMatrix::<f64, 6, 6>::zeros(), SMatrix::<f64, 6, 2>::zeros()); 4];
+        let mut k = 0;
+        let next = self.runge_kutta(point, command, |x, phi| {
+            let s = self.stage(x, phi);
+            stages[k] = (s.a, s.b);
+            k += 1;
+            s.f
         });
-        let stages = [s1, s2, s3, s4].map(|s| (s.a, s.b));
-        (
-            (out, next),
-            StepLinearisation { step_s: h, servo: self.servo, angles: phi, command, stages },
-        )
+        let (step_s, servo, angles) = (self.step_s, self.servo, point.1);
+        (next, StepLinearisation { step_s, servo, angles, command, stages })
     }
 
     /// `steps` steps from `start` under `command(k)` at step `k` (counted from `first`), every
