@@ -64,6 +64,10 @@
 //! systems: stability and moving horizon approximations*, IEEE TAC 48 (2003); Ljung (1999) §11
 //! on recursive prediction-error methods.
 
+mod carry;
+
+pub use carry::{CARRY_ERROR_SD, CARRY_GROWTH};
+
 use std::collections::VecDeque;
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
@@ -137,9 +141,8 @@ pub struct Mhe<'a> {
     integrated: std::cell::RefCell<Vec<Integrated>>,
     /// Residual evaluations of the last solve (0 when the update did not solve).
     pub evaluations: usize,
-    /// The linearisation point `Θ_c` of the solves' carried evaluations: the last `Θ` at which a
-    /// solve integrated the window. Cleared with the integrations.
-    carried_from: std::cell::Cell<Option<V2>>,
+    /// The first-order carry's linearisation point and radius.
+    carry: carry::Carry,
     /// How far from `Θ_c`, in standard deviations of the last solve's covariance, a solve's
     /// evaluation is carried to first order instead of integrated (see the module
     /// documentation); 0 integrates every evaluation. The paper is silent;
@@ -153,25 +156,7 @@ pub struct Mhe<'a> {
     /// Samples integrated with their sensitivities so far, every integration counted: the
     /// estimator's work.
     integrated_samples: std::cell::Cell<usize>,
-    /// The carry's radius now, standard deviations: [`Mhe::carry_sigmas`] at most, shortened
-    /// where the last fresh integration found the carry's error too large (see
-    /// [`CARRY_ERROR_SD`]).
-    carry_radius: std::cell::Cell<f64>,
-    /// Samples in the window when `Θ_c` was integrated: the carry ends when the window has
-    /// grown by [`CARRY_GROWTH`] since.
-    carried_len: std::cell::Cell<usize>,
 }
-
-/// How much the window may grow past the linearisation point's integration before an evaluation
-/// is integrated afresh: the samples added since are integrated at `Θ_c` and carried, and the
-/// carry's error in them grows with their distance in time from the samples that measured it.
-pub const CARRY_GROWTH: f64 = 1.5;
-
-/// The largest shift of the minimiser, in standard deviations, that the first-order carry may
-/// cause: a hundredth, which adds at most 10⁻⁴ of the estimate's own variance. Each fresh
-/// integration of the window near the linearisation point measures what the carry would have
-/// got wrong there and sets the radius of the next carries so that their error stays below it.
-pub const CARRY_ERROR_SD: f64 = 1e-2;
 
 /// The plant state and sensitivity at the window's first samples, integrated from the anchor
 /// at `theta`.
@@ -253,12 +238,10 @@ impl<'a> Mhe<'a> {
             tip: std::cell::Cell::new(None),
             integrated: std::cell::RefCell::new(Vec::new()),
             evaluations: 0,
-            carried_from: std::cell::Cell::new(None),
+            carry: carry::Carry::new(Self::DEFAULT_CARRY_SIGMAS),
             carry_sigmas: Self::DEFAULT_CARRY_SIGMAS,
             carry_relative: Self::DEFAULT_CARRY_RELATIVE,
             integrated_samples: std::cell::Cell::new(0),
-            carry_radius: std::cell::Cell::new(Self::DEFAULT_CARRY_SIGMAS),
-            carried_len: std::cell::Cell::new(0),
         })
     }
 
@@ -310,7 +293,7 @@ impl<'a> Mhe<'a> {
             }
             if kept.len() > KEPT_INTEGRATIONS {
                 // The oldest, unless it is the linearisation point's.
-                let c = self.carried_from.get();
+                let c = self.carry.point();
                 let old = kept.iter().position(|e| c.is_none_or(|c| !same_bits(&e.theta, &c)));
                 kept.remove(old.unwrap_or(0));
             }
@@ -332,56 +315,6 @@ impl<'a> Mhe<'a> {
         let mut x_end = [0.0; 6];
         x_end.copy_from_slice(last.x.as_slice());
         Some((r, j, x_end, Matrix62::from_column_slice(last.s.as_slice())))
-    }
-
-    /// A solve's evaluation at `theta`: the window's integration there if one is kept; else,
-    /// near the linearisation point `Θ_c` (see the module documentation), `Θ_c`'s carried to
-    /// first order (`r ← r + J (Θ − Θ_c)`, the end state moved by `S (Θ − Θ_c)`); else a new
-    /// integration at `theta`, which becomes `Θ_c`.
-    fn solve_residuals(&self, theta: &V2, samples: &[(f64, [f64; 6])]) -> Option<WindowFit> {
-        let kept = self.integrated.borrow().iter().any(|c| same_bits(&c.theta, theta));
-        let Some(c) = self.carried_from.get().filter(|_| !kept) else {
-            let fit = self.window_residuals(theta, samples)?;
-            if !kept {
-                self.carried_from.set(Some(*theta));
-                self.carried_len.set(samples.len());
-            }
-            return Some(fit);
-        };
-        let d = theta - c;
-        let dv = DVector::from_column_slice(d.as_slice());
-        let (r, j, x_end, s_end) = self.window_residuals(&c, samples)?;
-        let sigmas = self.estimate.covariance.try_inverse().map(|i| (d.transpose() * i * d)[0]);
-        let near = sigmas
-            .is_some_and(|q| q <= self.carry_radius.get().min(self.carry_sigmas).powi(2))
-            && d.norm() <= self.carry_relative * c.norm()
-            && samples.len() as f64 <= CARRY_GROWTH * self.carried_len.get() as f64;
-        if near {
-            let dx = s_end * d;
-            let mut x = x_end;
-            for (xi, di) in x.iter_mut().zip(dx.iter()) {
-                *xi += di;
-            }
-            return Some((r + &j * dv, j, x, s_end));
-        }
-        // Integrated afresh: what the carry would have got wrong over this move, `δ = r(Θ) −
-        // r(Θ_c) − J_c (Θ − Θ_c)`, moves the minimiser by `‖δ‖` projected on `J`'s columns, in
-        // standard deviations of the window's information. That error grows as the move's
-        // square, so the largest move whose error stays [`CARRY_ERROR_SD`] sets the radius.
-        let fit = self.window_residuals(theta, samples)?;
-        let delta = &fit.0 - (r + &j * &dv);
-        let (jt, info) = (fit.1.transpose(), fit.1.transpose() * &fit.1);
-        let g = &jt * delta;
-        let error = info.clone().try_inverse().map(|i| (g.transpose() * i * &g)[0].sqrt());
-        let moved = (dv.transpose() * info * &dv)[0].sqrt();
-        let radius = match error {
-            Some(e) if e > 0.0 && moved.is_finite() => moved * (CARRY_ERROR_SD / e).sqrt(),
-            _ => self.carry_sigmas,
-        };
-        self.carry_radius.set(radius.min(self.carry_sigmas));
-        self.carried_from.set(Some(*theta));
-        self.carried_len.set(samples.len());
-        Some(fit)
     }
 
     /// Re-solves the window from the last estimate.
@@ -423,7 +356,7 @@ impl<'a> Mhe<'a> {
         self.estimate = Estimate { theta, covariance };
         self.evaluations = evaluations;
         // The solution's integration and the linearisation point's, whichever are kept.
-        let c = self.carried_from.get();
+        let c = self.carry.point();
         self.integrated
             .borrow_mut()
             .retain(|e| same_bits(&e.theta, &theta) || c.is_some_and(|c| same_bits(&e.theta, &c)));
@@ -474,8 +407,8 @@ impl<'a> Mhe<'a> {
             kept.retain(|c| same_bits(&c.theta, &theta) && c.out.len() >= n_old);
             // Integrations from the old anchor at another `Θ` are gone, `Θ_c`'s with them
             // (unless it is `Θ̂`, whose integration is kept).
-            if self.carried_from.get().is_some_and(|c| !same_bits(&c, &theta)) {
-                self.carried_from.set(None);
+            if self.carry.point().is_some_and(|c| !same_bits(&c, &theta)) {
+                self.carry.clear();
             }
             for c in kept.iter_mut() {
                 c.out.drain(..n_old);
@@ -503,7 +436,7 @@ impl<'a> Mhe<'a> {
         let s0 = DMatrix::zeros(6, 2);
         let out = sensitivities_at_step_from(&plant, 0.0, &x0, &s0, &[self.t_a], self.step_s)?;
         self.integrated.borrow_mut().clear();
-        self.carried_from.set(None);
+        self.carry.clear();
         self.x_a.copy_from_slice(out[0].x.as_slice());
         self.s_a = Matrix62::from_column_slice(out[0].s.as_slice());
         Ok(())
@@ -594,7 +527,7 @@ impl Recursive for Mhe<'_> {
 
     fn follow(&mut self, log: super::plant::AngleLog) {
         self.integrated.borrow_mut().clear();
-        self.carried_from.set(None);
+        self.carry.clear();
         self.tip.set(None);
         self.plant.follow(log);
     }
