@@ -277,6 +277,7 @@ pub fn report(s: &SteeringStudy) -> String {
     let has_effort = s.size.effort_cadences_s.contains(&default);
     let mut rows = Vec::new();
     let (mut met, mut met_effort, mut short) = (0, 0, Vec::new());
+    let (mut met_within, mut banked) = (0, Vec::new());
     for (flow, _) in FLOWS {
         let (hi_by, lo_by) = envelope_at(s, flow, 0.0, t_cmp);
         let ((hi, _), (lo, _)) = (hi_by.clone(), lo_by.clone());
@@ -293,6 +294,25 @@ pub fn report(s: &SteeringStudy) -> String {
             met_effort += usize::from(a / hi >= 0.9) + usize::from(b / lo >= 0.9);
         }
         met += usize::from(a / hi >= 0.9) + usize::from(b / lo >= 0.9);
+        // Within the river: a bank caps the displacement from the centreline at the half-width,
+        // and a drifter past it has reached the bank.
+        match half_width_m(flow) {
+            Some(cap) => {
+                let within = |v: f64, e: f64| v.abs().min(cap) / e.abs().min(cap);
+                let (ra, rb) = (within(a, hi), within(b, lo));
+                row.push(format!("{:.0} % / {:.0} %", 100.0 * ra, 100.0 * rb));
+                met_within += usize::from(ra >= 0.9) + usize::from(rb >= 0.9);
+                banked.push(format!(
+                    "{:.0} % of it (largest) and {:.0} % (smallest) in the {flow} flow",
+                    100.0 * ra,
+                    100.0 * rb
+                ));
+            }
+            None => {
+                row.push("— (no banks)".to_string());
+                met_within += usize::from(a / hi >= 0.9) + usize::from(b / lo >= 0.9);
+            }
+        }
         for (ratio, (_, by), side) in [(a / hi, hi_by, "largest"), (b / lo, lo_by, "smallest")] {
             if ratio < 0.9 {
                 short.push(format!("{flow} {side} ({by})"));
@@ -306,6 +326,7 @@ pub fn report(s: &SteeringStudy) -> String {
     if has_effort {
         header.push(&effort_header);
     }
+    header.push("within the banks: MPC / the bank's distance where the envelope is past it (largest / smallest)");
     out.push_str(&table(&header, &rows));
     let pairs = 2 * FLOWS.len();
     let with_effort = if has_effort {
@@ -323,6 +344,11 @@ pub fn report(s: &SteeringStudy) -> String {
     };
     out.push_str(&format!(
         "\nThe default reaches 90 % of the envelope in {met} of {pairs} directions{with_effort}.{shortfall}\n"
+    ));
+    let half = half_width_m("parabolic").unwrap_or(f64::NAN);
+    out.push_str(&format!(
+        "\n**Within the banks.** The parabolic envelope at {t_cmp:.0} s lies past the banks (±{half} m): it is a drifter carried out into the still water beyond them, which the presets' model allows and a river does not. Measured against what the river allows (the bank's distance where the envelope is past it; a drifter past the bank has reached it), the default reaches {}, and 90 % in {met_within} of {pairs} directions when the uniform flow, which has no banks, is counted against its envelope as above. This is a second reading of the goal beside the first, not a replacement for it: in the model, the envelope above stands.\n",
+        banked.join(", ")
     ));
     // Tasks.
     out.push_str(&format!(
