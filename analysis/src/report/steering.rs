@@ -237,10 +237,18 @@ pub fn report(s: &SteeringStudy) -> String {
             " The refinement, level by level over the best feedback run (in the direction asked for): {}. PANOC met its tolerance in {converged} of {} solves. {}\n\n",
             gains.join("; "),
             s.refined.len(),
-            if last_gain <= 0.05 && converged == s.refined.len() {
-                format!("The last level adds at most {:.0} %: the envelope has converged in the family's richness to that level.", 100.0 * last_gain)
-            } else {
-                format!("The last level still adds up to {:.0} %{}: the envelope has **not** converged in the family's richness, and its values are lower bounds that richer schedules and longer searches may still raise.", 100.0 * last_gain, if converged < s.refined.len() { " and PANOC stopped on its budget" } else { "" })
+            {
+                let richness = if last_gain <= 0.05 {
+                    format!("The last level ({last}/min) adds at most {:.0} %: in the family's richness the envelope has converged to that level.", 100.0 * last_gain)
+                } else {
+                    format!("The last level ({last}/min) still adds up to {:.0} %: the envelope has **not** converged in the family's richness.", 100.0 * last_gain)
+                };
+                let search = if converged < s.refined.len() {
+                    format!(" PANOC stopped on its budget ({} iterations) in {} of {} solves: the search has **not** converged, and the values are lower bounds that a longer search may still raise.", s.size.refine.max_iterations, s.refined.len() - converged, s.refined.len())
+                } else {
+                    String::new()
+                };
+                richness + &search
             }
         ));
     } else {

@@ -99,19 +99,23 @@ impl Size {
             effort_iterations: 60,
             open_loop_horizon_s: 60.0,
             open_loop: Search::new(4, 2, Stream::new("steering-open-loop").seed(0)),
-            refine_per_minute: vec![120, 240],
+            // The last level, one segment per planning step, is the richest schedule the
+            // planning model can express.
+            refine_per_minute: vec![120, 240, 1200],
             // A 0.05-s planning model: at the default 0.1 s, PANOC found schedules worth 0.2 m
             // more in the model than on the loop's integration (parabolic flow, 120/min); at
-            // 0.05 s the two agree within 0.005 m.
-            refine: Search { step_s: 0.05, max_iterations: 200, ..Search::new(0, 0, 0) },
+            // 0.05 s the two agree within 0.005 m. 1000 iterations a level: with the adjoint
+            // gradient the four refinements take seconds, and PANOC still gains at 3000 (the
+            // full run's budget).
+            refine: Search { step_s: 0.05, max_iterations: 1000, ..Search::new(0, 0, 0) },
         }
     }
 
-    /// The full run (`make control-full`): 50 seeds, and the refinement with PANOC's default
-    /// budget of 300 iterations (the pipeline's 200 keep the study inside its six minutes).
+    /// The full run (`make control-full`): 50 seeds, and the refinement with 3000 PANOC
+    /// iterations a level (the pipeline's 1000 stop on their budget).
     pub fn full() -> Size {
         let pipeline = Size::pipeline();
-        let refine = Search { max_iterations: 300, ..pipeline.refine };
+        let refine = Search { max_iterations: 3000, ..pipeline.refine };
         Size { seeds: 50, refine, ..pipeline }
     }
 }
