@@ -487,5 +487,57 @@ pub fn report(s: &SteeringStudy) -> String {
         "\nWith Θ fixed at the corner the loop's state filter believes a wrong model with no process noise, so its state estimate leaves the truth and the controller holds the lane it *thinks* it is in: the median |x̂ − x| at the end of the fixed-Θ MPC lane changes is {:.3} m (the oracle's and the adaptive's are in the table). That, not the plan, is why a non-adaptive controller misses: its error is invisible to it.\n",
         median(fixed_state)
     ));
+    out.push_str(&heading_holds(s));
     out
+}
+
+/// Why a heading is lost late in the parabolic flow: the seeded MPC runs of each heading hold
+/// (every Θ source), their end position across the stream against their end heading error.
+fn heading_holds(s: &SteeringStudy) -> String {
+    let runs = |flow: &str| -> Vec<&RunRow> {
+        s.rows
+            .iter()
+            .filter(|r| {
+                r.task.heading_rad.is_some()
+                    && r.task.flow == flow
+                    && r.controller == ControllerKind::Mpc
+                    && r.source != Source::Fixed
+                    && r.seed.is_some()
+            })
+            .collect()
+    };
+    let (parabolic, uniform) = (runs("parabolic"), runs("uniform"));
+    if parabolic.is_empty() || uniform.is_empty() {
+        return String::new();
+    }
+    let mut by_x: Vec<&RunRow> = parabolic.clone();
+    by_x.sort_by(|a, b| a.end_x_m.abs().total_cmp(&b.end_x_m.abs()));
+    let half = by_x.len() / 2;
+    let deg = |v: &[&RunRow]| median(v.iter().map(|r| r.end_error.abs().to_degrees()).collect());
+    let (near, far) = (deg(&by_x[..half]), deg(&by_x[half..]));
+    let xs: Vec<f64> = parabolic.iter().map(|r| r.end_x_m).collect();
+    let (lo, hi) =
+        xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let estimate = median(
+        parabolic
+            .iter()
+            .chain(&uniform)
+            .map(|r| r.state_heading_error_rad.abs().to_degrees())
+            .collect(),
+    );
+    format!(
+        "\n**Headings in the sheared flow.** A drifter held at {:.0}° in the parabolic flow slides across the stream: over its {} seeded MPC runs (every Θ source but the fixed one) x at the end of the {:.0}-s record lies between {lo:+.3} and {hi:+.3} m (median {:+.3} m). In the half of them that ended nearer the centreline the heading error at the end is {:.1}° on median, in the half that ended further out {:.1}°; in the uniform flow, which has no shear, {:.1}°.{} The loop's heading estimate at the end is {estimate:.2}° from the truth on median over both flows' runs.\n",
+        HEADING_TARGET_RAD.to_degrees(),
+        parabolic.len(),
+        s.size.horizon_s,
+        median(xs.clone()),
+        near,
+        far,
+        deg(&uniform),
+        if far > near {
+            " Off the centreline the shear of the flow turns the drifter, and once its speed through the water is spent the rudders no longer hold it against that: the runs that the early turn carried further across lost more of the heading late (a pattern over these runs, not a test of it)."
+        } else {
+            " The runs that ended further out did not lose more of the heading."
+        },
+    )
 }

@@ -294,6 +294,12 @@ pub struct RunRow {
     pub theta_error: f64,
     /// The loop's state estimate minus the truth in `x` at the end, m.
     pub state_error_m: f64,
+    /// The true cross-stream position at the end, m.
+    pub end_x_m: f64,
+    /// The tracked error at the end (m, or rad for a heading).
+    pub end_error: f64,
+    /// The loop's state estimate minus the truth in the heading at the end, rad.
+    pub state_heading_error_rad: f64,
     /// Mean wall time per second of record, ms.
     pub cost_ms_per_s: f64,
 }
@@ -351,7 +357,19 @@ pub fn job_count(size: &Size) -> usize {
 }
 
 /// The metrics of one run of `task`.
-fn metrics(r: &LoopRun, task: &Task, star: V2) -> (Option<f64>, Option<f64>, f64, f64, f64) {
+/// What [`metrics`] measures of a run, in [`RunRow`]'s units.
+struct Metrics {
+    time: Option<f64>,
+    rms: Option<f64>,
+    travel: f64,
+    theta_error: f64,
+    state_error: f64,
+    end_x: f64,
+    end_error: f64,
+    state_heading_error: f64,
+}
+
+fn metrics(r: &LoopRun, task: &Task, star: V2) -> Metrics {
     let n = r.t.len();
     let mut last_out = None;
     for k in 0..n {
@@ -373,7 +391,17 @@ fn metrics(r: &LoopRun, task: &Task, star: V2) -> (Option<f64>, Option<f64>, f64
         r.angles.windows(2).map(|w| (w[1][0] - w[0][0]).abs() + (w[1][1] - w[0][1]).abs()).sum();
     let theta_error = (r.theta[n - 1] - star).norm();
     let state_error = r.state[n - 1][0] - r.truth[n - 1][0];
-    (time, rms, travel, theta_error, state_error)
+    let state_heading_error = drifter::plane::wrap_angle(r.state[n - 1][4] - r.truth[n - 1][4]);
+    Metrics {
+        time,
+        rms,
+        travel,
+        theta_error,
+        state_error,
+        end_x: r.truth[n - 1][0],
+        end_error: task.error(&r.truth[n - 1]),
+        state_heading_error,
+    }
 }
 
 /// Runs the study; `progress(done)` as jobs finish.
@@ -459,18 +487,21 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
                         ))
                     })?;
             let cost = began.elapsed().as_secs_f64() * 1e3 / size.horizon_s;
-            let (time, rms, travel, theta_error, state_error) = metrics(&r, &task, star);
+            let m = metrics(&r, &task, star);
             tick();
             let row = RunRow {
                 task,
                 controller,
                 source,
                 seed,
-                time_to_lane_s: time,
-                rms_after_m: rms,
-                travel_rad: travel,
-                theta_error,
-                state_error_m: state_error,
+                time_to_lane_s: m.time,
+                rms_after_m: m.rms,
+                travel_rad: m.travel,
+                theta_error: m.theta_error,
+                state_error_m: m.state_error,
+                end_x_m: m.end_x,
+                end_error: m.end_error,
+                state_heading_error_rad: m.state_heading_error,
                 cost_ms_per_s: cost,
             };
             let trace = (first && seed.is_some() && task == FIGURE_TASK).then_some(Trace {

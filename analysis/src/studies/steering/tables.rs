@@ -29,6 +29,9 @@ pub fn frame(study: &SteeringStudy) -> Result<DataFrame> {
         f("travel_rad", &|x| x.travel_rad),
         f("theta_error_per_m", &|x| x.theta_error),
         f("state_error_m", &|x| x.state_error_m),
+        f("end_x_m", &|x| x.end_x_m),
+        f("end_error", &|x| x.end_error),
+        f("state_heading_error_rad", &|x| x.state_heading_error_rad),
     ])?)
 }
 
