@@ -105,18 +105,10 @@ impl Size {
             // A 0.05-s planning model: at the default 0.1 s, PANOC found schedules worth 0.2 m
             // more in the model than on the loop's integration (parabolic flow, 120/min); at
             // 0.05 s the two agree within 0.005 m. 1000 iterations a level: with the adjoint
-            // gradient the four refinements take seconds, and PANOC still gains at 3000 (the
-            // full run's budget).
+            // gradient the four refinements take seconds; PANOC still gains at 3000 (1-3 % on
+            // the uniform flow's last level), so the envelope stays a lower bound.
             refine: Search { step_s: 0.05, max_iterations: 1000, ..Search::new(0, 0, 0) },
         }
-    }
-
-    /// The full run (`make control-full`): 50 seeds, and the refinement with 3000 PANOC
-    /// iterations a level (the pipeline's 1000 stop on their budget).
-    pub fn full() -> Size {
-        let pipeline = Size::pipeline();
-        let refine = Search { max_iterations: 3000, ..pipeline.refine };
-        Size { seeds: 50, refine, ..pipeline }
     }
 }
 
