@@ -65,13 +65,14 @@
 //! on recursive prediction-error methods.
 
 mod carry;
+mod window;
 
 pub use carry::{CARRY_ERROR_SD, CARRY_GROWTH};
 
 use std::collections::VecDeque;
 
-use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
-use nalgebra::{storage::Owned, DMatrix, DVector, Dyn, Matrix2, U2};
+use levenberg_marquardt::LevenbergMarquardt;
+use nalgebra::{DMatrix, DVector, Matrix2};
 
 use super::error::IdentifyError;
 use super::fisher::crlb;
@@ -324,7 +325,7 @@ impl<'a> Mhe<'a> {
         let root = self.f_a.cholesky().ok_or(IdentifyError::SingularInnovation {
             time_s: samples.last().map_or(self.t_a, |s| s.0),
         })?;
-        let problem = Window {
+        let mut problem = window::Window {
             mhe: self,
             samples: &samples,
             arrival: root.l().transpose(),
@@ -332,7 +333,6 @@ impl<'a> Mhe<'a> {
             at: None,
             evaluations: 0,
         };
-        let mut problem = problem;
         problem.evaluate();
         let gtol = problem.at.as_ref().map_or(0.0, |(r, j)| orthogonality_tolerance(r, j));
         let lm = LevenbergMarquardt::new()
@@ -530,60 +530,6 @@ impl Recursive for Mhe<'_> {
         self.carry.clear();
         self.tip.set(None);
         self.plant.follow(log);
-    }
-}
-
-/// One window's least-squares problem in `Θ`.
-struct Window<'m, 'a> {
-    mhe: &'m Mhe<'a>,
-    samples: &'m [(f64, [f64; 6])],
-    /// `Lᵀ` with `L Lᵀ = F_a`: the arrival cost's whitening.
-    arrival: Matrix2<f64>,
-    theta: V2,
-    at: Option<(DVector<f64>, DMatrix<f64>)>,
-    evaluations: usize,
-}
-
-impl Window<'_, '_> {
-    fn evaluate(&mut self) {
-        self.evaluations += 1;
-        self.at = self.mhe.solve_residuals(&self.theta, self.samples).map(|(r, j, _, _)| {
-            let m = r.len() + 2;
-            let arrival = self.arrival * (self.theta - self.mhe.m_a);
-            let mut rr = DVector::zeros(m);
-            let mut jj = DMatrix::zeros(m, 2);
-            rr[0] = arrival.x;
-            rr[1] = arrival.y;
-            jj.view_mut((0, 0), (2, 2)).copy_from(&self.arrival);
-            rr.rows_mut(2, r.len()).copy_from(&r);
-            jj.view_mut((2, 0), (r.len(), 2)).copy_from(&j);
-            (rr, jj)
-        });
-    }
-}
-
-impl LeastSquaresProblem<f64, Dyn, U2> for Window<'_, '_> {
-    type ResidualStorage = Owned<f64, Dyn>;
-    type JacobianStorage = Owned<f64, Dyn, U2>;
-    type ParameterStorage = Owned<f64, U2>;
-
-    fn set_params(&mut self, x: &nalgebra::Vector2<f64>) {
-        self.theta = *x;
-        self.evaluate();
-    }
-
-    fn params(&self) -> nalgebra::Vector2<f64> {
-        self.theta
-    }
-
-    fn residuals(&self) -> Option<DVector<f64>> {
-        self.at.as_ref().map(|(r, _)| r.clone())
-    }
-
-    fn jacobian(&self) -> Option<nalgebra::OMatrix<f64, Dyn, U2>> {
-        self.at
-            .as_ref()
-            .map(|(_, j)| nalgebra::OMatrix::<f64, Dyn, U2>::from_column_slice(j.as_slice()))
     }
 }
 

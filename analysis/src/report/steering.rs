@@ -518,6 +518,7 @@ fn heading_holds(s: &SteeringStudy) -> String {
     let xs: Vec<f64> = parabolic.iter().map(|r| r.end_x_m).collect();
     let (lo, hi) =
         xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let x_median = median(xs);
     let estimate = median(
         parabolic
             .iter()
@@ -526,11 +527,10 @@ fn heading_holds(s: &SteeringStudy) -> String {
             .collect(),
     );
     format!(
-        "\n**Headings in the sheared flow.** A drifter held at {:.0}° in the parabolic flow slides across the stream: over its {} seeded MPC runs (every Θ source but the fixed one) x at the end of the {:.0}-s record lies between {lo:+.3} and {hi:+.3} m (median {:+.3} m). In the half of them that ended nearer the centreline the heading error at the end is {:.1}° on median, in the half that ended further out {:.1}°; in the uniform flow, which has no shear, {:.1}°.{} The loop's heading estimate at the end is {estimate:.2}° from the truth on median over both flows' runs.\n",
+        "\n**Headings in the sheared flow.** A drifter held at {:.0}° in the parabolic flow slides across the stream: over its {} seeded MPC runs (every Θ source but the fixed one) x at the end of the {:.0}-s record lies between {lo:+.3} and {hi:+.3} m (median {x_median:+.3} m). In the half of them that ended nearer the centreline the heading error at the end is {:.1}° on median, in the half that ended further out {:.1}°; in the uniform flow, which has no shear, {:.1}°.{} The loop's heading estimate at the end is {estimate:.2}° from the truth on median over both flows' runs.\n",
         HEADING_TARGET_RAD.to_degrees(),
         parabolic.len(),
         s.size.horizon_s,
-        median(xs.clone()),
         near,
         far,
         deg(&uniform),

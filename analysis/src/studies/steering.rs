@@ -348,7 +348,6 @@ pub fn job_count(size: &Size) -> usize {
     envelope + open_loop + runs
 }
 
-/// The metrics of one run of `task`.
 /// What [`metrics`] measures of a run, in [`RunRow`]'s units.
 struct Metrics {
     time: Option<f64>,
@@ -361,6 +360,7 @@ struct Metrics {
     state_heading_error: f64,
 }
 
+/// The metrics of one run of `task`.
 fn metrics(r: &LoopRun, task: &Task, star: V2) -> Metrics {
     let n = r.t.len();
     let mut last_out = None;
