@@ -126,10 +126,20 @@ fn mpc_replan(
     black_box(mpc.plan(black_box(20.0), point).1)
 }
 
+// One re-plan of the controller to a 60-s deadline with 30 s to go (`common::deadline_mpc`).
+#[library_benchmark]
+#[bench::parabolic_constant(setup = common::deadline_mpc)]
+fn mpc_deadline_replan(
+    (mut mpc, point): (drifter::control::mpc::Mpc, drifter::control::prediction::Point),
+) -> f64 {
+    black_box(mpc.plan(black_box(30.0), point).1)
+}
+
 library_benchmark_group!(
     name = core;
     benchmarks = rhs_closed_loop_x1000, simulate_30s, superposition_basis_30s,
-        grid_evaluation_101x101, literal_point, fisher_30s, online_update, mpc_replan
+        grid_evaluation_101x101, literal_point, fisher_30s, online_update, mpc_replan,
+        mpc_deadline_replan
 );
 
 main!(library_benchmark_groups = core);

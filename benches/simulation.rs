@@ -111,7 +111,7 @@ fn online_update(c: &mut Criterion) {
 
 /// One re-plan of the model-predictive controller (its default tuning, `Θ` known) 20 s into a
 /// lane change of 1 m from the centreline, warm-started from the plan before it: what the
-/// drifter's computer does once a second.
+/// drifter's computer does once a second; and re-plans of the same controller to a deadline.
 fn mpc_replan(c: &mut Criterion) {
     use criterion::BatchSize;
     let (mpc, point) = common::warmed_mpc();
@@ -124,6 +124,20 @@ fn mpc_replan(c: &mut Criterion) {
             BatchSize::PerIteration,
         )
     });
+    // Planning to a 60-s deadline (`Mpc::to_deadline`): the first re-plan of a push (60 s to
+    // go, its longest) and the median one (30 s to go).
+    let (deadline, start) = common::deadline_mpc();
+    for (name, t) in
+        [("to a 60-s deadline, 60 s to go", 0.0), ("to a 60-s deadline, 30 s to go", 30.0)]
+    {
+        g.bench_function(name, |b| {
+            b.iter_batched(
+                || deadline.clone(),
+                |mut m| black_box(m.plan(t, start)),
+                BatchSize::PerIteration,
+            )
+        });
+    }
     g.finish();
 }
 

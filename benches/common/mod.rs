@@ -85,3 +85,19 @@ pub fn warmed_mpc() -> (drifter::control::mpc::Mpc, drifter::control::prediction
     let r = run(&s, &mut mpc, servo, ThetaSource::Oracle, None, start, 20.0).unwrap();
     (mpc, (*r.state.last().unwrap(), *r.angles.last().unwrap()))
 }
+
+/// The model-predictive controller planning to a 60-s deadline (`MpcTuning::TO_DEADLINE`, `Θ`
+/// known) from the centreline of the parabolic flow, its plan the preset angles held, and the
+/// start: each re-plan from it costs what one with as many seconds to go costs in a push.
+pub fn deadline_mpc() -> (drifter::control::mpc::Mpc, drifter::control::prediction::Point) {
+    use drifter::control::closed_loop::Servo;
+    use drifter::control::mpc::{Mpc, MpcTuning};
+    use drifter::control::reachable::start_of;
+    let s = Scenario::paper(Case::ParabolicConstant);
+    let servo = Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: 1.0 };
+    let star = s.drifter().theta_star();
+    let mut mpc = Mpc::new(&s, servo, &star, 100.0, MpcTuning::TO_DEADLINE).unwrap();
+    let start = start_of(&s, 0.0);
+    mpc.to_deadline(60.0, 0.0, (0..120).flat_map(|_| start.1).collect());
+    (mpc, start)
+}

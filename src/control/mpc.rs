@@ -15,6 +15,14 @@
 //! times (its last segment extended). With `Θ̂` from an online estimator this is
 //! certainty-equivalence adaptive control; with `Θ*` it is the oracle.
 //!
+//! **To a deadline** ([`Mpc::to_deadline`]): for a push as far as possible by a given time, the
+//! horizon shrinks to the deadline instead of receding, only the end error and the command
+//! changes count (`J = w_T (x_N − x*)² + w_u Σ_j |c_j − c_{j−1}|²`, `x*` far beyond reach), and
+//! the first plan is given: an open-loop plan computed before the start. A receding horizon
+//! of 10 s cannot see what a turn now is worth a minute later; a shrinking one from a cold
+//! start stays in the first basin PANOC finds. With segments shorter than the re-plan cadence
+//! the plan's own commands apply between re-plans.
+//!
 //! The paper is silent on control: the horizon, segment, cadence and weights are named fields
 //! ([`MpcTuning`]) and the study states the values it uses.
 
@@ -83,6 +91,28 @@ impl MpcTuning {
     };
 }
 
+impl MpcTuning {
+    /// The tuning of a push to a deadline ([`Mpc::to_deadline`]): re-plan every second over
+    /// 0.5-s segments to the deadline, on a 0.1-s planning step (a segment must be a whole
+    /// number of the loop's 0.1-s samples), 30 PANOC iterations, the command changes weighted
+    /// as in [`MpcTuning::DEFAULT`]. Chosen on the steering study's 60-s push from the
+    /// centreline (`Θ` known, warm-started from the open-loop refinement of the envelope):
+    /// against the envelope found without it, 1-s segments on a 0.2-s step reached 83 to 99 %,
+    /// 0.5-s segments 95 to 102 % (noise-free, one run each); 0.25-s segments cannot be applied
+    /// between 0.1-s samples.
+    pub const TO_DEADLINE: MpcTuning = MpcTuning {
+        period_s: 1.0,
+        segment_s: 0.5,
+        segments: 20,
+        terminal_weight: 1.0,
+        change_weight: 1e-4,
+        max_iterations: 30,
+        tolerance: 1e-6,
+        step_s: 0.1,
+        heading_drift_s: 0.0,
+    };
+}
+
 /// The controller.
 #[derive(Debug, Clone)]
 pub struct Mpc {
@@ -106,6 +136,12 @@ pub struct Mpc {
     pub centred_on: Option<V2>,
     /// The other sigma points of the present plan, with their weights relative to `Θ̂`'s.
     others: Vec<(f64, Predictor)>,
+    /// Plan to this time instead of over a receding horizon, s (`None`: receding): the horizon
+    /// shrinks to the deadline, and only the error at its end counts (with the command
+    /// changes). See [`Mpc::to_deadline`].
+    pub deadline_s: Option<f64>,
+    /// The time of the last re-plan, s (`None` before the first).
+    replanned_at: Option<f64>,
 }
 
 /// The sigma points of a cautious plan: `Θ̂` and `Θ̂ ± √(n + κ) L e_i` (`L Lᵀ = P_Θ`, `n = 2`,
@@ -144,6 +180,8 @@ struct Tracking {
     /// Seconds over which the turn rate left at the horizon's end is counted into a heading's
     /// end error (zero for a lateral target).
     drift_s: f64,
+    /// Weight of the averaged error (zero when planning to a deadline).
+    stage_weight: f64,
 }
 
 impl Tracking {
@@ -165,14 +203,14 @@ impl Tracking {
 
 impl Objective for Tracking {
     fn stage(&self, _k: usize, p: &Point) -> f64 {
-        self.error(p).powi(2) / self.steps as f64
+        self.stage_weight * self.error(p).powi(2) / self.steps as f64
     }
     fn terminal(&self, p: &Point) -> f64 {
         self.terminal_weight * self.end_error(p).powi(2)
     }
     fn stage_gradient(&self, _k: usize, p: &Point) -> Option<[f64; 6]> {
         let mut g = [0.0; 6];
-        g[self.row] = 2.0 * self.error(p) / self.steps as f64;
+        g[self.row] = 2.0 * self.stage_weight * self.error(p) / self.steps as f64;
         Some(g)
     }
     fn terminal_gradient(&self, p: &Point) -> Option<[f64; 6]> {
@@ -206,13 +244,24 @@ impl Mpc {
             cautious_above: None,
             centred_on: None,
             others: Vec::new(),
+            deadline_s: None,
+            replanned_at: None,
         })
+    }
+
+    /// Plans to `deadline_s` from now on, warm-started from `plan`: the commands of each of
+    /// the tuning's segments from `t0`, as [`Mpc::plan`] returns them (an open-loop plan
+    /// computed before the start, [`super::reachable::extreme`]; or the angles held).
+    pub fn to_deadline(&mut self, deadline_s: f64, t0: f64, plan: Vec<f64>) {
+        self.deadline_s = Some(deadline_s);
+        self.plan = Some((t0, plan));
     }
 
     /// Drops the last plan: the next re-plan starts cold, from the present angles held, instead
     /// of warm from the last plan.
     pub fn forget_plan(&mut self) {
         self.plan = None;
+        self.replanned_at = None;
     }
 
     /// The plan at `t` from `(x, φ)`: the commands of each segment, and the cost.
@@ -220,14 +269,18 @@ impl Mpc {
         let tuning = self.tuning;
         let steps_per_segment =
             (tuning.segment_s / self.predictor.step_s).round().max(1.0) as usize;
-        let steps = steps_per_segment * tuning.segments;
+        let segments = match self.deadline_s {
+            Some(d) => (((d - t) / tuning.segment_s - 1e-9).ceil().max(1.0)) as usize,
+            None => tuning.segments,
+        };
+        let steps = steps_per_segment * segments;
         let schedule = PiecewiseConstant {
-            segments: tuning.segments,
+            segments,
             steps_per_segment,
             limits_rad: self.predictor.servo.limits_rad,
         };
         let mut u: Vec<f64> = match &self.plan {
-            Some((t0, old)) => (0..tuning.segments)
+            Some((t0, old)) => (0..segments)
                 .flat_map(|j| {
                     let at = t + j as f64 * tuning.segment_s - t0;
                     let i = ((at / tuning.segment_s + 1e-9).floor().max(0.0) as usize)
@@ -235,7 +288,7 @@ impl Mpc {
                     [old[2 * i], old[2 * i + 1]]
                 })
                 .collect(),
-            None => (0..tuning.segments).flat_map(|_| start.1).collect(),
+            None => (0..segments).flat_map(|_| start.1).collect(),
         };
         let (target, row) = match self.target_heading_rad {
             Some(h) => (h, crate::model::row::HEADING),
@@ -243,14 +296,16 @@ impl Mpc {
         };
         let drift_s = if row == crate::model::row::HEADING { tuning.heading_drift_s } else { 0.0 };
         let terminal_weight = tuning.terminal_weight;
-        let objective = Tracking { target, row, steps, terminal_weight, drift_s };
+        let stage_weight = if self.deadline_s.is_some() { 0.0 } else { 1.0 };
+        let objective = Tracking { target, row, steps, terminal_weight, drift_s, stage_weight };
         let shooting = Shooting { predictor: &self.predictor, start, schedule, objective, steps };
         let changes = Changes { weight: tuning.change_weight, angles: start.1 };
         let others: Vec<(f64, Shooting<'_, PiecewiseConstant, Tracking>)> = self
             .others
             .iter()
             .map(|(w, predictor)| {
-                let objective = Tracking { target, row, steps, terminal_weight, drift_s };
+                let objective =
+                    Tracking { target, row, steps, terminal_weight, drift_s, stage_weight };
                 (*w, Shooting { predictor, start, schedule, objective, steps })
             })
             .collect();
@@ -320,10 +375,19 @@ impl super::shooting::Penalty for Spread<'_> {
 
 impl Controller for Mpc {
     fn period_s(&self) -> f64 {
-        self.tuning.period_s
+        self.tuning.period_s.min(self.tuning.segment_s)
     }
 
     fn command(&mut self, t: f64, observed: &Observation, estimate: &Estimate) -> [f64; 2] {
+        // Between re-plans (segments shorter than the cadence), the plan's own commands.
+        if let (Some(at), Some((t0, u))) = (self.replanned_at, &self.plan) {
+            if t - at < self.tuning.period_s - 1e-9 {
+                let i = (((t - t0) / self.tuning.segment_s + 1e-9).floor().max(0.0) as usize)
+                    .min(u.len() / 2 - 1);
+                return [u[2 * i], u[2 * i + 1]];
+            }
+        }
+        self.replanned_at = Some(t);
         // Certainty equivalence: plan with Θ̂ (kept as it was if it is not physical).
         let estimate = &Estimate {
             theta: self.centred_on.unwrap_or(estimate.theta),
@@ -366,5 +430,34 @@ mod tests {
             / total;
         assert!((mean - e.theta).norm() < 1e-12, "mean {mean:?}");
         assert!((cov - p).norm() < 1e-12, "covariance {cov:?} against {p:?}");
+    }
+
+    /// To a deadline, the horizon shrinks to it (a re-plan at 55 s of a 60-s push has ten
+    /// 0.5-s segments), and between re-plans the plan's own next segment applies: what lets a
+    /// plan finer than the re-plan cadence be flown as planned.
+    #[test]
+    fn to_a_deadline_the_horizon_shrinks_and_the_plan_is_flown_between_re_plans() {
+        use crate::input::RudderInput;
+        use crate::scenario::{Case, Scenario};
+        let s = Scenario::paper(Case::ParabolicConstant);
+        let servo = Servo { limits_rad: s.rudder_limits_rad, slew_rad_s: 1.0 };
+        let star = s.drifter().theta_star();
+        let tuning = MpcTuning::TO_DEADLINE;
+        let mut mpc = Mpc::new(&s, servo, &star, 100.0, tuning).unwrap();
+        let angles = [s.input.angle(0, 0.0), s.input.angle(1, 0.0)];
+        let x = [0.0, 0.0, s.initial.velocity_m_s[0], s.initial.velocity_m_s[1], 0.0, 0.0];
+        mpc.to_deadline(60.0, 0.0, (0..120).flat_map(|_| angles).collect());
+        assert_eq!(mpc.period_s(), 0.5, "a command every segment");
+        let estimate = Estimate { theta: star, covariance: Matrix2::zeros() };
+        let observed = Observation { z: x, state: x, angles };
+        let first = mpc.command(0.0, &observed, &estimate);
+        let planned = mpc.plan.clone().unwrap().1;
+        assert_eq!(planned.len(), 240, "120 segments to the deadline at 0 s");
+        assert_eq!(first, [planned[0], planned[1]]);
+        let between = mpc.command(0.5, &observed, &estimate);
+        assert_eq!(between, [planned[2], planned[3]], "the second segment, not a re-plan");
+        assert_eq!(mpc.plan.as_ref().unwrap().1, planned, "no re-plan at 0.5 s");
+        let (late, _) = mpc.plan(55.0, (x, angles));
+        assert_eq!(late.len(), 20, "ten segments left at 55 s");
     }
 }

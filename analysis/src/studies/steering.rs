@@ -10,6 +10,9 @@
 //!   the run is repeated at each cadence of [`Size::cadences_s`], and the envelope is the best
 //!   over them. Beside it, the open-loop search over 12 segments a minute (seeded starts and
 //!   basin hops) at one horizon, replayed on the loop's integration.
+//! - **To the deadline.** From the centreline, the MPC planning to the open-loop horizon's
+//!   deadline (`MpcTuning::TO_DEADLINE`), `Θ*` known, its first plan the envelope's refinement
+//!   at its own segments; noise-free and at [`Size::seeds`] seeds of the default noise.
 //! - **Tasks.** Lane changes in the parabolic flow, each held to the end of the record, by the
 //!   MPC and by the modes-map rule, each with `Θ` known, fixed at the grid corner, or estimated
 //!   in the loop; seeded runs at the default noise and one noise-free run per variant.
@@ -35,7 +38,9 @@ use crate::seeds::Stream;
 
 mod envelope;
 mod tables;
-pub use envelope::{envelope_at, feedback_envelope_at, EnvelopeRun, OpenLoopRow, RefinedRow};
+pub use envelope::{
+    envelope_at, feedback_envelope_at, EnvelopeRun, OpenLoopRow, PushRow, RefinedRow,
+};
 pub use tables::{envelope_frame, frame};
 
 /// The servo of every run: the scenario's rudder limits and 1 rad/s (the paper is silent; a
@@ -313,6 +318,8 @@ pub struct SteeringStudy {
     pub envelope: Vec<EnvelopeRun>,
     pub open_loop: Vec<OpenLoopRow>,
     pub refined: Vec<RefinedRow>,
+    /// The pushes to the deadline ([`MpcTuning::TO_DEADLINE`]).
+    pub pushes: Vec<PushRow>,
     pub rows: Vec<RunRow>,
     /// The figure's task and its traces.
     pub figure_task: Task,
@@ -339,7 +346,7 @@ fn scenario_at(case: Case, x0: f64) -> Scenario {
 pub fn job_count(size: &Size) -> usize {
     let envelope =
         FLOWS.len() * 2 * (STARTS_M.len() * size.cadences_s.len() + size.effort_cadences_s.len());
-    let open_loop = FLOWS.len() * 2 * (1 + size.refine_per_minute.len());
+    let open_loop = FLOWS.len() * 2 * (2 + size.refine_per_minute.len() + size.seeds as usize);
     let runs: usize = TASKS
         .iter()
         .flat_map(controllers_of)
@@ -403,6 +410,7 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
     let tick = || progress(done.fetch_add(1, Ordering::Relaxed) + 1);
     let mpc = MpcTuning::DEFAULT;
     let (envelope, open_loop, refined) = envelope::search(size, mpc, &tick)?;
+    let pushes = envelope::pushes(size, &refined, &tick)?;
     // The tasks.
     let rules: Vec<(f64, LaneRule)> = [0.0, 1.0]
         .into_par_iter()
@@ -516,6 +524,7 @@ pub fn run_study(size: &Size, progress: &(dyn Fn(usize) + Sync)) -> Result<Steer
         envelope,
         open_loop,
         refined,
+        pushes,
         rows,
         figure_task: FIGURE_TASK,
         traces,

@@ -191,8 +191,9 @@ pub(super) fn search(
 
 /// The envelope: the best displacement in each direction, per flow, start and horizon `T`, over
 /// the feedback runs at every cadence and, from the centreline at [`Size::open_loop_horizon_s`],
-/// the open-loop refinements (on the loop's integration): `(largest, smallest)`, each with what
-/// found it (`0.5 s`, a cadence; `open loop 240/min`).
+/// the open-loop refinements (on the loop's integration) and the noise-free push to that
+/// deadline: `(largest, smallest)`, each with what found it (`0.5 s`, a cadence; `open loop
+/// 240/min`; `MPC to the deadline`).
 pub fn envelope_at(
     study: &SteeringStudy,
     flow: &str,
@@ -239,7 +240,12 @@ fn envelope_with(
             .iter()
             .filter(|r| refined && r.flow == flow && r.direction == direction)
             .map(|r| (r.truth_m, format!("open loop {}/min", r.per_minute)));
-        feedback.chain(open_loop).fold((f64::NAN, String::new()), |a, b| {
+        let to_deadline = study
+            .pushes
+            .iter()
+            .filter(|p| refined && p.flow == flow && p.direction == direction && p.seed.is_none())
+            .map(|p| (p.displacement_m, "MPC to the deadline".to_string()));
+        feedback.chain(open_loop).chain(to_deadline).fold((f64::NAN, String::new()), |a, b| {
             if a.0.is_nan() || direction * b.0 > direction * a.0 {
                 b
             } else {
@@ -248,4 +254,83 @@ fn envelope_with(
         })
     };
     (pick(1.0), pick(-1.0))
+}
+
+/// One push to the deadline by [`MpcTuning::TO_DEADLINE`], `Θ` known.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PushRow {
+    pub flow: &'static str,
+    pub direction: f64,
+    /// `None` for the noise-free run.
+    pub seed: Option<u64>,
+    /// `x(T) − x₀` of the true trajectory at the deadline, m.
+    pub displacement_m: f64,
+    /// Its first plan's displacement on the loop's integration, flown open loop, m.
+    pub plan_m: f64,
+}
+
+/// The pushes to the deadline [`Size::open_loop_horizon_s`] from the centreline, each flow and
+/// direction noise-free and at `size.seeds` seeds of the default noise (seed stream
+/// `steering-deadline`, per flow and direction): the MPC of [`MpcTuning::TO_DEADLINE`] with
+/// `Θ*`, its first plan the open-loop refinement of the envelope at the MPC's own segments
+/// (computed before the start; `refined` must hold that level).
+pub(super) fn pushes(
+    size: &Size,
+    refined: &[RefinedRow],
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<PushRow>> {
+    use drifter::control::closed_loop::{run, ThetaSource};
+    use drifter::control::mpc::Mpc;
+    use drifter::control::reachable::start_of;
+    use drifter::measurement::Sampled;
+    let tuning = MpcTuning::TO_DEADLINE;
+    let deadline = size.open_loop_horizon_s;
+    let segments = (deadline / tuning.segment_s).round() as usize;
+    let per_minute = (60.0 / tuning.segment_s).round() as usize;
+    let mut jobs = Vec::new();
+    for (flow, case) in FLOWS {
+        for direction in [1.0, -1.0] {
+            for k in 0..=size.seeds {
+                let seed = (k > 0).then(|| {
+                    let d = if direction > 0.0 { "largest" } else { "smallest" };
+                    crate::seeds::Stream::new("steering-deadline").case(flow).case(d).seed(k - 1)
+                });
+                jobs.push((flow, case, direction, seed));
+            }
+        }
+    }
+    jobs.par_iter()
+        .map(|&(flow, case, direction, seed)| {
+            let first = refined
+                .iter()
+                .find(|r| r.flow == flow && r.direction == direction && r.per_minute == per_minute)
+                .ok_or_else(|| {
+                    Error::invalid(format!(
+                        "the push to the deadline needs the refinement at {per_minute}/min"
+                    ))
+                })?;
+            let steps = first.commands.len() / segments;
+            let plan: Vec<f64> = (0..segments)
+                .flat_map(|j| first.commands[(j * steps).min(first.commands.len() - 1)])
+                .collect();
+            let s = Scenario::paper(case);
+            let star = s.drifter().theta_star();
+            let target = direction * drifter::control::reachable::FAR_M;
+            let mut mpc = Mpc::new(&s, servo(&s), &star, target, tuning)
+                .ok_or_else(|| Error::invalid("the MPC's Θ is not physical"))?;
+            mpc.to_deadline(deadline, 0.0, plan);
+            let (_, angles) = start_of(&s, 0.0);
+            let noise = seed.map(Sampled::gnss_imu);
+            let r = run(&s, &mut mpc, servo(&s), ThetaSource::Oracle, noise, angles, deadline)
+                .map_err(|e| Error::invalid(format!("push to the deadline, {flow} flow: {e}")))?;
+            tick();
+            Ok(PushRow {
+                flow,
+                direction,
+                seed,
+                displacement_m: r.truth.last().map_or(0.0, |x| x[0]),
+                plan_m: first.truth_m,
+            })
+        })
+        .collect()
 }
