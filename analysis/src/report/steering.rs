@@ -552,8 +552,9 @@ fn to_deadline(out: &mut String, s: &SteeringStudy, t_cmp: f64) {
     let per_minute = (60.0 / tuning.segment_s).round();
     let seeds = s.pushes.iter().filter(|p| p.seed.is_some()).count() / (2 * FLOWS.len());
     out.push_str(&format!(
-        "\n**To the deadline.** The same controller planning to the {t_cmp:.0}-s deadline instead of over a receding horizon (`MpcTuning::TO_DEADLINE`: re-planned every {} s over {}-s segments to the deadline, {} PANOC iterations a plan on a {}-s planning step, only the end position and the command changes counted; `Θ` known). Its first plan is the open-loop refinement above at its own segments ({per_minute:.0}/min), computed before the start (PANOC's 1000 iterations, not a re-plan's budget); from then on it re-plans on the loop's filtered state, warm-started from its last plan. So the ratio measures what feedback keeps of that plan (noise-free, and at the default noise: {seeds} seeded runs per direction, seed stream `steering-deadline`), and what its 0.5-s segments give up against the finer refinements. The envelope includes its noise-free run.\n\n",
-        tuning.period_s, tuning.segment_s, tuning.max_iterations, tuning.step_s
+        "\n**To the deadline.** The same controller planning to the {t_cmp:.0}-s deadline instead of over a receding horizon (`MpcTuning::TO_DEADLINE`: re-planned every {} s over {}-s segments to the deadline, {} PANOC iterations a plan on a {}-s planning step, only the end position and the command changes counted; `Θ` known). Its first plan is the open-loop refinement above at its own segments ({per_minute:.0}/min), computed before the start (PANOC's 1000 iterations, not a re-plan's budget); from then on it re-plans on the loop's filtered state, warm-started from its last plan. So the ratio measures what feedback keeps of that plan (noise-free, and at the default noise: {seeds} seeded run{plural} per direction, seed stream `steering-deadline`), and what its 0.5-s segments give up against the finer refinements. The envelope includes its noise-free run.\n\n",
+        tuning.period_s, tuning.segment_s, tuning.max_iterations, tuning.step_s,
+        plural = if seeds == 1 { "" } else { "s" }
     ));
     let mut rows = Vec::new();
     let (mut met, mut met_worst, mut beyond, mut short) = (0, 0, 0, Vec::new());
