@@ -62,7 +62,7 @@ impl MpcTuning {
     /// The defaults: re-plan every second over 10 s in ten 1-s segments, the end error weighted
     /// as much as the mean, a command change of a radian costing as much as a centimetre of
     /// error held over the horizon, 30 PANOC iterations on a 0.2-s planning step, and a heading's
-    /// end error counting 30 s of the turn rate left. Chosen on the push to ±100 m from the
+    /// end error counting 60 s of the turn rate left. Chosen on the push to ±100 m from the
     /// centreline (60 s, `Θ` known, no noise) of both flows and on the study's tasks: 5-s
     /// segments over 30 s reached +0.71/−0.81 m in the parabolic flow; 1-s segments over 10,
     /// 15 or 20 s gain little from the longer horizons at up to twice the cost; what moves the
@@ -77,7 +77,14 @@ impl MpcTuning {
     /// hold of the uniform flow turned past its target at about 0.5°/s from 10 s on, the
     /// drifter too slow through the water to stop it; counting 10 s of the turn rate held it
     /// within 1° but let the parabolic flow's drift 19° after 90 s, 30 s held both within 3°
-    /// from 30 s on (one noise-free run each).
+    /// from 30 s on (one noise-free run each). On 8 seeded runs of the parabolic heading hold at
+    /// the default noise (seeds 6100–6107 of `Sampled::gnss_imu`, none of the study's), 30 s
+    /// held the heading within 5° to the end of 180 s in 4 of 8 runs with `Θ̂` from the UKF
+    /// (8 of 8 with `Θ*`); a longer horizon (20 s) 3 of 8, 60 iterations 0 of 8; 60 s held 8 of 8
+    /// with either (median end error 0.7° adaptive, 1.3° oracle), and 8 of 8 of each in the
+    /// uniform flow; 90 and 120 s held 8 of 8 adaptive runs too. 60 s is the shortest of these
+    /// that held them all: a drifter that has spent its speed through the water in the sheared
+    /// flow cannot stop a slow turn the shear starts late in the record.
     pub const DEFAULT: MpcTuning = MpcTuning {
         period_s: 1.0,
         segment_s: 1.0,
@@ -87,7 +94,7 @@ impl MpcTuning {
         max_iterations: 30,
         tolerance: 1e-6,
         step_s: 0.2,
-        heading_drift_s: 30.0,
+        heading_drift_s: 60.0,
     };
 }
 

@@ -480,7 +480,10 @@ pub fn report(s: &SteeringStudy) -> String {
         .rows
         .iter()
         .filter(|r| {
-            r.controller == ControllerKind::Mpc && r.source == Source::Fixed && r.seed.is_some()
+            r.controller == ControllerKind::Mpc
+                && r.source == Source::Fixed
+                && r.seed.is_some()
+                && r.task.heading_rad.is_none()
         })
         .map(|r| r.state_error_m.abs())
         .collect();
@@ -527,8 +530,11 @@ fn heading_holds(s: &SteeringStudy) -> String {
             .map(|r| r.state_heading_error_rad.abs().to_degrees())
             .collect(),
     );
+    let held = parabolic.iter().filter(|r| r.end_error.abs() <= HEADING_TOLERANCE_RAD).count();
+    let (n, tol, drift) =
+        (parabolic.len(), HEADING_TOLERANCE_RAD.to_degrees(), s.mpc.heading_drift_s);
     format!(
-        "\n**Headings in the sheared flow.** A drifter held at {:.0}° in the parabolic flow slides across the stream: over its {} seeded MPC runs (every Θ source but the fixed one) x at the end of the {:.0}-s record lies between {lo:+.3} and {hi:+.3} m (median {x_median:+.3} m). In the half of them that ended nearer the centreline the heading error at the end is {:.1}° on median, in the half that ended further out {:.1}°; in the uniform flow, which has no shear, {:.1}°.{} The loop's heading estimate at the end is {estimate:.2}° from the truth on median over both flows' runs.\n",
+        "\n**Headings in the sheared flow.** A drifter held at {:.0}° in the parabolic flow slides across the stream: over its {} seeded MPC runs (every Θ source but the fixed one) x at the end of the {:.0}-s record lies between {lo:+.3} and {hi:+.3} m (median {x_median:+.3} m). In the half of them that ended nearer the centreline the heading error at the end is {:.1}° on median, in the half that ended further out {:.1}°; in the uniform flow, which has no shear, {:.1}°.{} {held} of these {n} parabolic runs end within {tol:.0}° of the heading. The MPC's end cost counts the turn rate left at its horizon's end as {drift:.0} s of heading (`MpcTuning::heading_drift_s`): a drifter that has spent its speed through the water cannot stop a turn the shear starts late, so the plan has to stop it while it is slow. The loop's heading estimate at the end is {estimate:.2}° from the truth on median over both flows' runs.\n",
         HEADING_TARGET_RAD.to_degrees(),
         parabolic.len(),
         s.size.horizon_s,
