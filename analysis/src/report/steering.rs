@@ -542,7 +542,7 @@ fn heading_holds(s: &SteeringStudy) -> String {
         far,
         deg(&uniform),
         if far > near {
-            " Off the centreline the shear of the flow turns the drifter, and once its speed through the water is spent the rudders no longer hold it against that: the runs that the early turn carried further across lost more of the heading late (a pattern over these runs, not a test of it)."
+            " Off the centreline the shear of the flow turns the drifter: the runs that the early turn carried further across ended further off the heading (a pattern over these runs, not a test of it)."
         } else {
             " The runs that ended further out did not lose more of the heading."
         },
