@@ -289,10 +289,7 @@ impl Mpc {
         let mut u: Vec<f64> = match &self.plan {
             Some((t0, old)) => (0..segments)
                 .flat_map(|j| {
-                    let at = t + j as f64 * tuning.segment_s - t0;
-                    let i = ((at / tuning.segment_s + 1e-9).floor().max(0.0) as usize)
-                        .min(old.len() / 2 - 1);
-                    [old[2 * i], old[2 * i + 1]]
+                    command_at(old, t + j as f64 * tuning.segment_s - t0, tuning.segment_s)
                 })
                 .collect(),
             None => (0..segments).flat_map(|_| start.1).collect(),
@@ -323,6 +320,13 @@ impl Mpc {
         self.plan = Some((t, u.clone()));
         (u, solution.cost)
     }
+}
+
+/// The command of `plan` (a pair per segment of `segment_s`) in force `at` seconds after its
+/// start, its last segment extended.
+fn command_at(plan: &[f64], at: f64, segment_s: f64) -> [f64; 2] {
+    let i = ((at / segment_s + 1e-9).floor().max(0.0) as usize).min(plan.len() / 2 - 1);
+    [plan[2 * i], plan[2 * i + 1]]
 }
 
 /// The command-change penalty of a plan: `w Σ_j |c_j − c_{j−1}|²`, `c_{−1}` the present angles.
@@ -389,9 +393,7 @@ impl Controller for Mpc {
         // Between re-plans (segments shorter than the cadence), the plan's own commands.
         if let (Some(at), Some((t0, u))) = (self.replanned_at, &self.plan) {
             if t - at < self.tuning.period_s - 1e-9 {
-                let i = (((t - t0) / self.tuning.segment_s + 1e-9).floor().max(0.0) as usize)
-                    .min(u.len() / 2 - 1);
-                return [u[2 * i], u[2 * i + 1]];
+                return command_at(u, t - t0, self.tuning.segment_s);
             }
         }
         self.replanned_at = Some(t);
